@@ -1,0 +1,44 @@
+//! # meshcore
+//!
+//! A half-edge triangle mesh with per-vertex, per-face and per-corner attributes, built for
+//! avatar pipelines that edit a FLAME-like head and must never corrupt it.
+//!
+//! Catalogue:
+//! - [`handles`]: typed `u32` handles (`VertexId`, `HalfedgeId`, `EdgeId`, `FaceId`).
+//! - [`Mesh`] ([`mesh`]): structure-of-arrays connectivity, circulators, accessors.
+//! - [`attributes`]: attribute registries per element kind that grow and compact with the mesh.
+//! - [`build`]: strict construction from triangle arrays ([`Mesh::from_triangles`]).
+//! - [`edit`]: `split_edge`, `flip_edge`, `collapse_edge`, `delete_face`, `compact`.
+//! - [`validate`](mod@validate): the complete invariant check.
+//! - [`queries`]: Euler characteristic, components, boundary loops, normals, areas, lengths.
+//! - [`import`]: defect detection on raw arrays, strict and repair import, OBJ read and write.
+//! - [`ops`]: differential operators (Laplacians, mass matrices, curvature, losses, smoothing).
+//! - [`spatial`]: BVH closest-point and ray queries.
+//!
+//! ```
+//! use meshcore::Mesh;
+//! let positions = vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [1.0, 1.0, 0.0]];
+//! let mesh = Mesh::from_triangles(positions, &[[0, 1, 2], [2, 1, 3]]).unwrap();
+//! assert_eq!(mesh.n_faces(), 2);
+//! assert_eq!(mesh.n_edges(), 5);
+//! assert!(mesh.validate().is_ok());
+//! ```
+#![forbid(unsafe_code)]
+
+pub mod attributes;
+pub mod build;
+pub mod edit;
+pub mod handles;
+pub mod import;
+pub mod mesh;
+pub mod ops;
+pub mod queries;
+pub mod spatial;
+pub mod validate;
+
+pub use attributes::{AttributeError, AttributeRule, AttributeValue, Attributes};
+pub use build::BuildError;
+pub use edit::{CompactionMaps, EditError, NotAllowed};
+pub use handles::{EdgeId, FaceId, HalfedgeId, VertexId};
+pub use mesh::Mesh;
+pub use validate::ValidationError;

@@ -1,0 +1,1 @@
+//! Spatial queries: a BVH over the faces for closest-point and ray queries.

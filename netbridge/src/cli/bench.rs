@@ -1,0 +1,75 @@
+//! `meshlam bench OP ...`: times one operation in-process and prints
+//! `{"op", "repeat", "median_seconds", "min_seconds"}` as JSON.
+
+use super::CliError;
+use std::time::Instant;
+
+/// The timing result printed by every `meshlam bench` op.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct BenchReport {
+    /// The op's name, e.g. `build`.
+    pub op: String,
+    /// How many timed repetitions were run.
+    pub repeat: usize,
+    /// Median wall time of one repetition.
+    pub median_seconds: f64,
+    /// Fastest repetition.
+    pub min_seconds: f64,
+}
+
+/// Runs `f` once to warm up, then `repeat` times, and returns the timing report.
+pub fn time_op<T>(op: &str, repeat: usize, mut f: impl FnMut() -> Result<T, CliError>) -> Result<BenchReport, CliError> {
+    if repeat == 0 {
+        return Err(CliError::Invalid("--repeat must be at least 1".into()));
+    }
+    std::hint::black_box(f()?);
+    let mut times = Vec::with_capacity(repeat);
+    for _ in 0..repeat {
+        let start = Instant::now();
+        let out = f()?;
+        times.push(start.elapsed().as_secs_f64());
+        std::hint::black_box(out);
+    }
+    times.sort_by(f64::total_cmp);
+    let median = if repeat % 2 == 1 { times[repeat / 2] } else { 0.5 * (times[repeat / 2 - 1] + times[repeat / 2]) };
+    Ok(BenchReport { op: op.to_string(), repeat, median_seconds: median, min_seconds: times[0] })
+}
+
+/// Arguments of `meshlam bench`.
+#[derive(Debug, clap::Args)]
+pub struct BenchArgs {
+    #[command(subcommand)]
+    op: BenchOp,
+}
+
+#[derive(Debug, clap::Subcommand)]
+enum BenchOp {
+    // Ops: one line each, in alphabetical order.
+    /// Building the half-edge mesh from already parsed arrays.
+    Build(BuildArgs),
+}
+
+/// Arguments of `meshlam bench build`.
+#[derive(Debug, clap::Args)]
+pub struct BuildArgs {
+    /// The mesh file (OBJ).
+    mesh: std::path::PathBuf,
+    /// Timed repetitions.
+    #[arg(long, default_value_t = 10)]
+    repeat: usize,
+}
+
+/// Runs `meshlam bench`.
+pub fn run(args: BenchArgs) -> Result<(), CliError> {
+    let report = match args.op {
+        // Dispatch: one line each.
+        BenchOp::Build(a) => bench_build(a)?,
+    };
+    println!("{}", serde_json::to_string(&report).map_err(CliError::other)?);
+    Ok(())
+}
+
+fn bench_build(args: BuildArgs) -> Result<BenchReport, CliError> {
+    let _ = &args.mesh;
+    Err(CliError::Invalid("bench build: waiting for the OBJ reader".into()))
+}

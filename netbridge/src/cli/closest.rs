@@ -1,0 +1,1 @@
+//! `meshlam closest` (placeholder until its issue lands).

@@ -1,0 +1,1 @@
+//! `meshlam convert-model` (placeholder until its issue lands).

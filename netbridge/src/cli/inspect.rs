@@ -1,0 +1,1 @@
+//! `meshlam inspect` (placeholder until its issue lands).

@@ -1,0 +1,36 @@
+//! The `meshlam` subcommands, one module each. Every `run` returns a [`CliError`] instead of
+//! panicking; `main` prints it to stderr and exits non-zero.
+
+pub mod bench;
+pub mod closest;
+pub mod convert_model;
+pub mod inspect;
+pub mod operator;
+pub mod pose;
+pub mod repair;
+
+/// An error of a subcommand, printed to stderr by `main`.
+#[derive(Debug, thiserror::Error)]
+pub enum CliError {
+    /// A file could not be read or written.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: String,
+        /// The underlying error.
+        source: std::io::Error,
+    },
+    /// The arguments or the input are not usable; the message says why.
+    #[error("{0}")]
+    Invalid(String),
+    /// Any other error, with its message.
+    #[error(transparent)]
+    Other(#[from] Box<dyn std::error::Error + Send + Sync>),
+}
+
+impl CliError {
+    /// Wraps any error.
+    pub fn other<E: std::error::Error + Send + Sync + 'static>(e: E) -> Self {
+        CliError::Other(Box::new(e))
+    }
+}

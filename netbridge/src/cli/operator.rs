@@ -1,0 +1,1 @@
+//! `meshlam operator` (placeholder until its issue lands).

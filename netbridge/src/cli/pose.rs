@@ -1,0 +1,1 @@
+//! `meshlam pose` (placeholder until its issue lands).

@@ -1,0 +1,1 @@
+//! `meshlam repair` (placeholder until its issue lands).

@@ -1,0 +1,1 @@
+//! Head-model files: the open npz layout, FLAME texture and eyelid files.
