@@ -10,6 +10,7 @@
 //! - [`build`]: strict construction from triangle arrays ([`Mesh::from_triangles`]).
 //! - [`edit`]: `split_edge`, `flip_edge`, `collapse_edge`, `delete_face`, `compact`.
 //! - [`validate`](mod@validate): the complete invariant check.
+//! - [`generate`]: grids, icospheres, tori for tests and benchmarks.
 //! - [`queries`]: Euler characteristic, components, boundary loops, normals, areas, lengths.
 //! - [`import`]: defect detection on raw arrays, strict and repair import, OBJ read and write.
 //! - [`ops`]: differential operators (Laplacians, mass matrices, curvature, losses, smoothing).
@@ -28,6 +29,7 @@
 pub mod attributes;
 pub mod build;
 pub mod edit;
+pub mod generate;
 pub mod handles;
 pub mod import;
 pub mod mesh;
