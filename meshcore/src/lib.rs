@@ -13,6 +13,7 @@
 //! - [`generate`]: grids, icospheres, tori for tests and benchmarks.
 //! - [`queries`]: Euler characteristic, components, boundary loops, normals, areas, lengths.
 //! - [`import`]: defect detection on raw arrays, strict and repair import, OBJ read and write.
+//! - [`remesh`]: topology correction with provenance matrices.
 //! - [`ops`]: differential operators (Laplacians, mass matrices, curvature, losses, smoothing).
 //! - [`spatial`]: BVH closest-point and ray queries.
 //!
@@ -35,6 +36,7 @@ pub mod import;
 pub mod mesh;
 pub mod ops;
 pub mod queries;
+pub mod remesh;
 pub mod spatial;
 pub mod validate;
 

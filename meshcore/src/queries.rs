@@ -107,9 +107,17 @@ impl Mesh {
         0.5 * norm(self.face_area_vector(f))
     }
 
-    /// The sum of face areas.
+    /// The sum of face areas (compensated summation, so it is accurate to a few ulps even
+    /// for millions of faces).
     pub fn total_area(&self) -> f64 {
-        self.faces().map(|f| self.face_area(f)).sum()
+        let (mut sum, mut carry) = (0.0f64, 0.0f64);
+        for f in self.faces() {
+            let x = self.face_area(f);
+            let t = sum + x;
+            carry += if sum.abs() >= x.abs() { (sum - t) + x } else { (x - t) + sum };
+            sum = t;
+        }
+        sum + carry
     }
 
     /// The length of edge `e`.

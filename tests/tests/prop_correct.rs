@@ -1,0 +1,204 @@
+//! Property tests of the topology correction: random meshes deformed by random fields (smooth
+//! stretches and spikes that fold triangles and stretch edges by 10x and more) keep every output
+//! invariant, and the provenance matrices reproduce positions and corner attributes exactly.
+
+use meshcore::generate::{self, Triangles};
+use meshcore::remesh::{correct_topology, CorrectionParams};
+use meshcore::Mesh;
+use proptest::prelude::*;
+
+fn base() -> impl Strategy<Value = Triangles> {
+    prop_oneof![
+        (2usize..7, 2usize..7).prop_map(|(a, b)| generate::grid(a, b)),
+        (0u32..3).prop_map(generate::icosphere),
+        (3usize..7, 3usize..7).prop_map(|(a, b)| generate::torus(a, b)),
+    ]
+}
+
+/// A deformation: a global stretch plus spikes along random directions at random vertices.
+#[derive(Debug, Clone)]
+struct Deformation {
+    stretch: [f64; 3],
+    spikes: Vec<(u32, [f64; 3])>,
+}
+
+fn deformation() -> impl Strategy<Value = Deformation> {
+    (
+        prop::array::uniform3(0.5f64..3.0),
+        prop::collection::vec((any::<u32>(), prop::array::uniform3(-6.0f64..6.0)), 0..12),
+    )
+        .prop_map(|(stretch, spikes)| Deformation { stretch, spikes })
+}
+
+fn deform(v: &[[f64; 3]], d: &Deformation) -> Vec<[f64; 3]> {
+    let mut out: Vec<[f64; 3]> = v.iter().map(|p| [p[0] * d.stretch[0], p[1] * d.stretch[1], p[2] * d.stretch[2]]).collect();
+    for &(i, off) in &d.spikes {
+        let k = i as usize % out.len();
+        for c in 0..3 {
+            out[k][c] += off[c];
+        }
+    }
+    out
+}
+
+fn scale_of(v: &[[f64; 3]]) -> f64 {
+    v.iter().flat_map(|p| p.iter()).fold(0.0f64, |m, c| m.max(c.abs())).max(1.0)
+}
+
+fn check_provenance(input: &[[f64; 3]], out: &meshcore::remesh::Correction) -> Result<(), TestCaseError> {
+    let p = &out.provenance;
+    prop_assert_eq!(p.rows(), out.mesh.n_vertices());
+    prop_assert_eq!(p.cols(), input.len());
+    let scale = scale_of(input);
+    for (r, row) in p.outer_iterator().enumerate() {
+        let sum: f64 = row.iter().map(|(_, w)| *w).sum();
+        prop_assert!((sum - 1.0).abs() < 1e-12, "row {} sums to {}", r, sum);
+        prop_assert!(row.iter().all(|(_, w)| *w >= 0.0), "negative weight in row {}", r);
+        let mut q = [0.0; 3];
+        for (c, w) in row.iter() {
+            for k in 0..3 {
+                q[k] += w * input[c][k];
+            }
+        }
+        let actual = out.mesh.positions()[r];
+        for k in 0..3 {
+            prop_assert!((q[k] - actual[k]).abs() <= 1e-12 * scale, "V_out != P V_in at row {}", r);
+        }
+    }
+    Ok(())
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
+
+    #[test]
+    fn deformed_meshes_keep_every_invariant(tris in base(), d in deformation(), eps in 0.5f64..1.5, use_reference in any::<bool>()) {
+        let deformed = deform(&tris.0, &d);
+        let mesh = Mesh::from_triangles(deformed.clone(), &tris.1).unwrap();
+        let mut params = CorrectionParams::new(eps);
+        if use_reference {
+            params.reference = Some(tris.0.clone());
+        }
+        let out = correct_topology(&mesh, &params).unwrap();
+        prop_assert!(out.mesh.validate().is_ok(), "{:?}", out.mesh.validate());
+        prop_assert!(out.report.max_unlocked_edge_out <= eps, "edge {} > eps {}", out.report.max_unlocked_edge_out, eps);
+        prop_assert_eq!(out.mesh.euler_characteristic(), mesh.euler_characteristic());
+        prop_assert_eq!(out.mesh.boundary_loops().len(), mesh.boundary_loops().len());
+        prop_assert_eq!(out.face_provenance.len(), out.mesh.n_faces());
+        check_provenance(&deformed, &out)?;
+    }
+
+    #[test]
+    fn split_only_corrections_keep_the_surface(nx in 2usize..6, ny in 2usize..6, sx in 1.0f64..12.0, sy in 1.0f64..12.0, eps in 0.3f64..1.0) {
+        // A planar stretch folds nothing, so the correction only splits: the area, the Euler
+        // characteristic and every vertex's place in its source face are kept exactly, and per-corner
+        // uv = xy maps through the corner provenance onto the output positions.
+        let (v, f) = generate::grid(nx, ny);
+        let stretched: Vec<[f64; 3]> = v.iter().map(|p| [p[0] * sx, p[1] * sy, 0.0]).collect();
+        let mesh = Mesh::from_triangles(stretched.clone(), &f).unwrap();
+        let out = correct_topology(&mesh, &CorrectionParams::new(eps)).unwrap();
+        prop_assert_eq!(out.report.folds_fixed_by_flip + out.report.folds_fixed_by_collapse + out.report.removed_faces, 0);
+        let area_in = mesh.total_area();
+        prop_assert!((out.mesh.total_area() - area_in).abs() <= 1e-12 * area_in);
+        prop_assert_eq!(out.mesh.euler_characteristic(), mesh.euler_characteristic());
+        prop_assert!(out.mesh.n_vertices() >= mesh.n_vertices());
+        check_provenance(&stretched, &out)?;
+        // Every output vertex lies on the input surface, in one input face: its row combines at
+        // most three input vertices that are a vertex, an edge or a face of the input.
+        let input_faces: std::collections::HashSet<[u32; 3]> = f.iter().map(|t| { let mut s = *t; s.sort(); s }).collect();
+        for row in out.provenance.outer_iterator() {
+            let cols: Vec<u32> = row.indices().iter().map(|&c| c as u32).collect();
+            prop_assert!(cols.len() <= 3);
+            let on_input = match cols.len() {
+                1 => true,
+                2 => mesh.find_halfedge(meshcore::VertexId(cols[0]), meshcore::VertexId(cols[1])).is_some(),
+                _ => input_faces.contains(&[cols[0], cols[1], cols[2]]),
+            };
+            prop_assert!(on_input, "vertex combines {:?}, which is no input vertex, edge or face", cols);
+        }
+        // Corner uvs through the corner provenance.
+        let input_uv: Vec<[f64; 2]> = f.iter().flat_map(|t| t.iter().map(|&i| [stretched[i as usize][0], stretched[i as usize][1]])).collect();
+        for (i, face) in out.mesh.faces().enumerate() {
+            for (k, vtx) in out.mesh.face_vertices(face).into_iter().enumerate() {
+                let row = out.corner_provenance.outer_view(3 * i + k).unwrap();
+                let mut uv = [0.0; 2];
+                for (c, w) in row.iter() {
+                    uv[0] += w * input_uv[c][0];
+                    uv[1] += w * input_uv[c][1];
+                }
+                let p = out.mesh.position(vtx);
+                prop_assert!((uv[0] - p[0]).abs() < 1e-9 && (uv[1] - p[1]).abs() < 1e-9);
+            }
+        }
+    }
+}
+
+#[test]
+fn locked_vertices_never_move_and_their_edges_stay() {
+    // A 6 x 6 grid whose 3 x 3 block of vertices around (2..=4, 2..=4) is locked (like the eyes)
+    // while everything else is pushed away from the block by a factor of 4.
+    let (v, f) = generate::grid(6, 6);
+    let locked: Vec<bool> = v.iter().map(|p| (2.0..=4.0).contains(&p[0]) && (2.0..=4.0).contains(&p[1])).collect();
+    let moved: Vec<[f64; 3]> = v
+        .iter()
+        .zip(&locked)
+        .map(|(p, &l)| if l { *p } else { [3.0 + 4.0 * (p[0] - 3.0), 3.0 + 4.0 * (p[1] - 3.0), 0.0] })
+        .collect();
+    let mesh = Mesh::from_triangles(moved.clone(), &f).unwrap();
+    let mut params = CorrectionParams::new(1.5);
+    params.locked = locked.clone();
+    let out = correct_topology(&mesh, &params).unwrap();
+    out.mesh.validate().unwrap();
+    assert!(out.report.splits > 0);
+    assert_eq!(out.report.locked_long_edges, 0);
+    assert!(out.report.max_edge_out <= 1.5, "{:?}", out.report);
+    // Every locked vertex is still there, unmoved, with its identity row, and every edge between
+    // two locked vertices still exists.
+    let mut where_is = vec![None; moved.len()];
+    for (r, row) in out.provenance.outer_iterator().enumerate() {
+        if row.nnz() == 1 && row.data()[0] == 1.0 {
+            where_is[row.indices()[0]] = Some(meshcore::VertexId(r as u32));
+        }
+    }
+    for (i, &l) in locked.iter().enumerate() {
+        if l {
+            let w = where_is[i].expect("locked vertex lost");
+            assert_eq!(out.mesh.position(w), moved[i]);
+        }
+    }
+    for t in &f {
+        for k in 0..3 {
+            let (a, b) = (t[k] as usize, t[(k + 1) % 3] as usize);
+            if locked[a] && locked[b] {
+                assert!(out.mesh.find_halfedge(where_is[a].unwrap(), where_is[b].unwrap()).is_some());
+            }
+        }
+    }
+}
+
+#[test]
+fn long_locked_edges_are_left_alone_and_reported() {
+    // The first row is locked and its edges are 5 long with eps 1: the faces on them can never
+    // be refined, so they and everything they pin are reported instead of split forever.
+    let (v, f) = generate::grid(4, 4);
+    let stretched: Vec<[f64; 3]> = v.iter().map(|p| [p[0] * 5.0, p[1] * 5.0, 0.0]).collect();
+    let mesh = Mesh::from_triangles(stretched.clone(), &f).unwrap();
+    let mut params = CorrectionParams::new(1.0);
+    params.locked = (0..stretched.len()).map(|i| i < 5).collect();
+    let out = correct_topology(&mesh, &params).unwrap();
+    out.mesh.validate().unwrap();
+    assert_eq!(out.report.locked_long_edges, 4);
+    assert!(out.report.pinned_long_edges >= 4);
+    assert!(out.report.max_unlocked_edge_out <= 1.0);
+}
+
+#[test]
+fn invalid_parameters_are_typed_errors() {
+    let (v, f) = generate::grid(2, 2);
+    let mesh = Mesh::from_triangles(v, &f).unwrap();
+    assert!(correct_topology(&mesh, &CorrectionParams::new(0.0)).is_err());
+    assert!(correct_topology(&mesh, &CorrectionParams::new(f64::NAN)).is_err());
+    let mut p = CorrectionParams::new(1.0);
+    p.reference = Some(vec![[0.0; 3]; 2]);
+    assert!(correct_topology(&mesh, &p).is_err());
+}
