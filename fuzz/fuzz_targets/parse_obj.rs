@@ -1,0 +1,27 @@
+//! OBJ parsing of arbitrary bytes: never panics; whatever parses goes through repair to a mesh
+//! passing `validate()`, and writing that mesh and reading it back gives the same faces.
+#![no_main]
+
+use libfuzzer_sys::fuzz_target;
+use meshcore::import::{obj_to_mesh, parse_obj, write_obj, ImportError, ImportMode, ImportOptions};
+
+fuzz_target!(|bytes: &[u8]| {
+    let Ok(data) = parse_obj(bytes) else { return };
+    let opts = ImportOptions::default();
+    if let Ok(m) = obj_to_mesh(&data, ImportMode::Strict, &opts) {
+        m.mesh.validate().expect("strict OBJ mesh validates");
+    }
+    match obj_to_mesh(&data, ImportMode::Repair, &opts) {
+        Ok(r) => {
+            r.mesh.validate().expect("repaired OBJ mesh validates");
+            let mut out = Vec::new();
+            write_obj(&r.mesh, &mut out).expect("writing to memory works");
+            let back = parse_obj(&out).expect("our own output parses");
+            let (_, faces) = r.mesh.to_triangles();
+            let faces: Vec<[i64; 3]> = faces.iter().map(|t| t.map(i64::from)).collect();
+            assert_eq!(back.faces, faces);
+        }
+        Err(ImportError::TexcoordOutOfRange { .. } | ImportError::TooLarge { .. }) => {}
+        Err(e) => panic!("unexpected error: {e}"),
+    }
+});
