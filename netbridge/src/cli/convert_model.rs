@@ -1,1 +1,54 @@
-//! `meshlam convert-model` (placeholder until its issue lands).
+//! `meshlam convert-model MODEL OUT.npz [--masks M.pkl] [--texture T.npz] [--eyelids L.npy R.npy]`:
+//! writes a model (`builtin`, a FLAME pickle or an open-layout npz) in the open npz layout of
+//! [`crate::model_io`], which numpy and FLAME code read directly.
+
+use super::CliError;
+use crate::model_io::{load_model_with, write_model_npz, SideFiles};
+use std::path::PathBuf;
+
+/// Arguments of `meshlam convert-model`.
+#[derive(Debug, clap::Args)]
+pub struct ConvertModelArgs {
+    /// `builtin`, a FLAME .pkl or an open-layout .npz.
+    pub model: String,
+    /// The .npz to write.
+    pub out: PathBuf,
+    /// FLAME_masks.pkl: named vertex regions.
+    #[arg(long)]
+    pub masks: Option<PathBuf>,
+    /// FLAME_texture.npz: per-corner UVs (`vt`, `ft`).
+    #[arg(long)]
+    pub texture: Option<PathBuf>,
+    /// Eyelid blendshapes: l_eyelid.npy then r_eyelid.npy.
+    #[arg(long, num_args = 2, value_names = ["L_EYELID", "R_EYELID"])]
+    pub eyelids: Option<Vec<PathBuf>>,
+}
+
+/// Runs the subcommand: loads, adds the side files, writes, prints a one-line summary.
+pub fn run(args: ConvertModelArgs) -> Result<(), CliError> {
+    let eyelids = match args.eyelids {
+        Some(v) if v.len() == 2 => Some((v[0].clone(), v[1].clone())),
+        Some(_) => return Err(CliError::Invalid("--eyelids takes two files".into())),
+        None => None,
+    };
+    let side = SideFiles {
+        masks: args.masks,
+        texture: args.texture,
+        eyelids,
+    };
+    let model = load_model_with(&args.model, &side).map_err(CliError::other)?;
+    write_model_npz(&args.out, &model).map_err(CliError::other)?;
+    println!(
+        "wrote {}: {} vertices, {} faces, {} shape + {} expression components, {} joints, {} regions{}{}",
+        args.out.display(),
+        model.n_vertices(),
+        model.faces().len(),
+        model.n_shape(),
+        model.n_expression(),
+        model.n_joints(),
+        model.regions().len(),
+        if model.uvs().is_some() { ", UVs" } else { "" },
+        if model.eyelids().is_some() { ", eyelids" } else { "" },
+    );
+    Ok(())
+}

@@ -1,0 +1,502 @@
+//! The [`Array`] type: dtype, shape, little-endian C-order bytes.
+
+use super::TensorError;
+
+/// The element type of an [`Array`], as numpy names it (`'<f8'` is [`DType::F64`]).
+///
+/// ```
+/// use netbridge::tensor::DType;
+/// assert_eq!(DType::F64.descr(), "<f8");
+/// assert_eq!(DType::Unicode(3).size(), 12);
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum DType {
+    /// numpy `bool` (`'|b1'`), one byte, 0 or 1.
+    Bool,
+    /// `'|u1'`.
+    U8,
+    /// `'|i1'`.
+    I8,
+    /// `'<u2'`.
+    U16,
+    /// `'<i2'`.
+    I16,
+    /// `'<u4'`.
+    U32,
+    /// `'<i4'`.
+    I32,
+    /// `'<u8'`.
+    U64,
+    /// `'<i8'`.
+    I64,
+    /// `'<f4'`.
+    F32,
+    /// `'<f8'`.
+    F64,
+    /// Fixed-length byte strings of `n` bytes (`'|Sn'`), zero padded.
+    Bytes(usize),
+    /// Fixed-length unicode strings of `n` code points (`'<Un'`), UTF-32, zero padded.
+    Unicode(usize),
+}
+
+impl DType {
+    /// Bytes per element.
+    pub fn size(self) -> usize {
+        match self {
+            DType::Bool | DType::U8 | DType::I8 => 1,
+            DType::U16 | DType::I16 => 2,
+            DType::U32 | DType::I32 | DType::F32 => 4,
+            DType::U64 | DType::I64 | DType::F64 => 8,
+            DType::Bytes(n) => n,
+            DType::Unicode(n) => n.saturating_mul(4),
+        }
+    }
+
+    /// The numpy descriptor string written in `.npy` headers (always little-endian).
+    pub fn descr(self) -> String {
+        match self {
+            DType::Bool => "|b1".into(),
+            DType::U8 => "|u1".into(),
+            DType::I8 => "|i1".into(),
+            DType::U16 => "<u2".into(),
+            DType::I16 => "<i2".into(),
+            DType::U32 => "<u4".into(),
+            DType::I32 => "<i4".into(),
+            DType::U64 => "<u8".into(),
+            DType::I64 => "<i8".into(),
+            DType::F32 => "<f4".into(),
+            DType::F64 => "<f8".into(),
+            DType::Bytes(n) => format!("|S{n}"),
+            DType::Unicode(n) => format!("<U{n}"),
+        }
+    }
+
+    /// Parses a numpy descriptor (`'<f8'`, `'>i4'`, `'|b1'`, `'<U3'`, ...). Returns the dtype and
+    /// whether the data is big-endian, or `None` for anything unsupported.
+    ///
+    /// ```
+    /// use netbridge::tensor::DType;
+    /// assert_eq!(DType::parse_descr(">f8"), Some((DType::F64, true)));
+    /// assert_eq!(DType::parse_descr("<U3"), Some((DType::Unicode(3), false)));
+    /// assert_eq!(DType::parse_descr("O"), None);
+    /// ```
+    pub fn parse_descr(descr: &str) -> Option<(DType, bool)> {
+        let (order, rest) = match descr.chars().next()? {
+            c @ ('<' | '>' | '|' | '=') => (c, &descr[1..]),
+            _ => ('|', descr),
+        };
+        let big = order == '>';
+        let kind = rest.chars().next()?;
+        let num = &rest[kind.len_utf8()..];
+        if num.is_empty() || !num.bytes().all(|b| b.is_ascii_digit()) || num.len() > 12 {
+            return None;
+        }
+        let n: usize = num.parse().ok()?;
+        let dt = match (kind, n) {
+            ('b', 1) => DType::Bool,
+            ('u', 1) => DType::U8,
+            ('i', 1) => DType::I8,
+            ('u', 2) => DType::U16,
+            ('i', 2) => DType::I16,
+            ('u', 4) => DType::U32,
+            ('i', 4) => DType::I32,
+            ('u', 8) => DType::U64,
+            ('i', 8) => DType::I64,
+            ('f', 4) => DType::F32,
+            ('f', 8) => DType::F64,
+            ('S', n) => DType::Bytes(n),
+            ('U', n) => DType::Unicode(n),
+            _ => return None,
+        };
+        Some((dt, big))
+    }
+
+    /// The size of the unit that a big-endian file swaps (4 for unicode code points).
+    pub(crate) fn swap_unit(self) -> usize {
+        match self {
+            DType::Bytes(_) => 1,
+            DType::Unicode(_) => 4,
+            other => other.size(),
+        }
+    }
+
+    fn is_integer(self) -> bool {
+        matches!(
+            self,
+            DType::Bool
+                | DType::U8
+                | DType::I8
+                | DType::U16
+                | DType::I16
+                | DType::U32
+                | DType::I32
+                | DType::U64
+                | DType::I64
+        )
+    }
+}
+
+impl std::fmt::Display for DType {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.descr())
+    }
+}
+
+/// A Rust type that is stored as one numpy dtype, converted to and from little-endian bytes.
+pub trait Element: Copy {
+    /// The dtype this type is stored as.
+    const DTYPE: DType;
+    /// Appends the little-endian bytes of `self`.
+    fn put(self, out: &mut Vec<u8>);
+    /// Reads one element from exactly `DTYPE.size()` bytes.
+    fn get(bytes: &[u8]) -> Self;
+}
+
+macro_rules! element {
+    ($t:ty, $d:expr) => {
+        impl Element for $t {
+            const DTYPE: DType = $d;
+            fn put(self, out: &mut Vec<u8>) {
+                out.extend_from_slice(&self.to_le_bytes());
+            }
+            fn get(bytes: &[u8]) -> Self {
+                let mut b = [0u8; std::mem::size_of::<$t>()];
+                b.copy_from_slice(bytes);
+                <$t>::from_le_bytes(b)
+            }
+        }
+    };
+}
+element!(u8, DType::U8);
+element!(i8, DType::I8);
+element!(u16, DType::U16);
+element!(i16, DType::I16);
+element!(u32, DType::U32);
+element!(i32, DType::I32);
+element!(u64, DType::U64);
+element!(i64, DType::I64);
+element!(f32, DType::F32);
+element!(f64, DType::F64);
+
+impl Element for bool {
+    const DTYPE: DType = DType::Bool;
+    fn put(self, out: &mut Vec<u8>) {
+        out.push(u8::from(self));
+    }
+    fn get(bytes: &[u8]) -> Self {
+        bytes[0] != 0
+    }
+}
+
+/// An n-dimensional array: dtype, shape and the little-endian bytes of its elements in C order.
+///
+/// ```
+/// use netbridge::tensor::{Array, DType};
+/// let a = Array::from_vec(&[2, 3], vec![0i32, 1, 2, 3, 4, 5]).unwrap();
+/// assert_eq!(a.dtype(), DType::I32);
+/// assert_eq!(a.shape(), &[2, 3]);
+/// assert_eq!(a.to_f64_vec().unwrap()[5], 5.0);
+/// assert!(Array::from_vec(&[2, 2], vec![1.0f64]).is_err());
+/// ```
+#[derive(Clone, Debug, PartialEq)]
+pub struct Array {
+    dtype: DType,
+    shape: Vec<usize>,
+    data: Vec<u8>,
+}
+
+/// The number of elements of `shape`, or `None` on overflow.
+pub(crate) fn checked_len(shape: &[usize]) -> Option<usize> {
+    shape.iter().try_fold(1usize, |acc, &d| acc.checked_mul(d))
+}
+
+impl Array {
+    /// An array from raw little-endian C-order bytes; fails unless `data` has exactly
+    /// `product(shape) * dtype.size()` bytes.
+    pub fn from_bytes(dtype: DType, shape: &[usize], data: Vec<u8>) -> Result<Self, TensorError> {
+        let expected = checked_len(shape)
+            .and_then(|n| n.checked_mul(dtype.size()))
+            .ok_or_else(|| TensorError::format("array", format!("shape {shape:?} overflows")))?;
+        if expected != data.len() {
+            return Err(TensorError::SizeMismatch {
+                name: "array".into(),
+                expected: expected as u64,
+                actual: data.len() as u64,
+            });
+        }
+        Ok(Array {
+            dtype,
+            shape: shape.to_vec(),
+            data,
+        })
+    }
+
+    /// An array from typed values in C order; fails unless `values.len() == product(shape)`.
+    pub fn from_vec<T: Element>(shape: &[usize], values: Vec<T>) -> Result<Self, TensorError> {
+        let n = checked_len(shape)
+            .ok_or_else(|| TensorError::format("array", format!("shape {shape:?} overflows")))?;
+        if n != values.len() {
+            return Err(TensorError::SizeMismatch {
+                name: "array".into(),
+                expected: (n as u64).saturating_mul(T::DTYPE.size() as u64),
+                actual: (values.len() as u64).saturating_mul(T::DTYPE.size() as u64),
+            });
+        }
+        let mut data = Vec::with_capacity(n * T::DTYPE.size());
+        for v in values {
+            v.put(&mut data);
+        }
+        Ok(Array {
+            dtype: T::DTYPE,
+            shape: shape.to_vec(),
+            data,
+        })
+    }
+
+    /// A 0-d array holding one value.
+    ///
+    /// ```
+    /// use netbridge::tensor::Array;
+    /// assert_eq!(Array::scalar(2.5f64).shape(), &[] as &[usize]);
+    /// ```
+    pub fn scalar<T: Element>(value: T) -> Self {
+        let mut data = Vec::new();
+        value.put(&mut data);
+        Array {
+            dtype: T::DTYPE,
+            shape: Vec::new(),
+            data,
+        }
+    }
+
+    /// A 0-d unicode string array (numpy `'<Un'`), as `np.array("csr")` makes.
+    ///
+    /// ```
+    /// use netbridge::tensor::{Array, DType};
+    /// let s = Array::unicode_scalar("csr");
+    /// assert_eq!(s.dtype(), DType::Unicode(3));
+    /// assert_eq!(s.to_strings().unwrap(), vec!["csr".to_string()]);
+    /// ```
+    pub fn unicode_scalar(s: &str) -> Self {
+        let n = s.chars().count();
+        let mut data = Vec::with_capacity(4 * n);
+        for c in s.chars() {
+            data.extend_from_slice(&(c as u32).to_le_bytes());
+        }
+        Array {
+            dtype: DType::Unicode(n),
+            shape: Vec::new(),
+            data,
+        }
+    }
+
+    /// A 0-d byte string array (numpy `'|Sn'`), as `np.array(b"csr")` makes.
+    pub fn bytes_scalar(s: &[u8]) -> Self {
+        Array {
+            dtype: DType::Bytes(s.len()),
+            shape: Vec::new(),
+            data: s.to_vec(),
+        }
+    }
+
+    /// The element type.
+    pub fn dtype(&self) -> DType {
+        self.dtype
+    }
+
+    /// The shape (empty for a 0-d array).
+    pub fn shape(&self) -> &[usize] {
+        &self.shape
+    }
+
+    /// The number of elements.
+    pub fn len(&self) -> usize {
+        checked_len(&self.shape).unwrap_or(0)
+    }
+
+    /// Whether the array has no elements.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The raw little-endian C-order bytes.
+    pub fn bytes(&self) -> &[u8] {
+        &self.data
+    }
+
+    /// The same data under a new shape with the same number of elements.
+    ///
+    /// ```
+    /// use netbridge::tensor::Array;
+    /// let a = Array::from_vec(&[6], vec![0u8; 6]).unwrap().reshape(&[2, 3]).unwrap();
+    /// assert_eq!(a.shape(), &[2, 3]);
+    /// ```
+    pub fn reshape(mut self, shape: &[usize]) -> Result<Self, TensorError> {
+        if checked_len(shape) != Some(self.len()) {
+            return Err(TensorError::WrongType {
+                name: "array".into(),
+                expected: format!("{} elements", self.len()),
+                found: format!("shape {shape:?}"),
+            });
+        }
+        self.shape = shape.to_vec();
+        Ok(self)
+    }
+
+    /// The elements as `T`; the dtype must be exactly `T`'s.
+    pub fn to_vec<T: Element>(&self) -> Result<Vec<T>, TensorError> {
+        if self.dtype != T::DTYPE {
+            return Err(self.wrong(T::DTYPE.descr()));
+        }
+        let s = self.dtype.size();
+        Ok(self.data.chunks_exact(s).map(T::get).collect())
+    }
+
+    fn wrong(&self, expected: impl Into<String>) -> TensorError {
+        TensorError::WrongType {
+            name: "array".into(),
+            expected: expected.into(),
+            found: self.dtype.descr(),
+        }
+    }
+
+    /// The elements converted to `f64` from any numeric dtype (integers above 2^53 round).
+    pub fn to_f64_vec(&self) -> Result<Vec<f64>, TensorError> {
+        let d = &self.data;
+        Ok(match self.dtype {
+            DType::F64 => d.chunks_exact(8).map(f64::get).collect(),
+            DType::F32 => d.chunks_exact(4).map(|b| f64::from(f32::get(b))).collect(),
+            dt if dt.is_integer() => {
+                if matches!(dt, DType::U64) {
+                    d.chunks_exact(8).map(|b| u64::get(b) as f64).collect()
+                } else {
+                    self.to_i64_vec()?.into_iter().map(|v| v as f64).collect()
+                }
+            }
+            _ => return Err(self.wrong("a numeric dtype")),
+        })
+    }
+
+    /// The elements converted to `f32` from any numeric dtype (rounded to nearest).
+    pub fn to_f32_vec(&self) -> Result<Vec<f32>, TensorError> {
+        if self.dtype == DType::F32 {
+            return self.to_vec::<f32>();
+        }
+        Ok(self.to_f64_vec()?.into_iter().map(|v| v as f32).collect())
+    }
+
+    /// The elements converted to `i64` from any integer or bool dtype (a `u64` above `i64::MAX`
+    /// is an error naming the element).
+    pub fn to_i64_vec(&self) -> Result<Vec<i64>, TensorError> {
+        let d = &self.data;
+        Ok(match self.dtype {
+            DType::Bool => d.iter().map(|&b| i64::from(b != 0)).collect(),
+            DType::U8 => d.iter().map(|&b| i64::from(b)).collect(),
+            DType::I8 => d.iter().map(|&b| i64::from(b as i8)).collect(),
+            DType::U16 => d.chunks_exact(2).map(|b| i64::from(u16::get(b))).collect(),
+            DType::I16 => d.chunks_exact(2).map(|b| i64::from(i16::get(b))).collect(),
+            DType::U32 => d.chunks_exact(4).map(|b| i64::from(u32::get(b))).collect(),
+            DType::I32 => d.chunks_exact(4).map(|b| i64::from(i32::get(b))).collect(),
+            DType::I64 => d.chunks_exact(8).map(i64::get).collect(),
+            DType::U64 => {
+                let mut out = Vec::with_capacity(d.len() / 8);
+                for (i, b) in d.chunks_exact(8).enumerate() {
+                    let v = u64::get(b);
+                    out.push(i64::try_from(v).map_err(|_| TensorError::BadValue {
+                        name: "array".into(),
+                        index: i,
+                        reason: format!("{v} does not fit in i64"),
+                    })?);
+                }
+                out
+            }
+            _ => return Err(self.wrong("an integer dtype")),
+        })
+    }
+
+    /// The elements as indices (`usize`) from any integer dtype; a negative value is an error
+    /// naming the element.
+    pub fn to_index_vec(&self) -> Result<Vec<usize>, TensorError> {
+        let v = self.to_i64_vec()?;
+        let mut out = Vec::with_capacity(v.len());
+        for (i, x) in v.into_iter().enumerate() {
+            out.push(usize::try_from(x).map_err(|_| TensorError::BadValue {
+                name: "array".into(),
+                index: i,
+                reason: format!("{x} is not a valid index"),
+            })?);
+        }
+        Ok(out)
+    }
+
+    /// The elements of a byte-string (`'|Sn'`, read as latin1) or unicode (`'<Un'`) array,
+    /// trailing NULs removed.
+    pub fn to_strings(&self) -> Result<Vec<String>, TensorError> {
+        match self.dtype {
+            DType::Bytes(n) => {
+                if n == 0 {
+                    return Ok(vec![String::new(); self.len()]);
+                }
+                Ok(self
+                    .data
+                    .chunks_exact(n)
+                    .map(|c| {
+                        let end = c.iter().rposition(|&b| b != 0).map_or(0, |p| p + 1);
+                        c[..end].iter().map(|&b| char::from(b)).collect()
+                    })
+                    .collect())
+            }
+            DType::Unicode(n) => {
+                if n == 0 {
+                    return Ok(vec![String::new(); self.len()]);
+                }
+                let mut out = Vec::with_capacity(self.len());
+                for (i, c) in self.data.chunks_exact(4 * n).enumerate() {
+                    let mut s = String::new();
+                    for cp in c.chunks_exact(4).map(u32::get) {
+                        if cp == 0 {
+                            break;
+                        }
+                        s.push(char::from_u32(cp).ok_or_else(|| TensorError::BadValue {
+                            name: "array".into(),
+                            index: i,
+                            reason: format!("invalid code point {cp:#x}"),
+                        })?);
+                    }
+                    out.push(s);
+                }
+                Ok(out)
+            }
+            _ => Err(self.wrong("a string dtype")),
+        }
+    }
+
+    /// Checks that the shape is `expected`, where `None` entries match any length.
+    ///
+    /// ```
+    /// use netbridge::tensor::Array;
+    /// let a = Array::from_vec(&[4, 3], vec![0.0f64; 12]).unwrap();
+    /// assert!(a.expect_shape(&[None, Some(3)]).is_ok());
+    /// assert!(a.expect_shape(&[Some(3)]).is_err());
+    /// ```
+    pub fn expect_shape(&self, expected: &[Option<usize>]) -> Result<(), TensorError> {
+        let ok = expected.len() == self.shape.len()
+            && expected
+                .iter()
+                .zip(&self.shape)
+                .all(|(e, &s)| e.is_none_or(|e| e == s));
+        if ok {
+            Ok(())
+        } else {
+            let exp: Vec<String> = expected
+                .iter()
+                .map(|e| e.map_or("_".to_string(), |v| v.to_string()))
+                .collect();
+            Err(TensorError::WrongType {
+                name: "array".into(),
+                expected: format!("shape ({})", exp.join(", ")),
+                found: format!("shape {:?}", self.shape),
+            })
+        }
+    }
+}

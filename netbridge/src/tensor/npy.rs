@@ -1,0 +1,472 @@
+//! The `.npy` format, versions 1.0, 2.0 and 3.0.
+
+use super::array::{checked_len, Array, DType};
+use super::TensorError;
+use std::io::{Read, Write};
+use std::path::Path;
+
+const MAGIC: &[u8; 6] = b"\x93NUMPY";
+/// Headers longer than this are refused (numpy itself refuses more than 10000 bytes by default).
+const MAX_HEADER: usize = 1 << 16;
+/// Arrays with more dimensions than this are refused (numpy's own limit is 64).
+const MAX_DIMS: usize = 64;
+
+/// Reads a `.npy` file.
+///
+/// ```no_run
+/// let a = netbridge::tensor::read_npy("posed.npy").unwrap();
+/// println!("{:?}", a.shape());
+/// ```
+pub fn read_npy(path: impl AsRef<Path>) -> Result<Array, TensorError> {
+    let path = path.as_ref();
+    let name = path.display().to_string();
+    let f = std::fs::File::open(path).map_err(|e| TensorError::io(&name, e))?;
+    read_npy_from(std::io::BufReader::new(f), &name)
+}
+
+/// Reads a `.npy` file from memory; `name` is used in errors.
+pub fn read_npy_bytes(bytes: &[u8], name: &str) -> Result<Array, TensorError> {
+    read_npy_from(bytes, name)
+}
+
+/// Reads a `.npy` stream; `name` is used in errors. Data is read incrementally, so a header
+/// declaring a huge array on a short stream fails with [`TensorError::SizeMismatch`] without
+/// allocating the declared size.
+pub fn read_npy_from<R: Read>(mut r: R, name: &str) -> Result<Array, TensorError> {
+    let mut pre = [0u8; 8];
+    read_exact(&mut r, &mut pre, name, "the magic string")?;
+    if &pre[..6] != MAGIC {
+        return Err(TensorError::format(
+            name,
+            "not a .npy file (bad magic string)",
+        ));
+    }
+    let (major, minor) = (pre[6], pre[7]);
+    let header_len = match major {
+        1 => {
+            let mut b = [0u8; 2];
+            read_exact(&mut r, &mut b, name, "the header length")?;
+            usize::from(u16::from_le_bytes(b))
+        }
+        2 | 3 => {
+            let mut b = [0u8; 4];
+            read_exact(&mut r, &mut b, name, "the header length")?;
+            u32::from_le_bytes(b) as usize
+        }
+        _ => {
+            return Err(TensorError::format(
+                name,
+                format!("unsupported .npy format version {major}.{minor}"),
+            ))
+        }
+    };
+    if header_len > MAX_HEADER {
+        return Err(TensorError::format(
+            name,
+            format!("header of {header_len} bytes exceeds the limit of {MAX_HEADER}"),
+        ));
+    }
+    let mut hb = vec![0u8; header_len];
+    read_exact(&mut r, &mut hb, name, "the header")?;
+    let header = if major == 3 {
+        String::from_utf8(hb).map_err(|_| TensorError::format(name, "header is not UTF-8"))?
+    } else {
+        if !hb.is_ascii() {
+            return Err(TensorError::format(name, "header is not ASCII"));
+        }
+        hb.into_iter().map(char::from).collect()
+    };
+    let h = parse_header(&header).map_err(|reason| TensorError::format(name, reason))?;
+    let (dtype, big) =
+        DType::parse_descr(&h.descr).ok_or_else(|| TensorError::UnsupportedDtype {
+            name: name.to_string(),
+            descr: h.descr.clone(),
+        })?;
+    let expected = checked_len(&h.shape)
+        .and_then(|n| n.checked_mul(dtype.size()))
+        .ok_or_else(|| TensorError::format(name, format!("shape {:?} overflows", h.shape)))?;
+    let mut data = Vec::new();
+    r.by_ref()
+        .take(expected as u64)
+        .read_to_end(&mut data)
+        .map_err(|e| TensorError::io(name, e))?;
+    if data.len() != expected {
+        return Err(TensorError::SizeMismatch {
+            name: name.to_string(),
+            expected: expected as u64,
+            actual: data.len() as u64,
+        });
+    }
+    if big {
+        let u = dtype.swap_unit();
+        if u > 1 {
+            for c in data.chunks_exact_mut(u) {
+                c.reverse();
+            }
+        }
+    }
+    if h.fortran && h.shape.len() > 1 {
+        data = fortran_to_c(&data, &h.shape, dtype.size());
+    }
+    Array::from_bytes(dtype, &h.shape, data).map_err(|e| e.renamed(name))
+}
+
+fn read_exact<R: Read>(
+    r: &mut R,
+    buf: &mut [u8],
+    name: &str,
+    what: &str,
+) -> Result<(), TensorError> {
+    r.read_exact(buf).map_err(|e| {
+        if e.kind() == std::io::ErrorKind::UnexpectedEof {
+            TensorError::format(name, format!("file ends inside {what}"))
+        } else {
+            TensorError::io(name, e)
+        }
+    })
+}
+
+/// Reorders Fortran-order (column-major) bytes into C order.
+fn fortran_to_c(data: &[u8], shape: &[usize], item: usize) -> Vec<u8> {
+    let n = data.len() / item.max(1);
+    let mut out = vec![0u8; data.len()];
+    if item == 0 {
+        return out;
+    }
+    // Strides of the Fortran layout, in elements.
+    let mut fstride = vec![1usize; shape.len()];
+    for k in 1..shape.len() {
+        fstride[k] = fstride[k - 1] * shape[k - 1];
+    }
+    let mut idx = vec![0usize; shape.len()];
+    for c in 0..n {
+        let src: usize = idx.iter().zip(&fstride).map(|(i, s)| i * s).sum();
+        out[c * item..(c + 1) * item].copy_from_slice(&data[src * item..(src + 1) * item]);
+        // Increment the C-order multi-index (last axis fastest).
+        for k in (0..shape.len()).rev() {
+            idx[k] += 1;
+            if idx[k] < shape[k] {
+                break;
+            }
+            idx[k] = 0;
+        }
+    }
+    out
+}
+
+struct Header {
+    descr: String,
+    fortran: bool,
+    shape: Vec<usize>,
+}
+
+/// Parses the Python dict literal of a `.npy` header.
+fn parse_header(s: &str) -> Result<Header, String> {
+    let mut p = Lexer {
+        s: s.as_bytes(),
+        i: 0,
+    };
+    p.expect(b'{')?;
+    let (mut descr, mut fortran, mut shape) = (None, None, None);
+    loop {
+        p.ws();
+        if p.eat(b'}') {
+            break;
+        }
+        let key = p.string()?;
+        p.ws();
+        p.expect(b':')?;
+        p.ws();
+        match key.as_str() {
+            "descr" => descr = Some(p.string()?),
+            "fortran_order" => fortran = Some(p.boolean()?),
+            "shape" => shape = Some(p.tuple()?),
+            other => return Err(format!("unexpected header key {other:?}")),
+        }
+        p.ws();
+        if !p.eat(b',') {
+            p.ws();
+            p.expect(b'}')?;
+            break;
+        }
+    }
+    Ok(Header {
+        descr: descr.ok_or("header has no 'descr'")?,
+        fortran: fortran.ok_or("header has no 'fortran_order'")?,
+        shape: shape.ok_or("header has no 'shape'")?,
+    })
+}
+
+struct Lexer<'a> {
+    s: &'a [u8],
+    i: usize,
+}
+
+impl Lexer<'_> {
+    fn ws(&mut self) {
+        while self.i < self.s.len() && self.s[self.i].is_ascii_whitespace() {
+            self.i += 1;
+        }
+    }
+    fn eat(&mut self, c: u8) -> bool {
+        if self.s.get(self.i) == Some(&c) {
+            self.i += 1;
+            true
+        } else {
+            false
+        }
+    }
+    fn expect(&mut self, c: u8) -> Result<(), String> {
+        self.ws();
+        if self.eat(c) {
+            Ok(())
+        } else {
+            Err(format!(
+                "malformed header: expected {:?} at byte {}",
+                char::from(c),
+                self.i
+            ))
+        }
+    }
+    fn string(&mut self) -> Result<String, String> {
+        let q = match self.s.get(self.i) {
+            Some(&q @ (b'\'' | b'"')) => q,
+            _ => {
+                return Err(format!(
+                    "malformed header: expected a string at byte {}",
+                    self.i
+                ))
+            }
+        };
+        self.i += 1;
+        let start = self.i;
+        while self.i < self.s.len() && self.s[self.i] != q {
+            if self.s[self.i] == b'\\' {
+                return Err("malformed header: escapes in strings are not supported".into());
+            }
+            self.i += 1;
+        }
+        if self.i >= self.s.len() {
+            return Err("malformed header: unterminated string".into());
+        }
+        let out = String::from_utf8_lossy(&self.s[start..self.i]).into_owned();
+        self.i += 1;
+        Ok(out)
+    }
+    fn boolean(&mut self) -> Result<bool, String> {
+        let rest = &self.s[self.i..];
+        if rest.starts_with(b"True") {
+            self.i += 4;
+            Ok(true)
+        } else if rest.starts_with(b"False") {
+            self.i += 5;
+            Ok(false)
+        } else {
+            Err("malformed header: fortran_order is not True or False".into())
+        }
+    }
+    fn tuple(&mut self) -> Result<Vec<usize>, String> {
+        self.expect(b'(')?;
+        let mut out = Vec::new();
+        loop {
+            self.ws();
+            if self.eat(b')') {
+                break;
+            }
+            let start = self.i;
+            while self.i < self.s.len() && self.s[self.i].is_ascii_digit() {
+                self.i += 1;
+            }
+            if start == self.i {
+                return Err(format!(
+                    "malformed header: expected a dimension at byte {}",
+                    self.i
+                ));
+            }
+            let txt = std::str::from_utf8(&self.s[start..self.i]).unwrap_or("");
+            let v: usize = txt
+                .parse()
+                .map_err(|_| format!("dimension {txt} is too large"))?;
+            out.push(v);
+            if out.len() > MAX_DIMS {
+                return Err(format!("more than {MAX_DIMS} dimensions"));
+            }
+            // Python 2 wrote long dimensions as `3L`.
+            self.eat(b'L');
+            self.ws();
+            if !self.eat(b',') {
+                self.expect(b')')?;
+                break;
+            }
+        }
+        Ok(out)
+    }
+}
+
+/// The header dict numpy writes, padded with spaces so the data starts on a 64-byte boundary.
+fn header_bytes(a: &Array) -> Vec<u8> {
+    let shape = match a.shape() {
+        [] => "()".to_string(),
+        [n] => format!("({n},)"),
+        s => format!(
+            "({})",
+            s.iter()
+                .map(|d| d.to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    };
+    let dict = format!(
+        "{{'descr': '{}', 'fortran_order': False, 'shape': {}, }}",
+        a.dtype().descr(),
+        shape
+    );
+    let mut out = Vec::new();
+    for (major, len_bytes) in [(1u8, 2usize), (2u8, 4usize)] {
+        let pre = MAGIC.len() + 2 + len_bytes;
+        let total = (pre + dict.len() + 1).div_ceil(64) * 64;
+        let hlen = total - pre;
+        if major == 1 && hlen > usize::from(u16::MAX) {
+            continue;
+        }
+        out.extend_from_slice(MAGIC);
+        out.push(major);
+        out.push(0);
+        if major == 1 {
+            out.extend_from_slice(&(hlen as u16).to_le_bytes());
+        } else {
+            out.extend_from_slice(&(hlen as u32).to_le_bytes());
+        }
+        out.extend_from_slice(dict.as_bytes());
+        out.resize(total - 1, b' ');
+        out.push(b'\n');
+        break;
+    }
+    out
+}
+
+/// Writes an array in `.npy` format (version 1.0, or 2.0 if the header needs it) to a stream.
+pub fn write_npy_to<W: Write>(mut w: W, a: &Array, name: &str) -> Result<(), TensorError> {
+    w.write_all(&header_bytes(a))
+        .and_then(|_| w.write_all(a.bytes()))
+        .and_then(|_| w.flush())
+        .map_err(|e| TensorError::io(name, e))
+}
+
+/// The `.npy` bytes of an array.
+pub fn write_npy_bytes(a: &Array) -> Vec<u8> {
+    let mut out = header_bytes(a);
+    out.extend_from_slice(a.bytes());
+    out
+}
+
+/// Writes an array to a `.npy` file.
+///
+/// ```no_run
+/// use netbridge::tensor::{write_npy, Array};
+/// write_npy("x.npy", &Array::from_vec(&[3], vec![1.0f64, 2.0, 3.0]).unwrap()).unwrap();
+/// ```
+pub fn write_npy(path: impl AsRef<Path>, a: &Array) -> Result<(), TensorError> {
+    let path = path.as_ref();
+    let name = path.display().to_string();
+    let f = std::fs::File::create(path).map_err(|e| TensorError::io(&name, e))?;
+    write_npy_to(std::io::BufWriter::new(f), a, &name)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn header_is_aligned_and_parses() {
+        let a = Array::from_vec(&[2, 3], vec![0.5f32; 6]).unwrap();
+        let b = write_npy_bytes(&a);
+        let hl = usize::from(u16::from_le_bytes([b[8], b[9]]));
+        assert_eq!((10 + hl) % 64, 0);
+        assert_eq!(b[10 + hl - 1], b'\n');
+        assert_eq!(read_npy_bytes(&b, "t").unwrap(), a);
+    }
+
+    #[test]
+    fn fortran_order_is_transposed() {
+        // A 2x3 array [[0,1,2],[3,4,5]] in Fortran order is stored 0,3,1,4,2,5.
+        let mut b = Vec::new();
+        b.extend_from_slice(MAGIC);
+        b.extend_from_slice(&[1, 0]);
+        let dict = "{'descr': '<i8', 'fortran_order': True, 'shape': (2, 3), }";
+        let total = (10 + dict.len() + 1).div_ceil(64) * 64;
+        b.extend_from_slice(&((total - 10) as u16).to_le_bytes());
+        b.extend_from_slice(dict.as_bytes());
+        b.resize(total - 1, b' ');
+        b.push(b'\n');
+        for v in [0i64, 3, 1, 4, 2, 5] {
+            b.extend_from_slice(&v.to_le_bytes());
+        }
+        let a = read_npy_bytes(&b, "f").unwrap();
+        assert_eq!(a.shape(), &[2, 3]);
+        assert_eq!(a.to_vec::<i64>().unwrap(), vec![0, 1, 2, 3, 4, 5]);
+    }
+
+    #[test]
+    fn big_endian_is_swapped() {
+        let mut b = Vec::new();
+        b.extend_from_slice(MAGIC);
+        b.extend_from_slice(&[1, 0]);
+        let dict = "{'descr': '>f8', 'fortran_order': False, 'shape': (2,), }";
+        b.extend_from_slice(&(dict.len() as u16).to_le_bytes());
+        b.extend_from_slice(dict.as_bytes());
+        for v in [1.5f64, -2.0] {
+            b.extend_from_slice(&v.to_be_bytes());
+        }
+        let a = read_npy_bytes(&b, "be").unwrap();
+        assert_eq!(a.to_vec::<f64>().unwrap(), vec![1.5, -2.0]);
+    }
+
+    #[test]
+    fn huge_declared_shape_is_refused_without_allocating() {
+        let mut b = Vec::new();
+        b.extend_from_slice(MAGIC);
+        b.extend_from_slice(&[1, 0]);
+        let dict = "{'descr': '<f8', 'fortran_order': False, 'shape': (1000000000, 1000), }";
+        b.extend_from_slice(&(dict.len() as u16).to_le_bytes());
+        b.extend_from_slice(dict.as_bytes());
+        b.extend_from_slice(&[0u8; 16]);
+        match read_npy_bytes(&b, "huge") {
+            Err(TensorError::SizeMismatch {
+                expected, actual, ..
+            }) => {
+                assert_eq!(expected, 8_000_000_000_000);
+                assert_eq!(actual, 16);
+            }
+            other => panic!("unexpected {other:?}"),
+        }
+        let dict = "{'descr': '<f8', 'fortran_order': False, 'shape': (18446744073709551615, 2), }";
+        let mut b = MAGIC.to_vec();
+        b.extend_from_slice(&[1, 0]);
+        b.extend_from_slice(&(dict.len() as u16).to_le_bytes());
+        b.extend_from_slice(dict.as_bytes());
+        assert!(matches!(
+            read_npy_bytes(&b, "ovf"),
+            Err(TensorError::Format { .. })
+        ));
+    }
+
+    #[test]
+    fn object_dtype_and_bad_version_are_refused() {
+        let mut b = MAGIC.to_vec();
+        b.extend_from_slice(&[1, 0]);
+        let dict = "{'descr': '|O', 'fortran_order': False, 'shape': (1,), }";
+        b.extend_from_slice(&(dict.len() as u16).to_le_bytes());
+        b.extend_from_slice(dict.as_bytes());
+        assert!(matches!(
+            read_npy_bytes(&b, "o"),
+            Err(TensorError::UnsupportedDtype { .. })
+        ));
+        let mut b = MAGIC.to_vec();
+        b.extend_from_slice(&[9, 0, 0, 0]);
+        assert!(matches!(
+            read_npy_bytes(&b, "v"),
+            Err(TensorError::Format { .. })
+        ));
+    }
+}

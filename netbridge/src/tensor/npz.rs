@@ -1,0 +1,189 @@
+//! The `.npz` format: a zip archive of `.npy` files, stored or deflated.
+
+use super::npy::{read_npy_from, write_npy_bytes};
+use super::{Array, TensorError};
+use std::io::{Cursor, Read, Seek, Write};
+use std::path::Path;
+
+/// How the entries of a written `.npz` are compressed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Compression {
+    /// `np.savez`: entries stored as they are.
+    #[default]
+    Stored,
+    /// `np.savez_compressed`: entries deflated.
+    Deflated,
+}
+
+/// The arrays of an `.npz` archive, in archive order, keyed without the `.npy` suffix.
+///
+/// ```
+/// use netbridge::tensor::{read_npz_bytes, write_npz_bytes, Array, Compression, Npz};
+/// let mut z = Npz::new("m.npz");
+/// z.insert("x", Array::from_vec(&[2], vec![1.0f64, 2.0]).unwrap());
+/// let bytes = write_npz_bytes(&z, Compression::Deflated).unwrap();
+/// let back = read_npz_bytes(&bytes, "m.npz").unwrap();
+/// assert_eq!(back.get("x").unwrap(), z.get("x").unwrap());
+/// assert!(back.require("y").is_err());
+/// ```
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Npz {
+    name: String,
+    entries: Vec<(String, Array)>,
+}
+
+impl Npz {
+    /// An empty archive; `name` (usually the file name) is used in errors.
+    pub fn new(name: &str) -> Self {
+        Npz {
+            name: name.to_string(),
+            entries: Vec::new(),
+        }
+    }
+
+    /// The archive's name as used in errors.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// Adds or replaces an entry.
+    pub fn insert(&mut self, key: &str, a: Array) {
+        if let Some(e) = self.entries.iter_mut().find(|(k, _)| k == key) {
+            e.1 = a;
+        } else {
+            self.entries.push((key.to_string(), a));
+        }
+    }
+
+    /// The entry `key`, if present.
+    pub fn get(&self, key: &str) -> Option<&Array> {
+        self.entries.iter().find(|(k, _)| k == key).map(|(_, a)| a)
+    }
+
+    /// The entry `key`, or [`TensorError::MissingKey`].
+    pub fn require(&self, key: &str) -> Result<&Array, TensorError> {
+        self.get(key).ok_or_else(|| TensorError::MissingKey {
+            name: self.name.clone(),
+            key: key.to_string(),
+        })
+    }
+
+    /// The name `file:key` used in errors about entry `key`.
+    pub fn entry_name(&self, key: &str) -> String {
+        format!("{}:{}", self.name, key)
+    }
+
+    /// The keys in archive order.
+    pub fn keys(&self) -> impl Iterator<Item = &str> {
+        self.entries.iter().map(|(k, _)| k.as_str())
+    }
+
+    /// The entries in archive order.
+    pub fn iter(&self) -> impl Iterator<Item = (&str, &Array)> {
+        self.entries.iter().map(|(k, a)| (k.as_str(), a))
+    }
+
+    /// The number of entries.
+    pub fn len(&self) -> usize {
+        self.entries.len()
+    }
+
+    /// Whether the archive has no entries.
+    pub fn is_empty(&self) -> bool {
+        self.entries.is_empty()
+    }
+}
+
+fn zip_err(name: &str, e: zip::result::ZipError) -> TensorError {
+    match e {
+        zip::result::ZipError::Io(io) => TensorError::io(name, io),
+        other => TensorError::format(name, format!("bad zip archive: {other}")),
+    }
+}
+
+/// Reads an `.npz` archive from any seekable stream; `name` is used in errors.
+pub fn read_npz_from<R: Read + Seek>(r: R, name: &str) -> Result<Npz, TensorError> {
+    let mut zip = zip::ZipArchive::new(r).map_err(|e| zip_err(name, e))?;
+    let mut out = Npz::new(name);
+    for i in 0..zip.len() {
+        let f = zip.by_index(i).map_err(|e| zip_err(name, e))?;
+        if f.is_dir() {
+            continue;
+        }
+        let fname = f.name().to_string();
+        let key = fname.strip_suffix(".npy").unwrap_or(&fname).to_string();
+        let ename = format!("{name}:{key}");
+        let a = read_npy_from(f, &ename)?;
+        out.insert(&key, a);
+    }
+    Ok(out)
+}
+
+/// Reads an `.npz` file (entries stored or deflated).
+///
+/// ```no_run
+/// let z = netbridge::tensor::read_npz("params.npz").unwrap();
+/// let shape = z.require("shape").unwrap().to_f64_vec().unwrap();
+/// ```
+pub fn read_npz(path: impl AsRef<Path>) -> Result<Npz, TensorError> {
+    let path = path.as_ref();
+    let name = path.display().to_string();
+    let f = std::fs::File::open(path).map_err(|e| TensorError::io(&name, e))?;
+    read_npz_from(std::io::BufReader::new(f), &name)
+}
+
+/// Reads an `.npz` archive from memory.
+pub fn read_npz_bytes(bytes: &[u8], name: &str) -> Result<Npz, TensorError> {
+    read_npz_from(Cursor::new(bytes), name)
+}
+
+/// Writes an archive to a seekable stream.
+pub fn write_npz_to<W: Write + Seek>(
+    w: W,
+    z: &Npz,
+    compression: Compression,
+) -> Result<(), TensorError> {
+    let name = z.name();
+    let mut zw = zip::ZipWriter::new(w);
+    for (key, a) in z.iter() {
+        let bytes = write_npy_bytes(a);
+        let method = match compression {
+            Compression::Stored => zip::CompressionMethod::Stored,
+            Compression::Deflated => zip::CompressionMethod::Deflated,
+        };
+        let opts = zip::write::SimpleFileOptions::default()
+            .compression_method(method)
+            .large_file(bytes.len() as u64 >= u64::from(u32::MAX));
+        zw.start_file(format!("{key}.npy"), opts)
+            .map_err(|e| zip_err(name, e))?;
+        zw.write_all(&bytes).map_err(|e| TensorError::io(name, e))?;
+    }
+    let mut inner = zw.finish().map_err(|e| zip_err(name, e))?;
+    inner.flush().map_err(|e| TensorError::io(name, e))
+}
+
+/// The bytes of an `.npz` archive.
+pub fn write_npz_bytes(z: &Npz, compression: Compression) -> Result<Vec<u8>, TensorError> {
+    let mut c = Cursor::new(Vec::new());
+    write_npz_to(&mut c, z, compression)?;
+    Ok(c.into_inner())
+}
+
+/// Writes an `.npz` file.
+///
+/// ```no_run
+/// use netbridge::tensor::{write_npz, Array, Compression, Npz};
+/// let mut z = Npz::new("out.npz");
+/// z.insert("v", Array::from_vec(&[1, 3], vec![0.0f64; 3]).unwrap());
+/// write_npz("out.npz", &z, Compression::Stored).unwrap();
+/// ```
+pub fn write_npz(
+    path: impl AsRef<Path>,
+    z: &Npz,
+    compression: Compression,
+) -> Result<(), TensorError> {
+    let path = path.as_ref();
+    let name = path.display().to_string();
+    let f = std::fs::File::create(path).map_err(|e| TensorError::io(&name, e))?;
+    write_npz_to(std::io::BufWriter::new(f), z, compression)
+}
