@@ -1,0 +1,183 @@
+//! BVH queries against brute force.
+
+use super::*;
+use crate::ops::tests_support::icosphere;
+
+struct Lcg(u64);
+impl Lcg {
+    fn next(&mut self) -> f64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+    fn point(&mut self, s: f64) -> [f64; 3] {
+        [
+            s * (2.0 * self.next() - 1.0),
+            s * (2.0 * self.next() - 1.0),
+            s * (2.0 * self.next() - 1.0),
+        ]
+    }
+}
+
+fn sqr(a: [f64; 3], b: [f64; 3]) -> f64 {
+    (0..3).map(|d| (a[d] - b[d]) * (a[d] - b[d])).sum()
+}
+
+#[test]
+fn closest_matches_brute_force() {
+    let (v, f) = icosphere(3);
+    let bvh = FaceBvh::new(&v, &f).unwrap();
+    let mut rng = Lcg(7);
+    let queries: Vec<[f64; 3]> = (0..500).map(|_| rng.point(1.5)).collect();
+    let got = bvh.closest_points(&queries).unwrap();
+    for (q, c) in queries.iter().zip(&got) {
+        let mut best = (f64::INFINITY, u32::MAX);
+        for (fi, tri) in f.iter().enumerate() {
+            let t = tri.map(|i| v[i as usize]);
+            let (_, p) = closest_point_on_triangle(*q, &t);
+            let d = sqr(*q, p);
+            if d < best.0 {
+                best = (d, fi as u32);
+            }
+        }
+        assert_eq!(c.sqr_distance, best.0);
+        assert_eq!(c.face, best.1);
+        // The point is the barycentric combination of the face's corners.
+        let t = f[c.face as usize].map(|i| v[i as usize]);
+        for (d, &x) in c.point.iter().enumerate() {
+            let p = c.barycentric[0] * t[0][d]
+                + c.barycentric[1] * t[1][d]
+                + c.barycentric[2] * t[2][d];
+            assert!((p - x).abs() < 1e-14);
+        }
+        assert!((c.barycentric.iter().sum::<f64>() - 1.0).abs() < 1e-14);
+    }
+}
+
+#[test]
+fn closest_point_regions() {
+    let t = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+    // interior
+    let (b, q) = closest_point_on_triangle([0.25, 0.25, 3.0], &t);
+    assert_eq!(q, [0.25, 0.25, 0.0]);
+    assert_eq!(b, [0.5, 0.25, 0.25]);
+    // edge bc: closest to (0.5, 0.5, 0)
+    let (b, q) = closest_point_on_triangle([1.0, 1.0, 0.0], &t);
+    assert_eq!(q, [0.5, 0.5, 0.0]);
+    assert_eq!(b, [0.0, 0.5, 0.5]);
+    // vertex a
+    let (b, _) = closest_point_on_triangle([-1.0, -1.0, 0.0], &t);
+    assert_eq!(b, [1.0, 0.0, 0.0]);
+    // degenerate (collinear) triangle: closest point on its span, no NaN
+    let d = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [2.0, 0.0, 0.0]];
+    let (b, q) = closest_point_on_triangle([1.5, 1.0, 0.0], &d);
+    assert!(b.iter().all(|x| x.is_finite()));
+    assert!((q[0] - 1.5).abs() < 1e-15 && q[1] == 0.0);
+    let z = [[1.0, 1.0, 1.0]; 3];
+    let (b, q) = closest_point_on_triangle([0.0; 3], &z);
+    assert_eq!(q, [1.0, 1.0, 1.0]);
+    assert!(b.iter().all(|x| x.is_finite()));
+}
+
+#[test]
+fn rays_match_brute_force() {
+    let (v, f) = icosphere(3);
+    let bvh = FaceBvh::new(&v, &f).unwrap();
+    let mut rng = Lcg(11);
+    let n = 300;
+    let origins: Vec<[f64; 3]> = (0..n).map(|_| rng.point(3.0)).collect();
+    // Aim at a point inside the sphere, so most rays hit; some aim away.
+    let dirs: Vec<[f64; 3]> = origins
+        .iter()
+        .enumerate()
+        .map(|(i, o)| {
+            let target = rng.point(0.5);
+            let s = if i % 5 == 0 { -1.0 } else { 1.0 };
+            [
+                s * (target[0] - o[0]),
+                s * (target[1] - o[1]),
+                s * (target[2] - o[2]),
+            ]
+        })
+        .collect();
+    let hits = bvh.first_hits(&origins, &dirs).unwrap();
+    let mut n_hit = 0;
+    for ((o, d), h) in origins.iter().zip(&dirs).zip(&hits) {
+        // Brute force with the same kernel through a one-face tree each.
+        let mut best: Option<(f64, u32)> = None;
+        for (fi, tri) in f.iter().enumerate() {
+            let one = FaceBvh::new(&tri.map(|i| v[i as usize]), &[[0, 1, 2]]).unwrap();
+            if let Some(hh) = one.first_hit(*o, *d).unwrap() {
+                if best.is_none_or(|b| hh.t < b.0) {
+                    best = Some((hh.t, fi as u32));
+                }
+            }
+        }
+        match (h, best) {
+            (Some(h), Some(b)) => {
+                n_hit += 1;
+                assert_eq!(h.t, b.0);
+                assert_eq!(h.face, b.1);
+            }
+            (None, None) => {}
+            other => panic!("mismatch {other:?}"),
+        }
+    }
+    assert!(n_hit > 100);
+}
+
+#[test]
+fn errors() {
+    let v = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+    let bvh = FaceBvh::new(&v, &[[0, 1, 2]]).unwrap();
+    assert_eq!(
+        bvh.first_hit([0.0; 3], [0.0; 3]).unwrap_err(),
+        SpatialError::ZeroDirection { query: 0 }
+    );
+    assert_eq!(
+        bvh.first_hits(&[[0.0; 3]], &[]).unwrap_err(),
+        SpatialError::Shape {
+            origins: 1,
+            directions: 0
+        }
+    );
+    assert_eq!(
+        FaceBvh::new(&[[f64::NAN; 3]], &[[0, 0, 0]]).unwrap_err(),
+        SpatialError::NonFiniteVertex { vertex: 0 }
+    );
+}
+
+#[test]
+fn degenerate_meshes_do_not_panic() {
+    // Coincident points, collinear faces, duplicate faces, repeated indices.
+    let v = [
+        [0.0; 3],
+        [0.0; 3],
+        [1.0, 0.0, 0.0],
+        [2.0, 0.0, 0.0],
+        [1.0, 1.0, 0.0],
+    ];
+    let f = [
+        [0, 1, 2],
+        [1, 2, 3],
+        [0, 0, 0],
+        [2, 3, 4],
+        [2, 3, 4],
+        [4, 4, 1],
+    ];
+    let bvh = FaceBvh::new(&v, &f).unwrap();
+    for q in [[0.0; 3], [5.0, 5.0, 5.0], [1.0, 0.5, -1.0], [0.5, 0.0, 0.0]] {
+        let c = bvh.closest_point(q).unwrap();
+        assert!(c.sqr_distance.is_finite() && c.barycentric.iter().all(|x| x.is_finite()));
+        let h = bvh.first_hit(q, [0.0, 0.0, 1.0]).unwrap();
+        assert!(h.is_none_or(|h| h.t.is_finite()));
+    }
+    let same = [[1.0, 2.0, 3.0]; 3];
+    let bvh = FaceBvh::new(&same, &[[0, 1, 2]; 4]).unwrap();
+    assert_eq!(
+        bvh.closest_point([1.0, 2.0, 4.0]).unwrap().sqr_distance,
+        1.0
+    );
+}
