@@ -15,7 +15,11 @@ fn build(c: &mut Criterion) {
         let (v, f) = generate::grid(n, n);
         group.throughput(Throughput::Elements(f.len() as u64));
         group.bench_with_input(BenchmarkId::from_parameter(label), &(v, f), |b, (v, f)| {
-            b.iter_batched(|| v.clone(), |v| Mesh::from_triangles(v, black_box(f)).unwrap(), BatchSize::LargeInput)
+            b.iter_batched(
+                || v.clone(),
+                |v| Mesh::from_triangles(v, black_box(f)).unwrap(),
+                BatchSize::LargeInput,
+            )
         });
     }
     group.finish();

@@ -156,14 +156,16 @@ impl<T: AttributeValue> Column for TypedColumn<T> {
             match self.rule {
                 AttributeRule::Default => self.default.clone(),
                 AttributeRule::Copy => {
-                    let items: Vec<(&T, f64)> = sources.iter().map(|&(s, w)| (&self.data[s], w)).collect();
+                    let items: Vec<(&T, f64)> =
+                        sources.iter().map(|&(s, w)| (&self.data[s], w)).collect();
                     heaviest(&items)
                 }
                 AttributeRule::Interpolate => {
                     if sources.len() == 1 {
                         self.data[sources[0].0].clone()
                     } else {
-                        let items: Vec<(&T, f64)> = sources.iter().map(|&(s, w)| (&self.data[s], w)).collect();
+                        let items: Vec<(&T, f64)> =
+                            sources.iter().map(|&(s, w)| (&self.data[s], w)).collect();
                         T::combine(&items)
                     }
                 }
@@ -196,7 +198,11 @@ impl Clone for Attributes {
     fn clone(&self) -> Self {
         Attributes {
             len: self.len,
-            columns: self.columns.iter().map(|(k, c)| (k.clone(), c.clone_box())).collect(),
+            columns: self
+                .columns
+                .iter()
+                .map(|(k, c)| (k.clone(), c.clone_box()))
+                .collect(),
         }
     }
 }
@@ -213,7 +219,10 @@ impl Debug for Attributes {
 
 impl Attributes {
     pub(crate) fn with_len(len: usize) -> Self {
-        Attributes { len, columns: BTreeMap::new() }
+        Attributes {
+            len,
+            columns: BTreeMap::new(),
+        }
     }
 
     /// Number of element slots (deleted slots included until `compact()`).
@@ -227,11 +236,20 @@ impl Attributes {
     }
 
     /// Adds a column filled with `default`.
-    pub fn insert<T: AttributeValue>(&mut self, name: &str, default: T, rule: AttributeRule) -> Result<(), AttributeError> {
+    pub fn insert<T: AttributeValue>(
+        &mut self,
+        name: &str,
+        default: T,
+        rule: AttributeRule,
+    ) -> Result<(), AttributeError> {
         if self.columns.contains_key(name) {
             return Err(AttributeError::AlreadyExists(name.to_string()));
         }
-        let column = TypedColumn { data: vec![default.clone(); self.len], default, rule };
+        let column = TypedColumn {
+            data: vec![default.clone(); self.len],
+            default,
+            rule,
+        };
         self.columns.insert(name.to_string(), Box::new(column));
         Ok(())
     }
@@ -245,12 +263,23 @@ impl Attributes {
         rule: AttributeRule,
     ) -> Result<(), AttributeError> {
         if values.len() != self.len {
-            return Err(AttributeError::WrongLength { name: name.to_string(), expected: self.len, got: values.len() });
+            return Err(AttributeError::WrongLength {
+                name: name.to_string(),
+                expected: self.len,
+                got: values.len(),
+            });
         }
         if self.columns.contains_key(name) {
             return Err(AttributeError::AlreadyExists(name.to_string()));
         }
-        self.columns.insert(name.to_string(), Box::new(TypedColumn { data: values, default, rule }));
+        self.columns.insert(
+            name.to_string(),
+            Box::new(TypedColumn {
+                data: values,
+                default,
+                rule,
+            }),
+        );
         Ok(())
     }
 
@@ -271,25 +300,40 @@ impl Attributes {
 
     /// The rule of a column.
     pub fn rule(&self, name: &str) -> Result<AttributeRule, AttributeError> {
-        self.columns.get(name).map(|c| c.rule()).ok_or_else(|| AttributeError::Missing(name.to_string()))
+        self.columns
+            .get(name)
+            .map(|c| c.rule())
+            .ok_or_else(|| AttributeError::Missing(name.to_string()))
     }
 
     /// The values of a column, indexed by element index.
     pub fn get<T: AttributeValue>(&self, name: &str) -> Result<&[T], AttributeError> {
-        let column = self.columns.get(name).ok_or_else(|| AttributeError::Missing(name.to_string()))?;
+        let column = self
+            .columns
+            .get(name)
+            .ok_or_else(|| AttributeError::Missing(name.to_string()))?;
         match column.as_any().downcast_ref::<TypedColumn<T>>() {
             Some(c) => Ok(&c.data),
-            None => Err(AttributeError::WrongType { name: name.to_string(), stored: column.type_name() }),
+            None => Err(AttributeError::WrongType {
+                name: name.to_string(),
+                stored: column.type_name(),
+            }),
         }
     }
 
     /// The values of a column, mutable.
     pub fn get_mut<T: AttributeValue>(&mut self, name: &str) -> Result<&mut [T], AttributeError> {
-        let column = self.columns.get_mut(name).ok_or_else(|| AttributeError::Missing(name.to_string()))?;
+        let column = self
+            .columns
+            .get_mut(name)
+            .ok_or_else(|| AttributeError::Missing(name.to_string()))?;
         let stored = column.type_name();
         match column.as_any_mut().downcast_mut::<TypedColumn<T>>() {
             Some(c) => Ok(&mut c.data),
-            None => Err(AttributeError::WrongType { name: name.to_string(), stored }),
+            None => Err(AttributeError::WrongType {
+                name: name.to_string(),
+                stored,
+            }),
         }
     }
 

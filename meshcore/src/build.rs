@@ -36,7 +36,9 @@ pub enum BuildError {
         vertex: u32,
     },
     /// A face index does not name a vertex.
-    #[error("face {face} corner {corner} refers to vertex {index}, but there are {n_vertices} vertices")]
+    #[error(
+        "face {face} corner {corner} refers to vertex {index}, but there are {n_vertices} vertices"
+    )]
     IndexOutOfRange {
         /// The face index.
         face: u32,
@@ -99,30 +101,53 @@ impl Mesh {
     /// assert_eq!(m.face_vertices(FaceId(0)), [VertexId(0), VertexId(1), VertexId(2)]);
     /// assert_eq!(m.n_edges(), 3);
     /// ```
-    pub fn from_triangles(positions: Vec<[f64; 3]>, faces: &[[u32; 3]]) -> Result<Mesh, BuildError> {
+    pub fn from_triangles(
+        positions: Vec<[f64; 3]>,
+        faces: &[[u32; 3]],
+    ) -> Result<Mesh, BuildError> {
         let n = positions.len();
         let nf = faces.len();
         if n >= u32::MAX as usize {
-            return Err(BuildError::TooManyElements { what: "vertices", count: n });
+            return Err(BuildError::TooManyElements {
+                what: "vertices",
+                count: n,
+            });
         }
         // 3 halfedges per face plus up to as many boundary ones: all must fit in u32.
         if nf.saturating_mul(6) >= u32::MAX as usize {
-            return Err(BuildError::TooManyElements { what: "faces", count: nf });
+            return Err(BuildError::TooManyElements {
+                what: "faces",
+                count: nf,
+            });
         }
-        if let Some(v) = positions.iter().position(|p| !p.iter().all(|c| c.is_finite())) {
+        if let Some(v) = positions
+            .iter()
+            .position(|p| !p.iter().all(|c| c.is_finite()))
+        {
             return Err(BuildError::NonFiniteCoordinate { vertex: v as u32 });
         }
         for (f, t) in faces.iter().enumerate() {
             for (k, &i) in t.iter().enumerate() {
                 if i as usize >= n {
-                    return Err(BuildError::IndexOutOfRange { face: f as u32, corner: k as u8, index: i, n_vertices: n as u32 });
+                    return Err(BuildError::IndexOutOfRange {
+                        face: f as u32,
+                        corner: k as u8,
+                        index: i,
+                        n_vertices: n as u32,
+                    });
                 }
             }
             if t[0] == t[1] || t[0] == t[2] {
-                return Err(BuildError::RepeatedVertex { face: f as u32, vertex: t[0] });
+                return Err(BuildError::RepeatedVertex {
+                    face: f as u32,
+                    vertex: t[0],
+                });
             }
             if t[1] == t[2] {
-                return Err(BuildError::RepeatedVertex { face: f as u32, vertex: t[1] });
+                return Err(BuildError::RepeatedVertex {
+                    face: f as u32,
+                    vertex: t[1],
+                });
             }
         }
 
@@ -178,11 +203,18 @@ impl Mesh {
                 }
             }
             if same + opposite > 2 {
-                return Err(BuildError::NonManifoldEdge { a: a.min(b), b: a.max(b) });
+                return Err(BuildError::NonManifoldEdge {
+                    a: a.min(b),
+                    b: a.max(b),
+                });
             }
             if same > 1 {
                 let (f0, f1) = ((d / 3) as u32, other_same / 3);
-                return Err(BuildError::OrientationConflict { a, b, faces: [f0.min(f1), f0.max(f1)] });
+                return Err(BuildError::OrientationConflict {
+                    a,
+                    b,
+                    faces: [f0.min(f1), f0.max(f1)],
+                });
             }
             twin_of[d] = twin;
             if hid[d] == UNSET {
@@ -271,7 +303,10 @@ impl Mesh {
             if degree == 0 {
                 continue;
             }
-            let faces_in_fan = mesh.outgoing_halfedges(VertexId(v as u32)).filter(|&h| !mesh.is_boundary_halfedge(h)).count();
+            let faces_in_fan = mesh
+                .outgoing_halfedges(VertexId(v as u32))
+                .filter(|&h| !mesh.is_boundary_halfedge(h))
+                .count();
             if faces_in_fan != degree {
                 return Err(BuildError::NonManifoldVertex { vertex: v as u32 });
             }

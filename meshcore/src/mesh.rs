@@ -121,19 +121,27 @@ impl Mesh {
 
     /// Live vertices in index order.
     pub fn vertices(&self) -> impl Iterator<Item = VertexId> + '_ {
-        (0..self.vertex_capacity()).filter(|&i| !self.v_deleted[i]).map(VertexId::from_index)
+        (0..self.vertex_capacity())
+            .filter(|&i| !self.v_deleted[i])
+            .map(VertexId::from_index)
     }
     /// Live edges in index order.
     pub fn edges(&self) -> impl Iterator<Item = EdgeId> + '_ {
-        (0..self.edge_capacity()).filter(|&i| !self.e_deleted[i]).map(EdgeId::from_index)
+        (0..self.edge_capacity())
+            .filter(|&i| !self.e_deleted[i])
+            .map(EdgeId::from_index)
     }
     /// Live halfedges in index order.
     pub fn halfedges(&self) -> impl Iterator<Item = HalfedgeId> + '_ {
-        (0..self.halfedge_capacity()).filter(|&i| !self.e_deleted[i >> 1]).map(HalfedgeId::from_index)
+        (0..self.halfedge_capacity())
+            .filter(|&i| !self.e_deleted[i >> 1])
+            .map(HalfedgeId::from_index)
     }
     /// Live faces in index order.
     pub fn faces(&self) -> impl Iterator<Item = FaceId> + '_ {
-        (0..self.face_capacity()).filter(|&i| !self.f_deleted[i]).map(FaceId::from_index)
+        (0..self.face_capacity())
+            .filter(|&i| !self.f_deleted[i])
+            .map(FaceId::from_index)
     }
 
     // ----- liveness -----
@@ -249,7 +257,9 @@ impl Mesh {
 
     /// The corner of face `f` at vertex `v` (the halfedge of `f` pointing to `v`).
     pub fn corner(&self, f: FaceId, v: VertexId) -> Option<HalfedgeId> {
-        self.face_corners(f).into_iter().find(|&h| self.to_vertex(h) == v)
+        self.face_corners(f)
+            .into_iter()
+            .find(|&h| self.to_vertex(h) == v)
     }
 
     // ----- circulators -----
@@ -257,7 +267,12 @@ impl Mesh {
     /// The outgoing halfedges of `v`, rotating around it; empty for an isolated vertex.
     pub fn outgoing_halfedges(&self, v: VertexId) -> OutgoingHalfedges<'_> {
         let start = self.v_out[v.index()];
-        OutgoingHalfedges { mesh: self, start, current: start, guard: self.halfedge_capacity() + 1 }
+        OutgoingHalfedges {
+            mesh: self,
+            start,
+            current: start,
+            guard: self.halfedge_capacity() + 1,
+        }
     }
     /// The neighbouring vertices of `v` (one per incident edge).
     pub fn vertex_neighbors(&self, v: VertexId) -> impl Iterator<Item = VertexId> + '_ {
@@ -269,7 +284,12 @@ impl Mesh {
     }
     /// The halfedges of the face or boundary loop containing `h`, starting at `h`.
     pub fn loop_halfedges(&self, h: HalfedgeId) -> LoopHalfedges<'_> {
-        LoopHalfedges { mesh: self, start: h, current: h, guard: self.halfedge_capacity() + 1 }
+        LoopHalfedges {
+            mesh: self,
+            start: h,
+            current: h,
+            guard: self.halfedge_capacity() + 1,
+        }
     }
 
     // ----- geometry -----
@@ -328,7 +348,10 @@ impl Mesh {
             remap[v.index()] = positions.len() as u32;
             positions.push(self.position(v));
         }
-        let faces = self.faces().map(|f| self.face_vertices(f).map(|v| remap[v.index()])).collect();
+        let faces = self
+            .faces()
+            .map(|f| self.face_vertices(f).map(|v| remap[v.index()]))
+            .collect();
         (positions, faces)
     }
 
@@ -412,7 +435,11 @@ impl Iterator for OutgoingHalfedges<'_> {
         let h = self.current;
         // twin(prev(h)) is the next outgoing halfedge, turning clockwise.
         let n = self.mesh.prev(h).twin();
-        self.current = if n == self.start { HalfedgeId::INVALID } else { n };
+        self.current = if n == self.start {
+            HalfedgeId::INVALID
+        } else {
+            n
+        };
         Some(h)
     }
 }
@@ -434,7 +461,11 @@ impl Iterator for LoopHalfedges<'_> {
         self.guard -= 1;
         let h = self.current;
         let n = self.mesh.next(h);
-        self.current = if n == self.start { HalfedgeId::INVALID } else { n };
+        self.current = if n == self.start {
+            HalfedgeId::INVALID
+        } else {
+            n
+        };
         Some(h)
     }
 }

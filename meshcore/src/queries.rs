@@ -31,7 +31,11 @@ fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
 }
 
 fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
 }
 
 fn norm(a: [f64; 3]) -> f64 {
@@ -65,7 +69,10 @@ impl Mesh {
             }
             count += 1;
         }
-        Components { count: count as usize, vertex_labels: labels }
+        Components {
+            count: count as usize,
+            vertex_labels: labels,
+        }
     }
 
     /// Every boundary loop as its halfedges in order, each loop starting at its lowest halfedge.
@@ -114,7 +121,11 @@ impl Mesh {
         for f in self.faces() {
             let x = self.face_area(f);
             let t = sum + x;
-            carry += if sum.abs() >= x.abs() { (sum - t) + x } else { (x - t) + sum };
+            carry += if sum.abs() >= x.abs() {
+                (sum - t) + x
+            } else {
+                (x - t) + sum
+            };
             sum = t;
         }
         sum + carry
@@ -142,13 +153,19 @@ impl Mesh {
         let mut it = self.vertices().map(|v| self.position(v));
         let first = it.next()?;
         Some(it.fold((first, first), |(lo, hi), p| {
-            ([lo[0].min(p[0]), lo[1].min(p[1]), lo[2].min(p[2])], [hi[0].max(p[0]), hi[1].max(p[1]), hi[2].max(p[2])])
+            (
+                [lo[0].min(p[0]), lo[1].min(p[1]), lo[2].min(p[2])],
+                [hi[0].max(p[0]), hi[1].max(p[1]), hi[2].max(p[2])],
+            )
         }))
     }
 
     /// Whether `v` is manifold: always true for a mesh passing `validate()`; kept as a query
     /// so callers can state the intent.
     pub fn is_manifold_vertex(&self, v: VertexId) -> bool {
-        self.outgoing_halfedges(v).filter(|&h| self.is_boundary_halfedge(h)).count() <= 1
+        self.outgoing_halfedges(v)
+            .filter(|&h| self.is_boundary_halfedge(h))
+            .count()
+            <= 1
     }
 }

@@ -132,7 +132,11 @@ impl Mesh {
             if expected == got {
                 Ok(())
             } else {
-                Err(ValidationError::LengthMismatch { what, expected, got })
+                Err(ValidationError::LengthMismatch {
+                    what,
+                    expected,
+                    got,
+                })
             }
         };
         let nh = self.he_to.len();
@@ -150,10 +154,20 @@ impl Mesh {
             ("corner", &self.corner_attrs, nh),
         ] {
             if attrs.len() != expected {
-                return Err(ValidationError::AttributeLength { kind, name: "<registry>".into(), expected, got: attrs.len() });
+                return Err(ValidationError::AttributeLength {
+                    kind,
+                    name: "<registry>".into(),
+                    expected,
+                    got: attrs.len(),
+                });
             }
             if let Err((name, got)) = attrs.check_lengths() {
-                return Err(ValidationError::AttributeLength { kind, name, expected, got });
+                return Err(ValidationError::AttributeLength {
+                    kind,
+                    name,
+                    expected,
+                    got,
+                });
             }
         }
         Ok(())
@@ -165,7 +179,11 @@ impl Mesh {
             if counted == stored {
                 Ok(())
             } else {
-                Err(ValidationError::CountMismatch { what, stored, counted })
+                Err(ValidationError::CountMismatch {
+                    what,
+                    stored,
+                    counted,
+                })
             }
         };
         count("vertex", self.live_vertices, &self.v_deleted)?;
@@ -174,7 +192,10 @@ impl Mesh {
     }
 
     fn check_halfedges(&self) -> Result<(), ValidationError> {
-        let dangling = |h: HalfedgeId, field| ValidationError::DanglingHandle { element: h.to_string(), field };
+        let dangling = |h: HalfedgeId, field| ValidationError::DanglingHandle {
+            element: h.to_string(),
+            field,
+        };
         for e in self.edges() {
             let h0 = e.halfedge(0);
             if self.is_boundary_halfedge(h0) && self.is_boundary_halfedge(h0.twin()) {
@@ -217,7 +238,10 @@ impl Mesh {
         for f in self.faces() {
             let h = self.f_halfedge[f.index()];
             if !self.is_valid_halfedge(h) {
-                return Err(ValidationError::DanglingHandle { element: f.to_string(), field: "halfedge" });
+                return Err(ValidationError::DanglingHandle {
+                    element: f.to_string(),
+                    field: "halfedge",
+                });
             }
             if self.he_face[h.index()] != f {
                 return Err(ValidationError::FaceHalfedgeMismatch(f));
@@ -257,7 +281,10 @@ impl Mesh {
                 continue;
             }
             if !self.is_valid_halfedge(out) {
-                return Err(ValidationError::DanglingHandle { element: v.to_string(), field: "outgoing" });
+                return Err(ValidationError::DanglingHandle {
+                    element: v.to_string(),
+                    field: "outgoing",
+                });
             }
             if self.from_vertex(out) != v {
                 return Err(ValidationError::OutgoingMismatch(v));
@@ -282,7 +309,11 @@ impl Mesh {
                 seen.push(w);
             }
             if reached != t {
-                return Err(ValidationError::OneRingUnreachable { vertex: v, reached, total: t });
+                return Err(ValidationError::OneRingUnreachable {
+                    vertex: v,
+                    reached,
+                    total: t,
+                });
             }
         }
         Ok(())

@@ -31,7 +31,16 @@ fn deformation() -> impl Strategy<Value = Deformation> {
 }
 
 fn deform(v: &[[f64; 3]], d: &Deformation) -> Vec<[f64; 3]> {
-    let mut out: Vec<[f64; 3]> = v.iter().map(|p| [p[0] * d.stretch[0], p[1] * d.stretch[1], p[2] * d.stretch[2]]).collect();
+    let mut out: Vec<[f64; 3]> = v
+        .iter()
+        .map(|p| {
+            [
+                p[0] * d.stretch[0],
+                p[1] * d.stretch[1],
+                p[2] * d.stretch[2],
+            ]
+        })
+        .collect();
     for &(i, off) in &d.spikes {
         let k = i as usize % out.len();
         for c in 0..3 {
@@ -42,10 +51,16 @@ fn deform(v: &[[f64; 3]], d: &Deformation) -> Vec<[f64; 3]> {
 }
 
 fn scale_of(v: &[[f64; 3]]) -> f64 {
-    v.iter().flat_map(|p| p.iter()).fold(0.0f64, |m, c| m.max(c.abs())).max(1.0)
+    v.iter()
+        .flat_map(|p| p.iter())
+        .fold(0.0f64, |m, c| m.max(c.abs()))
+        .max(1.0)
 }
 
-fn check_provenance(input: &[[f64; 3]], out: &meshcore::remesh::Correction) -> Result<(), TestCaseError> {
+fn check_provenance(
+    input: &[[f64; 3]],
+    out: &meshcore::remesh::Correction,
+) -> Result<(), TestCaseError> {
     let p = &out.provenance;
     prop_assert_eq!(p.rows(), out.mesh.n_vertices());
     prop_assert_eq!(p.cols(), input.len());
@@ -53,7 +68,11 @@ fn check_provenance(input: &[[f64; 3]], out: &meshcore::remesh::Correction) -> R
     for (r, row) in p.outer_iterator().enumerate() {
         let sum: f64 = row.iter().map(|(_, w)| *w).sum();
         prop_assert!((sum - 1.0).abs() < 1e-12, "row {} sums to {}", r, sum);
-        prop_assert!(row.iter().all(|(_, w)| *w >= 0.0), "negative weight in row {}", r);
+        prop_assert!(
+            row.iter().all(|(_, w)| *w >= 0.0),
+            "negative weight in row {}",
+            r
+        );
         let mut q = [0.0; 3];
         for (c, w) in row.iter() {
             for k in 0..3 {
@@ -62,7 +81,11 @@ fn check_provenance(input: &[[f64; 3]], out: &meshcore::remesh::Correction) -> R
         }
         let actual = out.mesh.positions()[r];
         for k in 0..3 {
-            prop_assert!((q[k] - actual[k]).abs() <= 1e-12 * scale, "V_out != P V_in at row {}", r);
+            prop_assert!(
+                (q[k] - actual[k]).abs() <= 1e-12 * scale,
+                "V_out != P V_in at row {}",
+                r
+            );
         }
     }
     Ok(())
@@ -138,11 +161,20 @@ fn locked_vertices_never_move_and_their_edges_stay() {
     // A 6 x 6 grid whose 3 x 3 block of vertices around (2..=4, 2..=4) is locked (like the eyes)
     // while everything else is pushed away from the block by a factor of 4.
     let (v, f) = generate::grid(6, 6);
-    let locked: Vec<bool> = v.iter().map(|p| (2.0..=4.0).contains(&p[0]) && (2.0..=4.0).contains(&p[1])).collect();
+    let locked: Vec<bool> = v
+        .iter()
+        .map(|p| (2.0..=4.0).contains(&p[0]) && (2.0..=4.0).contains(&p[1]))
+        .collect();
     let moved: Vec<[f64; 3]> = v
         .iter()
         .zip(&locked)
-        .map(|(p, &l)| if l { *p } else { [3.0 + 4.0 * (p[0] - 3.0), 3.0 + 4.0 * (p[1] - 3.0), 0.0] })
+        .map(|(p, &l)| {
+            if l {
+                *p
+            } else {
+                [3.0 + 4.0 * (p[0] - 3.0), 3.0 + 4.0 * (p[1] - 3.0), 0.0]
+            }
+        })
         .collect();
     let mesh = Mesh::from_triangles(moved.clone(), &f).unwrap();
     let mut params = CorrectionParams::new(1.5);
@@ -170,7 +202,10 @@ fn locked_vertices_never_move_and_their_edges_stay() {
         for k in 0..3 {
             let (a, b) = (t[k] as usize, t[(k + 1) % 3] as usize);
             if locked[a] && locked[b] {
-                assert!(out.mesh.find_halfedge(where_is[a].unwrap(), where_is[b].unwrap()).is_some());
+                assert!(out
+                    .mesh
+                    .find_halfedge(where_is[a].unwrap(), where_is[b].unwrap())
+                    .is_some());
             }
         }
     }

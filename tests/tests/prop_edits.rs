@@ -25,24 +25,47 @@ fn grid_with_hole(nx: usize, ny: usize, hole: (usize, usize, usize, usize)) -> T
 
 fn tetrahedron() -> Triangles {
     (
-        vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+        vec![
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, 0.0, 1.0],
+        ],
         vec![[0, 2, 1], [0, 1, 3], [1, 2, 3], [2, 0, 3]],
     )
 }
 
 fn base_mesh() -> impl Strategy<Value = (String, Triangles)> {
     prop_oneof![
-        (2usize..8, 2usize..8).prop_map(|(nx, ny)| (format!("grid {nx}x{ny}"), generate::grid(nx, ny))),
+        (2usize..8, 2usize..8)
+            .prop_map(|(nx, ny)| (format!("grid {nx}x{ny}"), generate::grid(nx, ny))),
         (5usize..9, 5usize..9, 1usize..3, 1usize..3).prop_map(|(nx, ny, w, h)| {
-            (format!("grid {nx}x{ny} hole {w}x{h}"), grid_with_hole(nx, ny, (2, 2, w, h)))
+            (
+                format!("grid {nx}x{ny} hole {w}x{h}"),
+                grid_with_hole(nx, ny, (2, 2, w, h)),
+            )
         }),
         (0u32..3).prop_map(|l| (format!("icosphere {l}"), generate::icosphere(l))),
         (3usize..7, 3usize..7).prop_map(|(n, m)| (format!("torus {n}x{m}"), generate::torus(n, m))),
         Just(("tetrahedron".to_string(), tetrahedron())),
-        Just(("triangle".to_string(), (vec![[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]], vec![[0, 1, 2]]))),
+        Just((
+            "triangle".to_string(),
+            (
+                vec![[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
+                vec![[0, 1, 2]]
+            )
+        )),
         (2usize..5, 0u32..2).prop_map(|(n, l)| {
-            let parts = [generate::grid(n, n), generate::icosphere(l), tetrahedron(), generate::torus(3, 4)];
-            ("multi-component".to_string(), generate::concat(&parts, 10.0))
+            let parts = [
+                generate::grid(n, n),
+                generate::icosphere(l),
+                tetrahedron(),
+                generate::torus(3, 4),
+            ];
+            (
+                "multi-component".to_string(),
+                generate::concat(&parts, 10.0),
+            )
         }),
     ]
 }
@@ -100,11 +123,22 @@ fn build(tris: Triangles) -> Mesh {
     // A vertex attribute that must always equal the position (positions and Interpolate
     // attributes are combined with the same weights), and a discrete one copied by splits.
     let pos = m.positions().to_vec();
-    m.vertex_attributes_mut().insert_values("pos", pos, [0.0; 3], AttributeRule::Interpolate).unwrap();
+    m.vertex_attributes_mut()
+        .insert_values("pos", pos, [0.0; 3], AttributeRule::Interpolate)
+        .unwrap();
     let ids: Vec<u32> = (0..m.vertex_capacity() as u32).collect();
-    m.vertex_attributes_mut().insert_values("id", ids, u32::MAX, AttributeRule::Copy).unwrap();
+    m.vertex_attributes_mut()
+        .insert_values("id", ids, u32::MAX, AttributeRule::Copy)
+        .unwrap();
     let n = m.face_capacity();
-    m.face_attributes_mut().insert_values("source", (0..n as u32).collect(), u32::MAX, AttributeRule::Copy).unwrap();
+    m.face_attributes_mut()
+        .insert_values(
+            "source",
+            (0..n as u32).collect(),
+            u32::MAX,
+            AttributeRule::Copy,
+        )
+        .unwrap();
     m
 }
 
@@ -113,7 +147,10 @@ fn check_attributes(m: &Mesh) -> Result<(), TestCaseError> {
     for v in m.vertices() {
         let p = m.position(v);
         for k in 0..3 {
-            prop_assert!((pos[v.index()][k] - p[k]).abs() <= 1e-9 * (1.0 + p[k].abs()), "pos attribute drifted at {v:?}");
+            prop_assert!(
+                (pos[v.index()][k] - p[k]).abs() <= 1e-9 * (1.0 + p[k].abs()),
+                "pos attribute drifted at {v:?}"
+            );
         }
     }
     let src = m.face_attributes().get::<u32>("source").unwrap();
@@ -130,7 +167,11 @@ fn apply(m: &mut Mesh, op: &Op) -> Result<(), TestCaseError> {
         match r {
             Ok(()) => Ok(false),
             Err(EditError::NotAllowed(_)) => {
-                prop_assert_eq!(&format!("{m:?}"), &snapshot, "a refused edit changed the mesh");
+                prop_assert_eq!(
+                    &format!("{m:?}"),
+                    &snapshot,
+                    "a refused edit changed the mesh"
+                );
                 Ok(true)
             }
             Err(e) => Err(TestCaseError::fail(format!("unexpected error {e}"))),
@@ -138,37 +179,72 @@ fn apply(m: &mut Mesh, op: &Op) -> Result<(), TestCaseError> {
     };
     match *op {
         Op::Split(k, t) => {
-            let Some(e) = pick(m.edges().collect::<Vec<EdgeId>>(), k) else { return Ok(()) };
+            let Some(e) = pick(m.edges().collect::<Vec<EdgeId>>(), k) else {
+                return Ok(());
+            };
             let boundary = m.is_boundary_edge(e);
             let area = m.total_area();
-            m.split_edge(e, t).map_err(|e| TestCaseError::fail(e.to_string()))?;
+            m.split_edge(e, t)
+                .map_err(|e| TestCaseError::fail(e.to_string()))?;
             let after = counts(m);
             let (de, df) = if boundary { (2, 1) } else { (3, 2) };
-            prop_assert_eq!(after, Counts { v: before.v + 1, e: before.e + de, f: before.f + df, ..before });
-            prop_assert!((m.total_area() - area).abs() <= 1e-9 * area.max(1.0), "split changed the area");
+            prop_assert_eq!(
+                after,
+                Counts {
+                    v: before.v + 1,
+                    e: before.e + de,
+                    f: before.f + df,
+                    ..before
+                }
+            );
+            prop_assert!(
+                (m.total_area() - area).abs() <= 1e-9 * area.max(1.0),
+                "split changed the area"
+            );
         }
         Op::Flip(k) => {
-            let Some(e) = pick(m.edges().collect::<Vec<EdgeId>>(), k) else { return Ok(()) };
+            let Some(e) = pick(m.edges().collect::<Vec<EdgeId>>(), k) else {
+                return Ok(());
+            };
             let r = m.flip_edge(e);
             refused(m, r)?;
             prop_assert_eq!(counts(m), before);
         }
         Op::Collapse(k, t) => {
-            let Some(h) = pick(m.halfedges().collect::<Vec<HalfedgeId>>(), k) else { return Ok(()) };
+            let Some(h) = pick(m.halfedges().collect::<Vec<HalfedgeId>>(), k) else {
+                return Ok(());
+            };
             let boundary = m.is_boundary_edge(h.edge());
             let r = m.collapse_edge_at(h, t).map(|_| ());
             if !refused(m, r)? {
                 let (de, df) = if boundary { (2, 1) } else { (3, 2) };
-                prop_assert_eq!(counts(m), Counts { v: before.v - 1, e: before.e - de, f: before.f - df, ..before });
+                prop_assert_eq!(
+                    counts(m),
+                    Counts {
+                        v: before.v - 1,
+                        e: before.e - de,
+                        f: before.f - df,
+                        ..before
+                    }
+                );
             }
         }
         Op::Delete(k) => {
-            let Some(f) = pick(m.faces().collect::<Vec<FaceId>>(), k) else { return Ok(()) };
-            let boundary_edges = m.face_corners(f).iter().filter(|h| m.is_boundary_halfedge(h.twin())).count();
+            let Some(f) = pick(m.faces().collect::<Vec<FaceId>>(), k) else {
+                return Ok(());
+            };
+            let boundary_edges = m
+                .face_corners(f)
+                .iter()
+                .filter(|h| m.is_boundary_halfedge(h.twin()))
+                .count();
             let r = m.delete_face(f);
             if !refused(m, r)? {
                 let after = counts(m);
-                prop_assert_eq!((after.v, after.e, after.f), (before.v, before.e - boundary_edges, before.f - 1));
+                prop_assert_eq!(
+                    (after.v, after.e, after.f),
+                    (before.v, before.e - boundary_edges, before.f - 1)
+                );
             }
         }
         Op::Compact => {
@@ -177,7 +253,10 @@ fn apply(m: &mut Mesh, op: &Op) -> Result<(), TestCaseError> {
             prop_assert_eq!(counts(m), before);
             prop_assert!(!m.has_garbage());
             prop_assert_eq!(m.to_triangles(), (v, f));
-            prop_assert_eq!(maps.vertices.iter().filter(|v| v.is_valid()).count(), m.n_vertices());
+            prop_assert_eq!(
+                maps.vertices.iter().filter(|v| v.is_valid()).count(),
+                m.n_vertices()
+            );
         }
     }
     Ok(())
@@ -236,17 +315,38 @@ fn tetrahedron_refuses_every_collapse() {
     let m = build(tetrahedron());
     for h in m.halfedges() {
         let mut c = m.clone();
-        assert!(matches!(c.collapse_edge(h), Err(EditError::NotAllowed(_))), "{h:?} collapsed");
+        assert!(
+            matches!(c.collapse_edge(h), Err(EditError::NotAllowed(_))),
+            "{h:?} collapsed"
+        );
     }
 }
 
 #[test]
 fn octahedron_collapse_gives_a_valid_closed_mesh() {
     // An octahedron has 6 vertices; collapsing one edge leaves 5 vertices, 9 edges, 6 faces.
-    let v = vec![[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, -1.0]];
-    let f = vec![[0, 2, 4], [2, 1, 4], [1, 3, 4], [3, 0, 4], [2, 0, 5], [1, 2, 5], [3, 1, 5], [0, 3, 5]];
+    let v = vec![
+        [1.0, 0.0, 0.0],
+        [-1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [0.0, -1.0, 0.0],
+        [0.0, 0.0, 1.0],
+        [0.0, 0.0, -1.0],
+    ];
+    let f = vec![
+        [0, 2, 4],
+        [2, 1, 4],
+        [1, 3, 4],
+        [3, 0, 4],
+        [2, 0, 5],
+        [1, 2, 5],
+        [3, 1, 5],
+        [0, 3, 5],
+    ];
     let mut m = Mesh::from_triangles(v, &f).unwrap();
-    let h = m.find_halfedge(meshcore::VertexId(0), meshcore::VertexId(2)).unwrap();
+    let h = m
+        .find_halfedge(meshcore::VertexId(0), meshcore::VertexId(2))
+        .unwrap();
     m.collapse_edge(h).unwrap();
     m.validate().unwrap();
     assert_eq!((m.n_vertices(), m.n_edges(), m.n_faces()), (5, 9, 6));

@@ -20,7 +20,8 @@ impl Mesh {
         let v1 = self.to_vertex(h);
         let h_boundary = self.is_boundary_halfedge(h);
         let o_boundary = self.is_boundary_halfedge(o);
-        if !h_boundary && !o_boundary && self.is_boundary_vertex(v0) && self.is_boundary_vertex(v1) {
+        if !h_boundary && !o_boundary && self.is_boundary_vertex(v0) && self.is_boundary_vertex(v1)
+        {
             return Err(NotAllowed::BoundaryBridge.into());
         }
         let c = (!h_boundary).then(|| self.to_vertex(self.next(h)));
@@ -48,9 +49,9 @@ impl Mesh {
             // (v1, c, d) are faces.
             if let Some(cd) = self.find_halfedge(c, d) {
                 let has_face_with = |x: VertexId| {
-                    [cd, cd.twin()].into_iter().any(|k| {
-                        !self.is_boundary_halfedge(k) && self.to_vertex(self.next(k)) == x
-                    })
+                    [cd, cd.twin()]
+                        .into_iter()
+                        .any(|k| !self.is_boundary_halfedge(k) && self.to_vertex(self.next(k)) == x)
                 };
                 if has_face_with(v0) && has_face_with(v1) {
                     return Err(NotAllowed::LinkCondition.into());
@@ -86,14 +87,17 @@ impl Mesh {
     pub fn collapse_edge_at(&mut self, h: HalfedgeId, t: f64) -> Result<VertexId, EditError> {
         self.check_collapse(h)?;
         if !(t.is_finite() && (0.0..=1.0).contains(&t)) {
-            return Err(EditError::InvalidParameter(format!("collapse parameter t = {t} is not in [0, 1]")));
+            return Err(EditError::InvalidParameter(format!(
+                "collapse parameter t = {t} is not in [0, 1]"
+            )));
         }
         let o = h.twin();
         let v0 = self.from_vertex(h);
         let v1 = self.to_vertex(h);
         let (p0, p1) = (self.position(v0), self.position(v1));
         self.positions[v1.index()] = [0, 1, 2].map(|k| (1.0 - t) * p0[k] + t * p1[k]);
-        self.vertex_attrs.assign(v1.index(), &[(v0.index(), 1.0 - t), (v1.index(), t)]);
+        self.vertex_attrs
+            .assign(v1.index(), &[(v0.index(), 1.0 - t), (v1.index(), t)]);
 
         let incoming: Vec<HalfedgeId> = self.outgoing_halfedges(v0).map(HalfedgeId::twin).collect();
         for k in incoming {

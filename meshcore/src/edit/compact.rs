@@ -73,16 +73,46 @@ impl Mesh {
                 HalfedgeId(2 * e + (h.0 & 1))
             }
         };
-        let map_v = |v: VertexId| if v.is_valid() { VertexId(v_map[v.index()]) } else { v };
-        let map_f = |f: FaceId| if f.is_valid() { FaceId(f_map[f.index()]) } else { f };
+        let map_v = |v: VertexId| {
+            if v.is_valid() {
+                VertexId(v_map[v.index()])
+            } else {
+                v
+            }
+        };
+        let map_f = |f: FaceId| {
+            if f.is_valid() {
+                FaceId(f_map[f.index()])
+            } else {
+                f
+            }
+        };
 
-        self.he_next = h_keep.iter().map(|&h| map_h(self.he_next[h as usize])).collect();
-        self.he_prev = h_keep.iter().map(|&h| map_h(self.he_prev[h as usize])).collect();
-        self.he_to = h_keep.iter().map(|&h| map_v(self.he_to[h as usize])).collect();
-        self.he_face = h_keep.iter().map(|&h| map_f(self.he_face[h as usize])).collect();
-        self.v_out = v_keep.iter().map(|&v| map_h(self.v_out[v as usize])).collect();
+        self.he_next = h_keep
+            .iter()
+            .map(|&h| map_h(self.he_next[h as usize]))
+            .collect();
+        self.he_prev = h_keep
+            .iter()
+            .map(|&h| map_h(self.he_prev[h as usize]))
+            .collect();
+        self.he_to = h_keep
+            .iter()
+            .map(|&h| map_v(self.he_to[h as usize]))
+            .collect();
+        self.he_face = h_keep
+            .iter()
+            .map(|&h| map_f(self.he_face[h as usize]))
+            .collect();
+        self.v_out = v_keep
+            .iter()
+            .map(|&v| map_h(self.v_out[v as usize]))
+            .collect();
         self.positions = v_keep.iter().map(|&v| self.positions[v as usize]).collect();
-        self.f_halfedge = f_keep.iter().map(|&f| map_h(self.f_halfedge[f as usize])).collect();
+        self.f_halfedge = f_keep
+            .iter()
+            .map(|&f| map_h(self.f_halfedge[f as usize]))
+            .collect();
         self.v_deleted = vec![false; v_keep.len()];
         self.e_deleted = vec![false; e_keep.len()];
         self.f_deleted = vec![false; f_keep.len()];

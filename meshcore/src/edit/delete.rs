@@ -13,7 +13,8 @@ impl Mesh {
         for h in self.face_corners(f) {
             // At v = to(h) the face's edges are h (incoming) and next(h) (outgoing).
             let v = self.to_vertex(h);
-            let merges = self.is_boundary_halfedge(h.twin()) || self.is_boundary_halfedge(self.next(h).twin());
+            let merges = self.is_boundary_halfedge(h.twin())
+                || self.is_boundary_halfedge(self.next(h).twin());
             if !merges && self.is_boundary_vertex(v) {
                 return Err(NotAllowed::BowtieVertex(v).into());
             }
@@ -43,7 +44,8 @@ impl Mesh {
         let vertices = corners.map(|h| self.to_vertex(h));
         // Outgoing candidates per corner vertex: the face's halfedge leaving it and the twin of
         // the one entering it.
-        let candidates: [[HalfedgeId; 2]; 3] = [0, 1, 2].map(|k| [self.next(corners[k]), corners[k].twin()]);
+        let candidates: [[HalfedgeId; 2]; 3] =
+            [0, 1, 2].map(|k| [self.next(corners[k]), corners[k].twin()]);
         for h in corners {
             self.he_face[h.index()] = FaceId::INVALID;
         }
@@ -56,8 +58,10 @@ impl Mesh {
         for k in 0..3 {
             let v = vertices[k];
             if !self.is_valid_halfedge(self.v_out[v.index()]) {
-                self.v_out[v.index()] =
-                    candidates[k].into_iter().find(|&c| self.is_valid_halfedge(c)).unwrap_or(HalfedgeId::INVALID);
+                self.v_out[v.index()] = candidates[k]
+                    .into_iter()
+                    .find(|&c| self.is_valid_halfedge(c))
+                    .unwrap_or(HalfedgeId::INVALID);
             }
             self.adjust_outgoing(v);
         }

@@ -27,7 +27,9 @@ impl Mesh {
             return Err(EditError::InvalidEdge(e));
         }
         if !(t.is_finite() && (0.0..=1.0).contains(&t)) {
-            return Err(EditError::InvalidParameter(format!("split parameter t = {t} is not in [0, 1]")));
+            return Err(EditError::InvalidParameter(format!(
+                "split parameter t = {t} is not in [0, 1]"
+            )));
         }
         let h = e.halfedge(0);
         let o = h.twin();
@@ -36,7 +38,8 @@ impl Mesh {
         let (pa, pb) = (self.position(a), self.position(b));
         let p = [0, 1, 2].map(|k| (1.0 - t) * pa[k] + t * pb[k]);
         let m = self.new_vertex_raw(p);
-        self.vertex_attrs.push_from(&[(a.index(), 1.0 - t), (b.index(), t)]);
+        self.vertex_attrs
+            .push_from(&[(a.index(), 1.0 - t), (b.index(), t)]);
 
         let (h_next, h_prev) = (self.next(h), self.prev(h));
         let (o_next, o_prev) = (self.next(o), self.prev(o));
@@ -74,8 +77,10 @@ impl Mesh {
                 self.f_halfedge[f.index()] = x;
             }
             self.corner_attrs.assign(h2.index(), &[(h.index(), 1.0)]);
-            self.corner_attrs.assign(x.index(), &[(h_next.index(), 1.0)]);
-            self.corner_attrs.assign(h.index(), &[(h_prev.index(), 1.0 - t), (h2.index(), t)]);
+            self.corner_attrs
+                .assign(x.index(), &[(h_next.index(), 1.0)]);
+            self.corner_attrs
+                .assign(h.index(), &[(h_prev.index(), 1.0 - t), (h2.index(), t)]);
             self.corner_attrs.assign(y.index(), &[(h.index(), 1.0)]);
         } else {
             self.link(h, h2);
@@ -103,9 +108,11 @@ impl Mesh {
             if self.f_halfedge[g.index()] == o_prev {
                 self.f_halfedge[g.index()] = o;
             }
-            self.corner_attrs.assign(q.index(), &[(o.index(), 1.0 - t), (o_prev.index(), t)]);
+            self.corner_attrs
+                .assign(q.index(), &[(o.index(), 1.0 - t), (o_prev.index(), t)]);
             self.corner_attrs.assign(o2.index(), &[(q.index(), 1.0)]);
-            self.corner_attrs.assign(pq.index(), &[(o_next.index(), 1.0)]);
+            self.corner_attrs
+                .assign(pq.index(), &[(o_next.index(), 1.0)]);
         } else {
             self.link(o_prev, o2);
             self.link(o2, o);

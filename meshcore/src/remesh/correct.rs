@@ -52,7 +52,13 @@ impl CorrectionParams {
     /// Defaults for a given `max_edge`: no reference, nothing locked, area tolerance 1e-6,
     /// 8 rounds.
     pub fn new(max_edge: f64) -> Self {
-        CorrectionParams { max_edge, reference: None, locked: Vec::new(), area_tolerance: 1e-6, max_rounds: 8 }
+        CorrectionParams {
+            max_edge,
+            reference: None,
+            locked: Vec::new(),
+            area_tolerance: 1e-6,
+            max_rounds: 8,
+        }
     }
 }
 
@@ -140,7 +146,11 @@ fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
 }
 fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
 }
 fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
@@ -159,11 +169,19 @@ struct Corrector {
 
 impl Corrector {
     fn locked(&self, v: VertexId) -> bool {
-        self.mesh.vertex_attributes().get::<bool>(LOCKED).map(|l| l[v.index()]).unwrap_or(false)
+        self.mesh
+            .vertex_attributes()
+            .get::<bool>(LOCKED)
+            .map(|l| l[v.index()])
+            .unwrap_or(false)
     }
 
     fn reference(&self, v: VertexId) -> [f64; 3] {
-        self.mesh.vertex_attributes().get::<[f64; 3]>(REFERENCE).map(|r| r[v.index()]).unwrap_or([0.0; 3])
+        self.mesh
+            .vertex_attributes()
+            .get::<[f64; 3]>(REFERENCE)
+            .map(|r| r[v.index()])
+            .unwrap_or([0.0; 3])
     }
 
     /// The direction a face's normal should have: the reference face normal, or the sum of the
@@ -198,7 +216,9 @@ impl Corrector {
     fn pinned_edges(&self) -> (Vec<bool>, usize) {
         let locked = self.mesh.vertex_attributes().get::<bool>(LOCKED).ok();
         let mut pinned = vec![false; self.mesh.edge_capacity()];
-        let Some(locked) = locked else { return (pinned, 0) };
+        let Some(locked) = locked else {
+            return (pinned, 0);
+        };
         let mut queue = Vec::new();
         for e in self.mesh.edges() {
             let [a, b] = self.mesh.edge_vertices(e);
@@ -279,12 +299,21 @@ impl Corrector {
         // After the flip: faces (a, d, c) and (b, c, d).
         let new = [[a, d, c], [b, c, d]];
         let areas = new.map(|t| area_vector(t.map(|v| m.position(v))));
-        let across = |k: HalfedgeId| m.face(k.twin()).map(|g| m.face_area_vector(g)).unwrap_or([0.0; 3]);
+        let across = |k: HalfedgeId| {
+            m.face(k.twin())
+                .map(|g| m.face_area_vector(g))
+                .unwrap_or([0.0; 3])
+        };
         let expected = if self.has_reference {
             new.map(|t| area_vector(t.map(|v| self.reference(v))))
         } else {
-            let add = |x: [f64; 3], y: [f64; 3], z: [f64; 3]| [x[0] + y[0] + z[0], x[1] + y[1] + z[1], x[2] + y[2] + z[2]];
-            [add(across(on), areas[1], across(hp)), add(across(hn), areas[0], across(op))]
+            let add = |x: [f64; 3], y: [f64; 3], z: [f64; 3]| {
+                [x[0] + y[0] + z[0], x[1] + y[1] + z[1], x[2] + y[2] + z[2]]
+            };
+            [
+                add(across(on), areas[1], across(hp)),
+                add(across(hn), areas[0], across(op)),
+            ]
         };
         for k in 0..2 {
             let a2 = dot(areas[k], areas[k]).sqrt();
@@ -297,12 +326,19 @@ impl Corrector {
 
     /// Collapses the shortest collapsible edge of `f` to its midpoint.
     fn try_collapse_shortest(&mut self, f: FaceId) -> bool {
-        let mut edges: Vec<(f64, HalfedgeId)> =
-            self.mesh.face_corners(f).into_iter().map(|h| (self.mesh.edge_length(h.edge()), h)).collect();
+        let mut edges: Vec<(f64, HalfedgeId)> = self
+            .mesh
+            .face_corners(f)
+            .into_iter()
+            .map(|h| (self.mesh.edge_length(h.edge()), h))
+            .collect();
         edges.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
         for (_, h) in edges {
             let ends = [self.mesh.from_vertex(h), self.mesh.to_vertex(h)];
-            if self.can_touch(&ends) && self.mesh.check_collapse(h).is_ok() && self.mesh.collapse_edge_at(h, 0.5).is_ok() {
+            if self.can_touch(&ends)
+                && self.mesh.check_collapse(h).is_ok()
+                && self.mesh.collapse_edge_at(h, 0.5).is_ok()
+            {
                 return true;
             }
         }
@@ -351,7 +387,10 @@ impl Corrector {
 }
 
 /// Runs the topology correction; see the [module docs](self).
-pub fn correct_topology(mesh: &Mesh, params: &CorrectionParams) -> Result<Correction, CorrectionError> {
+pub fn correct_topology(
+    mesh: &Mesh,
+    params: &CorrectionParams,
+) -> Result<Correction, CorrectionError> {
     if !(params.max_edge.is_finite() && params.max_edge > 0.0) {
         return Err(CorrectionError::InvalidMaxEdge(params.max_edge));
     }
@@ -361,26 +400,41 @@ pub fn correct_topology(mesh: &Mesh, params: &CorrectionParams) -> Result<Correc
     let f_in = work.n_faces();
     // Per-vertex inputs are given for the input's vertex slots; bring them to the compact order.
     let to_compact = |len: usize| -> Vec<usize> {
-        (0..len).filter(|&i| maps.vertices.get(i).is_some_and(|v| v.is_valid())).collect()
+        (0..len)
+            .filter(|&i| maps.vertices.get(i).is_some_and(|v| v.is_valid()))
+            .collect()
     };
     if let Some(r) = &params.reference {
         if r.len() != mesh.vertex_capacity() {
-            return Err(CorrectionError::ReferenceLength { expected: mesh.vertex_capacity(), got: r.len() });
+            return Err(CorrectionError::ReferenceLength {
+                expected: mesh.vertex_capacity(),
+                got: r.len(),
+            });
         }
         if let Some(i) = r.iter().position(|p| !p.iter().all(|c| c.is_finite())) {
             return Err(CorrectionError::NonFiniteReference(i));
         }
         let values: Vec<[f64; 3]> = to_compact(r.len()).into_iter().map(|i| r[i]).collect();
         work.vertex_attributes_mut().remove(REFERENCE);
-        work.vertex_attributes_mut().insert_values(REFERENCE, values, [0.0; 3], AttributeRule::Interpolate).ok();
+        work.vertex_attributes_mut()
+            .insert_values(REFERENCE, values, [0.0; 3], AttributeRule::Interpolate)
+            .ok();
     }
     if !params.locked.is_empty() {
         if params.locked.len() != mesh.vertex_capacity() {
-            return Err(CorrectionError::LockedLength { expected: mesh.vertex_capacity(), got: params.locked.len() });
+            return Err(CorrectionError::LockedLength {
+                expected: mesh.vertex_capacity(),
+                got: params.locked.len(),
+            });
         }
-        let values: Vec<bool> = to_compact(params.locked.len()).into_iter().map(|i| params.locked[i]).collect();
+        let values: Vec<bool> = to_compact(params.locked.len())
+            .into_iter()
+            .map(|i| params.locked[i])
+            .collect();
         work.vertex_attributes_mut().remove(LOCKED);
-        work.vertex_attributes_mut().insert_values(LOCKED, values, false, AttributeRule::Default).ok();
+        work.vertex_attributes_mut()
+            .insert_values(LOCKED, values, false, AttributeRule::Default)
+            .ok();
     }
     for name in [VERTEX_ROWS, CORNER_ROWS, SOURCE_FACE] {
         work.vertex_attributes_mut().remove(name);
@@ -389,21 +443,34 @@ pub fn correct_topology(mesh: &Mesh, params: &CorrectionParams) -> Result<Correc
     }
     attach_identity(&mut work, VERTEX_ROWS).ok();
     let faces_src: Vec<u32> = (0..f_in as u32).collect();
-    work.face_attributes_mut().insert_values(SOURCE_FACE, faces_src, u32::MAX, AttributeRule::Copy).ok();
+    work.face_attributes_mut()
+        .insert_values(SOURCE_FACE, faces_src, u32::MAX, AttributeRule::Copy)
+        .ok();
     let mut corner_rows = vec![ProvenanceRow::default(); work.halfedge_capacity()];
     for f in work.faces() {
         for (k, h) in work.face_corners(f).into_iter().enumerate() {
             corner_rows[h.index()] = ProvenanceRow::identity(3 * f.0 + k as u32);
         }
     }
-    work.corner_attributes_mut().insert_values(CORNER_ROWS, corner_rows, ProvenanceRow::default(), AttributeRule::Interpolate).ok();
+    work.corner_attributes_mut()
+        .insert_values(
+            CORNER_ROWS,
+            corner_rows,
+            ProvenanceRow::default(),
+            AttributeRule::Interpolate,
+        )
+        .ok();
 
     let mut c = Corrector {
         mesh: work,
         max_edge: params.max_edge,
         min_area: params.area_tolerance * params.max_edge * params.max_edge,
         has_reference: params.reference.is_some(),
-        report: CorrectionReport { vertices_in: n_in, faces_in: f_in, ..Default::default() },
+        report: CorrectionReport {
+            vertices_in: n_in,
+            faces_in: f_in,
+            ..Default::default()
+        },
     };
     for round in 0..params.max_rounds.max(1) {
         c.report.rounds = round + 1;
@@ -436,11 +503,17 @@ pub fn correct_topology(mesh: &Mesh, params: &CorrectionParams) -> Result<Correc
     }
     let provenance = provenance_matrix(mesh, VERTEX_ROWS, n_in).expect("attached above");
     let face_provenance = {
-        let src = mesh.face_attributes().get::<u32>(SOURCE_FACE).expect("attached above");
+        let src = mesh
+            .face_attributes()
+            .get::<u32>(SOURCE_FACE)
+            .expect("attached above");
         mesh.faces().map(|f| src[f.index()]).collect()
     };
     let corner_provenance = {
-        let rows = mesh.corner_attributes().get::<ProvenanceRow>(CORNER_ROWS).expect("attached above");
+        let rows = mesh
+            .corner_attributes()
+            .get::<ProvenanceRow>(CORNER_ROWS)
+            .expect("attached above");
         let mut tri = TriMat::new((3 * mesh.n_faces(), 3 * f_in));
         for (i, f) in mesh.faces().enumerate() {
             for (k, h) in mesh.face_corners(f).into_iter().enumerate() {
@@ -457,5 +530,11 @@ pub fn correct_topology(mesh: &Mesh, params: &CorrectionParams) -> Result<Correc
     }
     mesh.corner_attributes_mut().remove(CORNER_ROWS);
     mesh.face_attributes_mut().remove(SOURCE_FACE);
-    Ok(Correction { mesh, provenance, face_provenance, corner_provenance, report })
+    Ok(Correction {
+        mesh,
+        provenance,
+        face_provenance,
+        corner_provenance,
+        report,
+    })
 }

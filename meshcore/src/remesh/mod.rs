@@ -4,4 +4,6 @@
 pub mod correct;
 pub mod provenance;
 
-pub use correct::{correct_topology, Correction, CorrectionError, CorrectionParams, CorrectionReport};
+pub use correct::{
+    correct_topology, Correction, CorrectionError, CorrectionParams, CorrectionReport,
+};

@@ -43,8 +43,11 @@ impl ProvenanceRow {
 
 impl AttributeValue for ProvenanceRow {
     fn combine(items: &[(&Self, f64)]) -> Self {
-        let mut entries: Vec<(u32, f64)> =
-            items.iter().filter(|(_, w)| *w != 0.0).flat_map(|(row, w)| row.0.iter().map(move |&(i, x)| (i, x * w))).collect();
+        let mut entries: Vec<(u32, f64)> = items
+            .iter()
+            .filter(|(_, w)| *w != 0.0)
+            .flat_map(|(row, w)| row.0.iter().map(move |&(i, x)| (i, x * w)))
+            .collect();
         entries.sort_by_key(|&(i, _)| i);
         let mut out: Vec<(u32, f64)> = Vec::with_capacity(entries.len());
         for (i, x) in entries {
@@ -59,12 +62,23 @@ impl AttributeValue for ProvenanceRow {
 
 /// Adds a provenance column in which every vertex is its own source.
 pub fn attach_identity(mesh: &mut Mesh, name: &str) -> Result<(), AttributeError> {
-    let rows = (0..mesh.vertex_capacity() as u32).map(ProvenanceRow::identity).collect();
-    mesh.vertex_attributes_mut().insert_values(name, rows, ProvenanceRow::default(), AttributeRule::Interpolate)
+    let rows = (0..mesh.vertex_capacity() as u32)
+        .map(ProvenanceRow::identity)
+        .collect();
+    mesh.vertex_attributes_mut().insert_values(
+        name,
+        rows,
+        ProvenanceRow::default(),
+        AttributeRule::Interpolate,
+    )
 }
 
 /// The `N_out x n_inputs` CSR matrix of the live vertices' provenance rows, in vertex order.
-pub fn provenance_matrix(mesh: &Mesh, name: &str, n_inputs: usize) -> Result<CsMat<f64>, AttributeError> {
+pub fn provenance_matrix(
+    mesh: &Mesh,
+    name: &str,
+    n_inputs: usize,
+) -> Result<CsMat<f64>, AttributeError> {
     let rows = mesh.vertex_attributes().get::<ProvenanceRow>(name)?;
     let mut tri = TriMat::new((mesh.n_vertices(), n_inputs));
     for (r, v) in mesh.vertices().enumerate() {

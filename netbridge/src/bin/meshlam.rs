@@ -18,12 +18,33 @@ enum Command {
     // Subcommands: one line each, in alphabetical order.
     /// Times one operation in-process and prints JSON.
     Bench(cli::bench::BenchArgs),
+    /// Closest points of a mesh to query points (.npy) into an .npz.
+    Closest(cli::closest::ClosestArgs),
+    /// Writes a model (builtin, FLAME .pkl or .npz) in the open npz layout numpy/FLAME code reads.
+    ConvertModel(cli::convert_model::ConvertModelArgs),
+    /// The paper's topology correction: splits long edges, resolves folds and tiny faces.
+    Correct(cli::correct::CorrectArgs),
+    /// Prints the defect report of a mesh file (OBJ), computed on the raw face list.
+    Inspect(cli::inspect::InspectArgs),
+    /// Writes a differential operator (Laplacian or mass matrix) as a scipy CSR .npz.
+    Operator(cli::operator::OperatorArgs),
+    /// Poses a head model (builtin, FLAME .pkl or .npz) and writes an OBJ with UVs or an .npy.
+    Pose(cli::pose::PoseArgs),
+    /// Repairs a mesh file (OBJ) into a valid mesh and reports every repair.
+    Repair(cli::repair::RepairArgs),
 }
 
 fn run(cli: Cli) -> Result<(), CliError> {
     match cli.command {
         // Dispatch: one line each, in the same order as above.
         Command::Bench(args) => cli::bench::run(args),
+        Command::Closest(args) => cli::closest::run(args),
+        Command::ConvertModel(args) => cli::convert_model::run(args),
+        Command::Correct(args) => cli::correct::run(args),
+        Command::Inspect(args) => cli::inspect::run(args),
+        Command::Operator(args) => cli::operator::run(args),
+        Command::Pose(args) => cli::pose::run(args),
+        Command::Repair(args) => cli::repair::run(args),
     }
 }
 

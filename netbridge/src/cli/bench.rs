@@ -18,7 +18,11 @@ pub struct BenchReport {
 }
 
 /// Runs `f` once to warm up, then `repeat` times, and returns the timing report.
-pub fn time_op<T>(op: &str, repeat: usize, mut f: impl FnMut() -> Result<T, CliError>) -> Result<BenchReport, CliError> {
+pub fn time_op<T>(
+    op: &str,
+    repeat: usize,
+    mut f: impl FnMut() -> Result<T, CliError>,
+) -> Result<BenchReport, CliError> {
     if repeat == 0 {
         return Err(CliError::Invalid("--repeat must be at least 1".into()));
     }
@@ -31,8 +35,17 @@ pub fn time_op<T>(op: &str, repeat: usize, mut f: impl FnMut() -> Result<T, CliE
         std::hint::black_box(out);
     }
     times.sort_by(f64::total_cmp);
-    let median = if repeat % 2 == 1 { times[repeat / 2] } else { 0.5 * (times[repeat / 2 - 1] + times[repeat / 2]) };
-    Ok(BenchReport { op: op.to_string(), repeat, median_seconds: median, min_seconds: times[0] })
+    let median = if repeat % 2 == 1 {
+        times[repeat / 2]
+    } else {
+        0.5 * (times[repeat / 2 - 1] + times[repeat / 2])
+    };
+    Ok(BenchReport {
+        op: op.to_string(),
+        repeat,
+        median_seconds: median,
+        min_seconds: times[0],
+    })
 }
 
 /// Arguments of `meshlam bench`.
@@ -47,6 +60,18 @@ enum BenchOp {
     // Ops: one line each, in alphabetical order.
     /// Building the half-edge mesh from already parsed arrays.
     Build(BuildArgs),
+    /// Tree build plus closest-point queries.
+    Closest(super::closest::BenchClosestArgs),
+    /// The topology correction (import not timed).
+    Correct(super::correct::BenchCorrectArgs),
+    /// The cotangent Laplacian.
+    Cotan(super::operator::BenchMeshArgs),
+    /// The Laplacian loss and its gradient on a batch.
+    LapLoss(super::operator::BenchLapLossArgs),
+    /// One LBS frame with the identity prepared (or a batch with `--batch B`).
+    Lbs(super::pose::LbsBenchArgs),
+    /// The Voronoi mass matrix.
+    Mass(super::operator::BenchMeshArgs),
 }
 
 /// Arguments of `meshlam bench build`.
@@ -64,12 +89,32 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
     let report = match args.op {
         // Dispatch: one line each.
         BenchOp::Build(a) => bench_build(a)?,
+        BenchOp::Closest(a) => super::closest::bench_closest(a)?,
+        BenchOp::Correct(a) => super::correct::bench_correct(a)?,
+        BenchOp::Cotan(a) => super::operator::bench_cotan(a)?,
+        BenchOp::LapLoss(a) => super::operator::bench_lap_loss(a)?,
+        BenchOp::Lbs(a) => super::pose::bench_lbs(a)?,
+        BenchOp::Mass(a) => super::operator::bench_mass(a)?,
     };
-    println!("{}", serde_json::to_string(&report).map_err(CliError::other)?);
+    println!(
+        "{}",
+        serde_json::to_string(&report).map_err(CliError::other)?
+    );
     Ok(())
 }
 
 fn bench_build(args: BuildArgs) -> Result<BenchReport, CliError> {
-    let _ = &args.mesh;
-    Err(CliError::Invalid("bench build: waiting for the OBJ reader".into()))
+    // Parsing and index conversion are not timed; only `Mesh::from_triangles` is.
+    let path = args.mesh.display().to_string();
+    let data = meshcore::import::read_obj(&args.mesh)
+        .map_err(|e| CliError::Invalid(format!("{path}: {e}")))?;
+    let faces: Vec<[u32; 3]> = data
+        .faces
+        .iter()
+        .map(|t| t.map(|i| u32::try_from(i).unwrap_or(u32::MAX)))
+        .collect();
+    time_op("build", args.repeat, || {
+        meshcore::Mesh::from_triangles(data.positions.clone(), &faces)
+            .map_err(|e| CliError::Invalid(format!("{path}: {e}")))
+    })
 }

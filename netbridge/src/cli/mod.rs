@@ -4,6 +4,7 @@
 pub mod bench;
 pub mod closest;
 pub mod convert_model;
+pub mod correct;
 pub mod inspect;
 pub mod operator;
 pub mod pose;

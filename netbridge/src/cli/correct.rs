@@ -1,0 +1,247 @@
+//! `meshlam correct IN OUT --max-edge EPS [--reference REF] [--lock FILE] [--provenance P.npz]
+//! [--json]`: the paper's topology correction on a mesh file, and `meshlam bench correct`.
+//!
+//! The input OBJ is imported in repair mode (faces wound against their neighbours are re-wound
+//! and counted as `rewound_faces`), then [`meshcore::remesh::correct_topology`] runs. `REF` (an
+//! OBJ or an `N x 3` .npy) holds the positions before the deformation, one per vertex of `IN`;
+//! `FILE` lists the vertex indices of `IN` to lock (an integer .npy or whitespace-separated text).
+//! The provenance matrix `P` (`N_out x N_in` over the vertices of `IN`) is written in scipy's
+//! `save_npz` CSR layout.
+//!
+//! ```no_run
+//! use std::path::Path;
+//! let report = netbridge::cli::correct::correct_file(
+//!     Path::new("deformed.obj"), Path::new("corrected.obj"), 0.01, None, None, None,
+//! ).unwrap();
+//! assert!(report["max_edge_out"].as_f64().unwrap() <= 0.01);
+//! ```
+
+use super::bench::{time_op, BenchReport};
+use super::inspect::{obj_error, read_mesh};
+use super::CliError;
+use meshcore::import::{self, ImportMode, ImportOptions, Repaired};
+use meshcore::remesh::{correct_topology, Correction, CorrectionParams};
+use serde_json::{json, Value};
+use sprs::TriMat;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Arguments of `meshlam correct`.
+#[derive(Debug, clap::Args)]
+pub struct CorrectArgs {
+    /// The deformed mesh (OBJ).
+    input: PathBuf,
+    /// The corrected mesh to write (OBJ, with UVs when the input has them).
+    output: PathBuf,
+    /// The longest edge allowed in the output (the paper's eps).
+    #[arg(long)]
+    max_edge: f64,
+    /// Positions before the deformation (OBJ or N x 3 .npy), one per vertex of the input.
+    #[arg(long)]
+    reference: Option<PathBuf>,
+    /// Vertex indices of the input to lock (integer .npy, or whitespace-separated text).
+    #[arg(long)]
+    lock: Option<PathBuf>,
+    /// Where to write the provenance matrix P (scipy CSR .npz).
+    #[arg(long)]
+    provenance: Option<PathBuf>,
+    /// Print one JSON report instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Arguments of `meshlam bench correct`.
+#[derive(Debug, clap::Args)]
+pub struct BenchCorrectArgs {
+    /// The deformed mesh (OBJ).
+    mesh: PathBuf,
+    /// The longest edge allowed.
+    #[arg(long)]
+    max_edge: f64,
+    /// Positions before the deformation (OBJ or N x 3 .npy).
+    #[arg(long)]
+    reference: Option<PathBuf>,
+    /// Timed repetitions.
+    #[arg(long, default_value_t = 10)]
+    repeat: usize,
+}
+
+fn read_positions(path: &Path) -> Result<Vec<[f64; 3]>, CliError> {
+    let is_npy = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("npy"));
+    if is_npy {
+        let a = crate::tensor::read_npy(path).map_err(CliError::other)?;
+        if a.shape().len() != 2 || a.shape()[1] != 3 {
+            return Err(CliError::Invalid(format!(
+                "{}: expected an N x 3 array, got shape {:?}",
+                path.display(),
+                a.shape()
+            )));
+        }
+        let v = a.to_f64_vec().map_err(CliError::other)?;
+        Ok(v.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect())
+    } else {
+        Ok(import::read_obj(path)
+            .map_err(|e| obj_error(path, e))?
+            .positions)
+    }
+}
+
+fn read_indices(path: &Path) -> Result<Vec<usize>, CliError> {
+    let is_npy = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("npy"));
+    if is_npy {
+        let a = crate::tensor::read_npy(path).map_err(CliError::other)?;
+        return a.to_index_vec().map_err(CliError::other);
+    }
+    let text = std::fs::read_to_string(path).map_err(|source| CliError::Io {
+        path: path.display().to_string(),
+        source,
+    })?;
+    text.split_whitespace()
+        .map(|t| {
+            t.parse::<usize>().map_err(|_| {
+                CliError::Invalid(format!("{}: {t:?} is not a vertex index", path.display()))
+            })
+        })
+        .collect()
+}
+
+/// Imports `input` in repair mode and builds the correction parameters over its vertices.
+fn prepare(
+    input: &Path,
+    max_edge: f64,
+    reference: Option<&Path>,
+    lock: Option<&Path>,
+) -> Result<(Repaired, CorrectionParams, usize), CliError> {
+    let data = read_mesh(input)?;
+    let n_file = data.positions.len();
+    let repaired = import::obj_to_mesh(&data, ImportMode::Repair, &ImportOptions::default())
+        .map_err(|e| CliError::Invalid(format!("{}: {e}", input.display())))?;
+    let mut params = CorrectionParams::new(max_edge);
+    let map = &repaired.vertex_map;
+    if let Some(r) = reference {
+        let pos = read_positions(r)?;
+        if pos.len() != n_file {
+            return Err(CliError::Invalid(format!(
+                "{}: {} vertices, but {} has {n_file}",
+                r.display(),
+                pos.len(),
+                input.display()
+            )));
+        }
+        params.reference = Some(map.iter().map(|&i| pos[i as usize]).collect());
+    }
+    if let Some(l) = lock {
+        let mut flags = vec![false; n_file];
+        for i in read_indices(l)? {
+            if i >= n_file {
+                return Err(CliError::Invalid(format!(
+                    "{}: vertex {i} out of range (the mesh has {n_file})",
+                    l.display()
+                )));
+            }
+            flags[i] = true;
+        }
+        params.locked = map.iter().map(|&i| flags[i as usize]).collect();
+    }
+    Ok((repaired, params, n_file))
+}
+
+/// The provenance over the file's vertices: columns of the repaired mesh mapped back.
+fn provenance_over_file(c: &Correction, vertex_map: &[u32], n_file: usize) -> sprs::CsMat<f64> {
+    let mut tri = TriMat::new((c.provenance.rows(), n_file));
+    for (r, row) in c.provenance.outer_iterator().enumerate() {
+        for (col, &w) in row.iter() {
+            tri.add_triplet(r, vertex_map[col] as usize, w);
+        }
+    }
+    tri.to_csr()
+}
+
+/// Runs the correction on files and returns the JSON report (see the module docs).
+pub fn correct_file(
+    input: &Path,
+    output: &Path,
+    max_edge: f64,
+    reference: Option<&Path>,
+    lock: Option<&Path>,
+    provenance: Option<&Path>,
+) -> Result<Value, CliError> {
+    let (repaired, params, n_file) = prepare(input, max_edge, reference, lock)?;
+    let start = Instant::now();
+    let c =
+        correct_topology(&repaired.mesh, &params).map_err(|e| CliError::Invalid(e.to_string()))?;
+    let seconds = start.elapsed().as_secs_f64();
+    import::save_obj(&c.mesh, output).map_err(|e| obj_error(output, e))?;
+    if let Some(p) = provenance {
+        let matrix = provenance_over_file(&c, &repaired.vertex_map, n_file);
+        crate::tensor::write_csr_npz(p, &matrix).map_err(CliError::other)?;
+    }
+    let r = &c.report;
+    Ok(json!({
+        "vertices_in": n_file,
+        "faces_in": repaired.report.before.faces,
+        "vertices_out": r.vertices_out,
+        "faces_out": r.faces_out,
+        "splits": r.splits,
+        "rewound_faces": repaired.report.flipped_faces.len(),
+        "folds_fixed": r.folds_fixed_by_flip + r.folds_fixed_by_collapse,
+        "folds_fixed_by_flip": r.folds_fixed_by_flip,
+        "folds_fixed_by_collapse": r.folds_fixed_by_collapse,
+        "folds_remaining": r.folds_remaining,
+        "removed_faces": r.removed_faces,
+        "tiny_faces_remaining": r.tiny_faces_remaining,
+        "holes_filled": 0,
+        "locked_long_edges": r.locked_long_edges,
+        "pinned_long_edges": r.pinned_long_edges,
+        "max_edge_out": r.max_edge_out,
+        "max_unpinned_edge_out": r.max_unlocked_edge_out,
+        "rounds": r.rounds,
+        "import_dropped_faces": repaired.report.dropped_faces.len(),
+        "seconds": seconds,
+    }))
+}
+
+/// Runs `meshlam correct`.
+pub fn run(args: CorrectArgs) -> Result<(), CliError> {
+    let v = correct_file(
+        &args.input,
+        &args.output,
+        args.max_edge,
+        args.reference.as_deref(),
+        args.lock.as_deref(),
+        args.provenance.as_deref(),
+    )?;
+    if args.json {
+        println!("{}", serde_json::to_string(&v).map_err(CliError::other)?);
+    } else {
+        println!(
+            "{} -> {}: {} -> {} vertices, {} splits, {} folds fixed ({} remaining), {} tiny faces removed, max edge {:.6} ({:.3} s)",
+            args.input.display(),
+            args.output.display(),
+            v["vertices_in"],
+            v["vertices_out"],
+            v["splits"],
+            v["folds_fixed"],
+            v["folds_remaining"],
+            v["removed_faces"],
+            v["max_edge_out"].as_f64().unwrap_or(f64::NAN),
+            v["seconds"].as_f64().unwrap_or(f64::NAN),
+        );
+    }
+    Ok(())
+}
+
+/// Runs `meshlam bench correct`: times `correct_topology` on the imported mesh (import not timed).
+pub fn bench_correct(args: BenchCorrectArgs) -> Result<BenchReport, CliError> {
+    let (repaired, params, _) =
+        prepare(&args.mesh, args.max_edge, args.reference.as_deref(), None)?;
+    time_op("correct", args.repeat, || {
+        correct_topology(&repaired.mesh, &params).map_err(|e| CliError::Invalid(e.to_string()))
+    })
+}
