@@ -17,6 +17,7 @@
 use crate::attributes::Attributes;
 use crate::handles::{FaceId, HalfedgeId, VertexId};
 use crate::mesh::Mesh;
+use rayon::prelude::*;
 
 /// Why a triangle list cannot be built into a half-edge mesh as it is.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
@@ -153,15 +154,14 @@ impl Mesh {
 
         // Directed halfedge d = 3f + k points to corner k, from corner k + 2 (mod 3).
         let nd = 3 * nf;
-        let to_of = |d: usize| faces[d / 3][d % 3];
-        let from_of = |d: usize| faces[d / 3][(d % 3 + 2) % 3];
+        let fv = faces.as_flattened();
+        let to_of = |d: usize| fv[d];
+        let from_of = |d: usize| fv[d - d % 3 + (d % 3 + 2) % 3];
 
         // Outgoing directed halfedges per vertex, in CSR form (ascending d within a vertex).
         let mut start = vec![0u32; n + 1];
-        for t in faces {
-            for &v in t {
-                start[v as usize + 1] += 1;
-            }
+        for &v in fv {
+            start[v as usize + 1] += 1;
         }
         for i in 0..n {
             start[i + 1] += start[i];
@@ -176,107 +176,110 @@ impl Mesh {
         drop(fill);
         let outgoing = |v: usize| &out[start[v] as usize..start[v + 1] as usize];
 
-        // Pair directed halfedges into edges; detect conflicts.
+        // The twin of every directed halfedge (UNSET: none, on the boundary), vertex by vertex:
+        // the twin of `a -> b` enters `a`, so it is the halfedge entering `a` in one of the faces
+        // around `a`, and everything needed sits in those faces' three entries.
         const UNSET: u32 = u32::MAX;
-        let mut hid = vec![UNSET; nd]; // directed -> halfedge id
-        let mut n_edges = 0u32;
-        let mut twin_of = vec![UNSET; nd]; // directed -> directed twin (UNSET: boundary)
-        for d in 0..nd {
-            let a = from_of(d);
-            let b = to_of(d);
-            let mut same = 0u32;
-            let mut other_same = UNSET;
-            for &e in outgoing(a as usize) {
-                if to_of(e as usize) == b {
-                    same += 1;
-                    if e as usize != d {
-                        other_same = e;
+        let next_d = |d: usize| d - d % 3 + (d % 3 + 1) % 3;
+        let prev_d = |d: usize| d - d % 3 + (d % 3 + 2) % 3;
+        let mut twin_of = vec![UNSET; nd];
+        let mut targets: Vec<(u32, u32)> = Vec::with_capacity(16);
+        let mut sources: Vec<(u32, u32)> = Vec::with_capacity(16);
+        for a in 0..n {
+            let o = outgoing(a);
+            targets.clear();
+            sources.clear();
+            for &d in o {
+                let d = d as usize;
+                targets.push((to_of(d), d as u32));
+                // The halfedge entering `a` in the same face comes from the face's third vertex.
+                sources.push((to_of(next_d(d)), prev_d(d) as u32));
+            }
+            for (i, &(b, d)) in targets.iter().enumerate() {
+                if targets[i + 1..].iter().any(|&(c, _)| c == b) {
+                    return Err(conflict_error(d as usize, faces, &out, &start));
+                }
+                let mut matches = sources.iter().filter(|&&(c, _)| c == b);
+                if let Some(&(_, p)) = matches.next() {
+                    if matches.next().is_some() {
+                        return Err(conflict_error(p as usize, faces, &out, &start));
                     }
+                    twin_of[d as usize] = p;
                 }
-            }
-            let mut opposite = 0u32;
-            let mut twin = UNSET;
-            for &e in outgoing(b as usize) {
-                if to_of(e as usize) == a {
-                    opposite += 1;
-                    twin = e;
-                }
-            }
-            if same + opposite > 2 {
-                return Err(BuildError::NonManifoldEdge {
-                    a: a.min(b),
-                    b: a.max(b),
-                });
-            }
-            if same > 1 {
-                let (f0, f1) = ((d / 3) as u32, other_same / 3);
-                return Err(BuildError::OrientationConflict {
-                    a,
-                    b,
-                    faces: [f0.min(f1), f0.max(f1)],
-                });
-            }
-            twin_of[d] = twin;
-            if hid[d] == UNSET {
-                hid[d] = 2 * n_edges;
-                if twin != UNSET {
-                    hid[twin as usize] = 2 * n_edges + 1;
-                }
-                n_edges += 1;
             }
         }
 
-        let nh = 2 * n_edges as usize;
+        // Edges are numbered in the order of their first directed halfedge; halfedge 2e is that
+        // one, 2e + 1 its twin or a new boundary halfedge.
+        let mut first_of_edge: Vec<u32> = Vec::with_capacity(nd / 2 + nd / 8);
+        let mut hid = vec![UNSET; nd];
+        for d in 0..nd {
+            let t = twin_of[d];
+            if t == UNSET || (d as u32) < t {
+                let e = first_of_edge.len() as u32;
+                hid[d] = 2 * e;
+                if t != UNSET {
+                    hid[t as usize] = 2 * e + 1;
+                }
+                first_of_edge.push(d as u32);
+            }
+        }
+        let n_edges = first_of_edge.len();
+        let nh = 2 * n_edges;
+        // Boundary halfedges: each starts at the vertex its interior twin ends at. A vertex with
+        // two boundary halfedges leaving it is a bowtie.
+        let mut boundary_out = vec![HalfedgeId::INVALID; n];
+        for (e, &d) in first_of_edge.iter().enumerate() {
+            if twin_of[d as usize] == UNSET {
+                let b = to_of(d as usize) as usize;
+                if boundary_out[b].is_valid() {
+                    return Err(BuildError::NonManifoldVertex { vertex: b as u32 });
+                }
+                boundary_out[b] = HalfedgeId(2 * e as u32 + 1);
+            }
+        }
+
         let mut he_to = vec![VertexId::INVALID; nh];
         let mut he_face = vec![FaceId::INVALID; nh];
         let mut he_next = vec![HalfedgeId::INVALID; nh];
         let mut he_prev = vec![HalfedgeId::INVALID; nh];
-        let mut f_halfedge = vec![HalfedgeId::INVALID; nf];
         for f in 0..nf {
             let h = [hid[3 * f], hid[3 * f + 1], hid[3 * f + 2]];
             for k in 0..3 {
                 let hk = h[k] as usize;
-                he_to[hk] = VertexId(faces[f][k]);
+                he_to[hk] = VertexId(fv[3 * f + k]);
                 he_face[hk] = FaceId(f as u32);
                 he_next[hk] = HalfedgeId(h[(k + 1) % 3]);
                 he_prev[hk] = HalfedgeId(h[(k + 2) % 3]);
             }
-            f_halfedge[f] = HalfedgeId(h[0]);
         }
-        // Boundary halfedges: the twin slot of every unpaired directed halfedge.
-        let mut boundary_out = vec![HalfedgeId::INVALID; n];
-        for d in 0..nd {
-            if twin_of[d] == UNSET {
-                let bh = HalfedgeId(hid[d] ^ 1);
-                let a = from_of(d);
-                let b = to_of(d);
-                he_to[bh.index()] = VertexId(a);
-                // bh starts at b.
-                if boundary_out[b as usize].is_valid() {
-                    return Err(BuildError::NonManifoldVertex { vertex: b });
-                }
-                boundary_out[b as usize] = bh;
+        for (e, &d) in first_of_edge.iter().enumerate() {
+            if twin_of[d as usize] == UNSET {
+                he_to[2 * e + 1] = VertexId(from_of(d as usize));
             }
         }
-        for d in 0..nd {
-            if twin_of[d] == UNSET {
-                let bh = HalfedgeId(hid[d] ^ 1);
-                let target = he_to[bh.index()];
-                let next = boundary_out[target.index()];
+        for (e, &d) in first_of_edge.iter().enumerate() {
+            if twin_of[d as usize] == UNSET {
+                let bh = HalfedgeId(2 * e as u32 + 1);
+                let next = boundary_out[he_to[bh.index()].index()];
                 he_next[bh.index()] = next;
                 he_prev[next.index()] = bh;
             }
         }
-        let mut v_out = vec![HalfedgeId::INVALID; n];
-        for v in 0..n {
-            v_out[v] = if boundary_out[v].is_valid() {
-                boundary_out[v]
-            } else if let Some(&d) = outgoing(v).first() {
-                HalfedgeId(hid[d as usize])
-            } else {
-                HalfedgeId::INVALID
-            };
-        }
+        let f_halfedge: Vec<HalfedgeId> = (0..nf).map(|f| HalfedgeId(hid[3 * f])).collect();
+        let v_out: Vec<HalfedgeId> = (0..n)
+            .into_par_iter()
+            .with_min_len(4096)
+            .map(|v| {
+                if boundary_out[v].is_valid() {
+                    boundary_out[v]
+                } else if let Some(&d) = outgoing(v).first() {
+                    HalfedgeId(hid[d as usize])
+                } else {
+                    HalfedgeId::INVALID
+                }
+            })
+            .collect();
 
         let mesh = Mesh {
             he_next,
@@ -286,11 +289,11 @@ impl Mesh {
             v_out,
             positions,
             v_deleted: vec![false; n],
-            e_deleted: vec![false; n_edges as usize],
+            e_deleted: vec![false; n_edges],
             f_halfedge,
             f_deleted: vec![false; nf],
             live_vertices: n,
-            live_edges: n_edges as usize,
+            live_edges: n_edges,
             live_faces: nf,
             vertex_attrs: Attributes::with_len(n),
             face_attrs: Attributes::with_len(nf),
@@ -298,19 +301,145 @@ impl Mesh {
         };
 
         // Single-fan check: circulating from the outgoing halfedge must meet every incident face.
-        for v in 0..n {
+        let bowtie = (0..n).into_par_iter().with_min_len(4096).find_first(|&v| {
             let degree = (start[v + 1] - start[v]) as usize;
-            if degree == 0 {
-                continue;
-            }
-            let faces_in_fan = mesh
-                .outgoing_halfedges(VertexId(v as u32))
-                .filter(|&h| !mesh.is_boundary_halfedge(h))
-                .count();
-            if faces_in_fan != degree {
-                return Err(BuildError::NonManifoldVertex { vertex: v as u32 });
-            }
+            degree != 0
+                && mesh
+                    .outgoing_halfedges(VertexId(v as u32))
+                    .filter(|&h| !mesh.is_boundary_halfedge(h))
+                    .count()
+                    != degree
+        });
+        if let Some(v) = bowtie {
+            return Err(BuildError::NonManifoldVertex { vertex: v as u32 });
         }
         Ok(mesh)
+    }
+}
+
+/// The error for the first directed halfedge `d` whose edge is used twice in one direction or
+/// by more than two faces (the slow path, taken only on invalid input).
+fn conflict_error(d: usize, faces: &[[u32; 3]], out: &[u32], start: &[u32]) -> BuildError {
+    let fv = faces.as_flattened();
+    let to_of = |d: usize| fv[d];
+    let from_of = |d: usize| fv[d - d % 3 + (d % 3 + 2) % 3];
+    let outgoing = |v: usize| &out[start[v] as usize..start[v + 1] as usize];
+    let (a, b) = (from_of(d), to_of(d));
+    let same: Vec<u32> = outgoing(a as usize)
+        .iter()
+        .copied()
+        .filter(|&e| to_of(e as usize) == b)
+        .collect();
+    let opposite = outgoing(b as usize)
+        .iter()
+        .filter(|&&e| to_of(e as usize) == a)
+        .count();
+    if same.len() + opposite > 2 {
+        BuildError::NonManifoldEdge {
+            a: a.min(b),
+            b: a.max(b),
+        }
+    } else {
+        let other = same
+            .iter()
+            .copied()
+            .find(|&e| e as usize != d)
+            .unwrap_or(d as u32);
+        let (f0, f1) = ((d / 3) as u32, other / 3);
+        BuildError::OrientationConflict {
+            a,
+            b,
+            faces: [f0.min(f1), f0.max(f1)],
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn pts(n: usize) -> Vec<[f64; 3]> {
+        (0..n)
+            .map(|i| [i as f64, (i * i % 7) as f64, (i % 3) as f64])
+            .collect()
+    }
+
+    #[test]
+    fn every_refusal_names_its_element() {
+        let err = |faces: &[[u32; 3]], n: usize| Mesh::from_triangles(pts(n), faces).unwrap_err();
+        assert_eq!(
+            err(&[[0, 1, 5]], 3),
+            BuildError::IndexOutOfRange {
+                face: 0,
+                corner: 2,
+                index: 5,
+                n_vertices: 3
+            }
+        );
+        assert_eq!(
+            err(&[[0, 1, 2], [3, 1, 3]], 4),
+            BuildError::RepeatedVertex { face: 1, vertex: 3 }
+        );
+        // Three faces on edge 0-1.
+        assert_eq!(
+            err(&[[0, 1, 2], [1, 0, 3], [0, 1, 4]], 5),
+            BuildError::NonManifoldEdge { a: 0, b: 1 }
+        );
+        // Faces 0 and 2 both run 0 -> 1; face 1 is fine.
+        assert_eq!(
+            err(&[[0, 1, 2], [2, 1, 3], [0, 1, 4]], 5),
+            BuildError::OrientationConflict {
+                a: 0,
+                b: 1,
+                faces: [0, 2]
+            }
+        );
+        // Two triangles sharing only vertex 0 (open bowtie).
+        assert_eq!(
+            err(&[[0, 1, 2], [0, 3, 4]], 5),
+            BuildError::NonManifoldVertex { vertex: 0 }
+        );
+        let mut p = pts(3);
+        p[1][2] = f64::NAN;
+        assert_eq!(
+            Mesh::from_triangles(p, &[[0, 1, 2]]).unwrap_err(),
+            BuildError::NonFiniteCoordinate { vertex: 1 }
+        );
+    }
+
+    #[test]
+    fn closed_bowtie_without_boundary_is_refused() {
+        // Two tetrahedra glued at vertex 0 only: every edge has two faces, but vertex 0 has two
+        // closed fans.
+        let t = |o: u32| {
+            [
+                [0, o + 2, o + 1],
+                [0, o + 1, o + 3],
+                [o + 1, o + 2, o + 3],
+                [o + 2, 0, o + 3],
+            ]
+        };
+        let faces: Vec<[u32; 3]> = t(0).into_iter().chain(t(3)).collect();
+        assert_eq!(
+            Mesh::from_triangles(pts(7), &faces).unwrap_err(),
+            BuildError::NonManifoldVertex { vertex: 0 }
+        );
+    }
+
+    #[test]
+    fn build_is_identical_for_any_thread_count() {
+        let (v, f) = crate::generate::torus(40, 30);
+        let one = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
+        let three = rayon::ThreadPoolBuilder::new()
+            .num_threads(3)
+            .build()
+            .unwrap();
+        let a = one.install(|| Mesh::from_triangles(v.clone(), &f).unwrap());
+        let b = three.install(|| Mesh::from_triangles(v.clone(), &f).unwrap());
+        assert_eq!(format!("{a:?}"), format!("{b:?}"));
+        a.validate().unwrap();
     }
 }
