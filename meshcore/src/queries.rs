@@ -16,6 +16,7 @@
 
 use crate::handles::{EdgeId, FaceId, HalfedgeId, VertexId};
 use crate::mesh::Mesh;
+use crate::ops::geometry::{cross, norm, sub};
 
 /// Connected components: a label per vertex slot (`u32::MAX` for deleted vertices).
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -24,22 +25,6 @@ pub struct Components {
     pub count: usize,
     /// Component label per vertex slot, numbered by first vertex in index order.
     pub vertex_labels: Vec<u32>,
-}
-
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
-fn norm(a: [f64; 3]) -> f64 {
-    (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
 }
 
 impl Mesh {

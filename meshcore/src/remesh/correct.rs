@@ -23,6 +23,7 @@ use super::provenance::{attach_identity, provenance_matrix, ProvenanceRow};
 use crate::attributes::AttributeRule;
 use crate::handles::{EdgeId, FaceId, HalfedgeId, VertexId};
 use crate::mesh::Mesh;
+use crate::ops::geometry::{cross, dot, sub};
 use sprs::{CsMat, TriMat};
 
 const VERTEX_ROWS: &str = "__correct.provenance";
@@ -142,19 +143,6 @@ pub enum CorrectionError {
     NonFiniteReference(usize),
 }
 
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
 fn area_vector(p: [[f64; 3]; 3]) -> [f64; 3] {
     cross(sub(p[1], p[0]), sub(p[2], p[0]))
 }
