@@ -182,14 +182,17 @@ impl Mesh {
         const UNSET: u32 = u32::MAX;
         let next_d = |d: usize| d - d % 3 + (d % 3 + 1) % 3;
         let prev_d = |d: usize| d - d % 3 + (d % 3 + 2) % 3;
-        let mut twin_of = vec![UNSET; nd];
+        // Edges are numbered in the order they are first met, vertex by vertex: halfedge 2e is
+        // the first directed halfedge met, 2e + 1 its twin or a new boundary halfedge.
+        let mut hid = vec![UNSET; nd];
+        let mut n_edges = 0u32;
+        let mut boundary: Vec<(u32, u32)> = Vec::new(); // (edge, its only directed halfedge)
         let mut targets: Vec<(u32, u32)> = Vec::with_capacity(16);
         let mut sources: Vec<(u32, u32)> = Vec::with_capacity(16);
         for a in 0..n {
-            let o = outgoing(a);
             targets.clear();
             sources.clear();
-            for &d in o {
+            for &d in outgoing(a) {
                 let d = d as usize;
                 targets.push((to_of(d), d as u32));
                 // The halfedge entering `a` in the same face comes from the face's third vertex.
@@ -200,43 +203,39 @@ impl Mesh {
                     return Err(conflict_error(d as usize, faces, &out, &start));
                 }
                 let mut matches = sources.iter().filter(|&&(c, _)| c == b);
-                if let Some(&(_, p)) = matches.next() {
-                    if matches.next().is_some() {
-                        return Err(conflict_error(p as usize, faces, &out, &start));
+                let twin = match matches.next() {
+                    Some(&(_, p)) => {
+                        if matches.next().is_some() {
+                            return Err(conflict_error(p as usize, faces, &out, &start));
+                        }
+                        p
                     }
-                    twin_of[d as usize] = p;
+                    None => UNSET,
+                };
+                // The twin relation is symmetric, so an edge met from its other end already has
+                // both halfedges numbered.
+                if hid[d as usize] == UNSET {
+                    hid[d as usize] = 2 * n_edges;
+                    if twin == UNSET {
+                        boundary.push((n_edges, d));
+                    } else {
+                        hid[twin as usize] = 2 * n_edges + 1;
+                    }
+                    n_edges += 1;
                 }
             }
         }
-
-        // Edges are numbered in the order of their first directed halfedge; halfedge 2e is that
-        // one, 2e + 1 its twin or a new boundary halfedge.
-        let mut first_of_edge: Vec<u32> = Vec::with_capacity(nd / 2 + nd / 8);
-        let mut hid = vec![UNSET; nd];
-        for d in 0..nd {
-            let t = twin_of[d];
-            if t == UNSET || (d as u32) < t {
-                let e = first_of_edge.len() as u32;
-                hid[d] = 2 * e;
-                if t != UNSET {
-                    hid[t as usize] = 2 * e + 1;
-                }
-                first_of_edge.push(d as u32);
-            }
-        }
-        let n_edges = first_of_edge.len();
+        let n_edges = n_edges as usize;
         let nh = 2 * n_edges;
         // Boundary halfedges: each starts at the vertex its interior twin ends at. A vertex with
         // two boundary halfedges leaving it is a bowtie.
         let mut boundary_out = vec![HalfedgeId::INVALID; n];
-        for (e, &d) in first_of_edge.iter().enumerate() {
-            if twin_of[d as usize] == UNSET {
-                let b = to_of(d as usize) as usize;
-                if boundary_out[b].is_valid() {
-                    return Err(BuildError::NonManifoldVertex { vertex: b as u32 });
-                }
-                boundary_out[b] = HalfedgeId(2 * e as u32 + 1);
+        for &(e, d) in &boundary {
+            let b = to_of(d as usize) as usize;
+            if boundary_out[b].is_valid() {
+                return Err(BuildError::NonManifoldVertex { vertex: b as u32 });
             }
+            boundary_out[b] = HalfedgeId(2 * e + 1);
         }
 
         let mut he_to = vec![VertexId::INVALID; nh];
@@ -253,18 +252,14 @@ impl Mesh {
                 he_prev[hk] = HalfedgeId(h[(k + 2) % 3]);
             }
         }
-        for (e, &d) in first_of_edge.iter().enumerate() {
-            if twin_of[d as usize] == UNSET {
-                he_to[2 * e + 1] = VertexId(from_of(d as usize));
-            }
+        for &(e, d) in &boundary {
+            he_to[2 * e as usize + 1] = VertexId(from_of(d as usize));
         }
-        for (e, &d) in first_of_edge.iter().enumerate() {
-            if twin_of[d as usize] == UNSET {
-                let bh = HalfedgeId(2 * e as u32 + 1);
-                let next = boundary_out[he_to[bh.index()].index()];
-                he_next[bh.index()] = next;
-                he_prev[next.index()] = bh;
-            }
+        for &(e, _) in &boundary {
+            let bh = HalfedgeId(2 * e + 1);
+            let next = boundary_out[he_to[bh.index()].index()];
+            he_next[bh.index()] = next;
+            he_prev[next.index()] = bh;
         }
         let f_halfedge: Vec<HalfedgeId> = (0..nf).map(|f| HalfedgeId(hid[3 * f])).collect();
         let v_out: Vec<HalfedgeId> = (0..n)
