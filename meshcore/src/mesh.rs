@@ -267,11 +267,13 @@ impl Mesh {
     /// The outgoing halfedges of `v`, rotating around it; empty for an isolated vertex.
     pub fn outgoing_halfedges(&self, v: VertexId) -> OutgoingHalfedges<'_> {
         let start = self.v_out[v.index()];
-        OutgoingHalfedges {
+        // twin(prev(h)) is the next outgoing halfedge, turning clockwise.
+        HalfedgeCycle {
             mesh: self,
             start,
             current: start,
             guard: self.halfedge_capacity() + 1,
+            step: |m, h| m.prev(h).twin(),
         }
     }
     /// The neighbouring vertices of `v` (one per incident edge).
@@ -284,11 +286,12 @@ impl Mesh {
     }
     /// The halfedges of the face or boundary loop containing `h`, starting at `h`.
     pub fn loop_halfedges(&self, h: HalfedgeId) -> LoopHalfedges<'_> {
-        LoopHalfedges {
+        HalfedgeCycle {
             mesh: self,
             start: h,
             current: h,
             guard: self.halfedge_capacity() + 1,
+            step: |m, h| m.next(h),
         }
     }
 
@@ -398,34 +401,33 @@ impl Mesh {
     /// Points `v`'s outgoing halfedge at a boundary halfedge if it has one (keeps it otherwise);
     /// marks it isolated when it has no live outgoing halfedge.
     pub(crate) fn adjust_outgoing(&mut self, v: VertexId) {
-        let start = self.v_out[v.index()];
-        if !start.is_valid() {
-            return;
-        }
-        let mut h = start;
-        for _ in 0..=self.halfedge_capacity() {
-            if self.is_boundary_halfedge(h) {
-                self.v_out[v.index()] = h;
-                return;
-            }
-            // twin(prev(h)) is the next outgoing halfedge.
-            h = self.he_prev[h.index()].twin();
-            if h == start {
-                return;
-            }
+        if let Some(h) = self
+            .outgoing_halfedges(v)
+            .find(|&h| self.is_boundary_halfedge(h))
+        {
+            self.v_out[v.index()] = h;
         }
     }
 }
 
-/// Iterator over the outgoing halfedges of a vertex (see [`Mesh::outgoing_halfedges`]).
-pub struct OutgoingHalfedges<'a> {
+/// Iterator over a cycle of halfedges: the outgoing halfedges around a vertex
+/// ([`Mesh::outgoing_halfedges`]) or a face / boundary loop ([`Mesh::loop_halfedges`]).
+/// It stops when the cycle returns to its start, and after at most as many steps as the mesh has
+/// halfedge slots, so even a corrupted mesh never loops forever.
+pub struct HalfedgeCycle<'a> {
     mesh: &'a Mesh,
     start: HalfedgeId,
     current: HalfedgeId,
     guard: usize,
+    step: fn(&Mesh, HalfedgeId) -> HalfedgeId,
 }
 
-impl Iterator for OutgoingHalfedges<'_> {
+/// The outgoing halfedges of a vertex (see [`Mesh::outgoing_halfedges`]).
+pub type OutgoingHalfedges<'a> = HalfedgeCycle<'a>;
+/// A face cycle or boundary loop (see [`Mesh::loop_halfedges`]).
+pub type LoopHalfedges<'a> = HalfedgeCycle<'a>;
+
+impl Iterator for HalfedgeCycle<'_> {
     type Item = HalfedgeId;
     fn next(&mut self) -> Option<HalfedgeId> {
         if !self.current.is_valid() || self.guard == 0 {
@@ -433,34 +435,7 @@ impl Iterator for OutgoingHalfedges<'_> {
         }
         self.guard -= 1;
         let h = self.current;
-        // twin(prev(h)) is the next outgoing halfedge, turning clockwise.
-        let n = self.mesh.prev(h).twin();
-        self.current = if n == self.start {
-            HalfedgeId::INVALID
-        } else {
-            n
-        };
-        Some(h)
-    }
-}
-
-/// Iterator over a face cycle or boundary loop (see [`Mesh::loop_halfedges`]).
-pub struct LoopHalfedges<'a> {
-    mesh: &'a Mesh,
-    start: HalfedgeId,
-    current: HalfedgeId,
-    guard: usize,
-}
-
-impl Iterator for LoopHalfedges<'_> {
-    type Item = HalfedgeId;
-    fn next(&mut self) -> Option<HalfedgeId> {
-        if !self.current.is_valid() || self.guard == 0 {
-            return None;
-        }
-        self.guard -= 1;
-        let h = self.current;
-        let n = self.mesh.next(h);
+        let n = (self.step)(self.mesh, h);
         self.current = if n == self.start {
             HalfedgeId::INVALID
         } else {
