@@ -1,9 +1,11 @@
 //! Remeshing with exact provenance: the paper's topology correction ([`correct_topology`]) and
 //! the provenance rows that record where every new vertex came from ([`provenance`]).
 
+// Modules: one line each, in alphabetical order.
 pub mod correct;
 pub mod provenance;
 
+// Re-exports: one line each.
 pub use correct::{
     correct_topology, Correction, CorrectionError, CorrectionParams, CorrectionReport,
 };
