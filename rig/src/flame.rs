@@ -16,8 +16,9 @@
 //! assert_eq!(model.n_vertices(), 5023);
 //! ```
 
+use crate::dtype::DType;
 use crate::model::{Basis, BasisData, Eyelids, HeadModel, HeadModelParts, ModelError, UvLayout};
-use crate::pickle::{load_pickle, ElemType, NdArray, PickleError, Value};
+use crate::pickle::{load_pickle, NdArray, PickleError, Value};
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -93,8 +94,9 @@ fn bad(key: &str, reason: impl Into<String>) -> FlameError {
 /// The dense array a value holds: an ndarray, a chumpy `Ch` (its `x`) or a chumpy `Select`.
 ///
 /// ```
-/// use rig::pickle::{ElemType, NdArray, Value};
-/// let a = NdArray::new(ElemType::U8, vec![2], vec![1, 2]).unwrap();
+/// use rig::dtype::DType;
+/// use rig::pickle::{NdArray, Value};
+/// let a = NdArray::new(DType::U8, vec![2], vec![1, 2]).unwrap();
 /// let ch = Value::Object {
 ///     class: "chumpy.ch.Ch".into(),
 ///     state: Box::new(Value::Dict(vec![(Value::Str("x".into()), Value::Array(a.clone()))])),
@@ -177,7 +179,7 @@ fn dense_depth(v: &Value, key: &str, depth: usize) -> Result<NdArray, FlameError
             for x in dense {
                 data.extend_from_slice(&x.to_le_bytes());
             }
-            NdArray::new(ElemType::F64, vec![m.rows, m.cols], data)
+            NdArray::new(DType::F64, vec![m.rows, m.cols], data)
                 .map_err(|e| bad(key, e.to_string()))
         }
         other => Err(bad(
@@ -246,23 +248,24 @@ fn split_basis(a: &NdArray, key: &str, s: usize) -> Result<(Basis, Basis), Flame
     let s = s.min(l);
     let e = l - s;
     let mk = |start: usize, count: usize| -> Result<Basis, FlameError> {
-        let r = if a.dtype == ElemType::F32 {
-            let mut out = Vec::with_capacity(3 * n * count);
-            for row in a.data.chunks_exact(4 * l.max(1)).take(3 * n) {
-                for c in row[4 * start..4 * (start + count)].chunks_exact(4) {
-                    out.push(f32::from_le_bytes([c[0], c[1], c[2], c[3]]));
-                }
-            }
-            Basis::new(n, count, BasisData::F32(out))
+        let r = if a.dtype == DType::F32 {
+            let all: Vec<f32> = a
+                .data
+                .chunks_exact(4)
+                .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+                .collect();
+            Basis::new(
+                n,
+                count,
+                BasisData::F32(select_columns(&all, l, 3 * n, start, count)),
+            )
         } else {
             let all = a.to_f64_vec();
-            let mut out = Vec::with_capacity(3 * n * count);
-            if l > 0 {
-                for row in all.chunks_exact(l) {
-                    out.extend_from_slice(&row[start..start + count]);
-                }
-            }
-            Basis::new(n, count, BasisData::F64(out))
+            Basis::new(
+                n,
+                count,
+                BasisData::F64(select_columns(&all, l, 3 * n, start, count)),
+            )
         };
         r.map_err(|e| bad(key, e.to_string()))
     };
@@ -272,8 +275,39 @@ fn split_basis(a: &NdArray, key: &str, s: usize) -> Result<(Basis, Basis), Flame
     Ok((mk(0, s)?, mk(s, e)?))
 }
 
-/// Dense `(rows, cols)` f64 values to a CSR matrix without the exact zeros.
-fn dense_to_sparse(v: &[f64], rows: usize, cols: usize) -> sprs::CsMat<f64> {
+/// Columns `start..start + count` of the first `n_rows` rows of a row-major matrix with rows of
+/// `row_len` values: how an `(N, 3, L)` basis is cut into its identity and expression parts.
+/// Rows missing from `values` are left out; `start + count` must not exceed `row_len`.
+///
+/// ```
+/// let m = [1, 2, 3, 4, 5, 6];
+/// assert_eq!(rig::flame::select_columns(&m, 3, 2, 1, 2), vec![2, 3, 5, 6]);
+/// ```
+pub fn select_columns<T: Copy>(
+    values: &[T],
+    row_len: usize,
+    n_rows: usize,
+    start: usize,
+    count: usize,
+) -> Vec<T> {
+    let mut out = Vec::with_capacity(n_rows * count);
+    if row_len == 0 || start + count > row_len {
+        return out;
+    }
+    for row in values.chunks_exact(row_len).take(n_rows) {
+        out.extend_from_slice(&row[start..start + count]);
+    }
+    out
+}
+
+/// Dense `(rows, cols)` row-major f64 values to a CSR matrix without the exact zeros.
+///
+/// ```
+/// let m = rig::flame::dense_to_sparse(&[0.0, 2.0, 3.0, 0.0], 2, 2);
+/// assert_eq!(m.nnz(), 2);
+/// assert_eq!(m.get(1, 0), Some(&3.0));
+/// ```
+pub fn dense_to_sparse(v: &[f64], rows: usize, cols: usize) -> sprs::CsMat<f64> {
     let mut tri = sprs::TriMat::new((rows, cols));
     for r in 0..rows {
         for c in 0..cols {
@@ -426,8 +460,9 @@ pub fn load_flame_pickle(
 /// `n_vertices`.
 ///
 /// ```
-/// use rig::pickle::{ElemType, NdArray, Value};
-/// let idx = NdArray::new(ElemType::I64, vec![2], [3i64, 1].iter().flat_map(|v| v.to_le_bytes()).collect()).unwrap();
+/// use rig::dtype::DType;
+/// use rig::pickle::{NdArray, Value};
+/// let idx = NdArray::new(DType::I64, vec![2], [3i64, 1].iter().flat_map(|v| v.to_le_bytes()).collect()).unwrap();
 /// let d = Value::Dict(vec![(Value::Str("lips".into()), Value::Array(idx))]);
 /// let r = rig::flame::regions_from_masks(&d, 5).unwrap();
 /// assert_eq!(r["lips"], vec![3, 1]);

@@ -6,6 +6,7 @@
 // Index loops over x/y/z and small fixed matrices read more clearly than iterator chains.
 #![allow(clippy::needless_range_loop)]
 
+pub mod dtype;
 pub mod flame;
 pub mod lbs;
 pub mod model;

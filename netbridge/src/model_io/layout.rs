@@ -29,7 +29,10 @@
 
 use super::ModelIoError;
 use crate::tensor::{read_npz, write_npz, Array, Compression, DType, Element, Npz, TensorError};
-use rig::flame::{eyelids_from_arrays, parents_from_kintree, uvs_from_arrays, FLAME_ROOT_PARENT};
+use rig::flame::{
+    dense_to_sparse, eyelids_from_arrays, parents_from_kintree, select_columns, uvs_from_arrays,
+    FLAME_ROOT_PARENT,
+};
 use rig::model::{Basis, BasisData, HeadModel, HeadModelParts};
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -252,34 +255,13 @@ impl Ctx<'_> {
             let all = a
                 .to_vec::<f32>()
                 .map_err(|e| e.renamed(&self.z.entry_name(key)))?;
-            let mut out = Vec::with_capacity(3 * n * count);
-            for row in all.chunks_exact(l.max(1)).take(3 * n) {
-                out.extend_from_slice(&row[start..start + count]);
-            }
-            Basis::from_f32(n, count, out)
+            Basis::from_f32(n, count, select_columns(&all, l, 3 * n, start, count))
         } else {
             let all = self.f64s(key, a)?;
-            let mut out = Vec::with_capacity(3 * n * count);
-            for row in all.chunks_exact(l.max(1)).take(3 * n) {
-                out.extend_from_slice(&row[start..start + count]);
-            }
-            Basis::from_f64(n, count, out)
+            Basis::from_f64(n, count, select_columns(&all, l, 3 * n, start, count))
         };
         r.map_err(|e| self.bad(key, e.to_string()))
     }
-}
-
-fn sparse(v: &[f64], rows: usize, cols: usize) -> sprs::CsMat<f64> {
-    let mut tri = sprs::TriMat::new((rows, cols));
-    for r in 0..rows {
-        for c in 0..cols {
-            let x = v[r * cols + c];
-            if x != 0.0 {
-                tri.add_triplet(r, c, x);
-            }
-        }
-    }
-    tri.to_csr()
 }
 
 /// The model held by an open-layout archive (see the module docs); every shape is checked and
@@ -310,9 +292,9 @@ pub fn model_from_npz(z: &Npz) -> Result<HeadModel, ModelIoError> {
     };
     let w = c.shaped("weights", &[Some(n), None])?;
     let k = w.shape()[1];
-    let skin_weights = sparse(&c.f64s("weights", w)?, n, k);
+    let skin_weights = dense_to_sparse(&c.f64s("weights", w)?, n, k);
     let jr = c.shaped("J_regressor", &[Some(k), Some(n)])?;
-    let joint_regressor = sparse(&c.f64s("J_regressor", jr)?, k, n);
+    let joint_regressor = dense_to_sparse(&c.f64s("J_regressor", jr)?, k, n);
     let kt = c.shaped("kintree_table", &[Some(2), Some(k)])?;
     let parents = parents_from_kintree(&c.i64s("kintree_table", kt)?, k)?;
     let f = c.shaped("f", &[None, Some(3)])?;

@@ -106,7 +106,7 @@ pub fn read_npy_from<R: Read>(mut r: R, name: &str) -> Result<Array, TensorError
         }
     }
     if h.fortran && h.shape.len() > 1 {
-        data = fortran_to_c(&data, &h.shape, dtype.size());
+        data = rig::dtype::fortran_to_c(&data, &h.shape, dtype.size());
     }
     Array::from_bytes(dtype, &h.shape, data).map_err(|e| e.renamed(name))
 }
@@ -124,34 +124,6 @@ fn read_exact<R: Read>(
             TensorError::io(name, e)
         }
     })
-}
-
-/// Reorders Fortran-order (column-major) bytes into C order.
-fn fortran_to_c(data: &[u8], shape: &[usize], item: usize) -> Vec<u8> {
-    let n = data.len() / item.max(1);
-    let mut out = vec![0u8; data.len()];
-    if item == 0 {
-        return out;
-    }
-    // Strides of the Fortran layout, in elements.
-    let mut fstride = vec![1usize; shape.len()];
-    for k in 1..shape.len() {
-        fstride[k] = fstride[k - 1] * shape[k - 1];
-    }
-    let mut idx = vec![0usize; shape.len()];
-    for c in 0..n {
-        let src: usize = idx.iter().zip(&fstride).map(|(i, s)| i * s).sum();
-        out[c * item..(c + 1) * item].copy_from_slice(&data[src * item..(src + 1) * item]);
-        // Increment the C-order multi-index (last axis fastest).
-        for k in (0..shape.len()).rev() {
-            idx[k] += 1;
-            if idx[k] < shape[k] {
-                break;
-            }
-            idx[k] = 0;
-        }
-    }
-    out
 }
 
 struct Header {

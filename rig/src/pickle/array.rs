@@ -1,89 +1,41 @@
 //! numpy arrays and scipy CSC matrices rebuilt from their pickled state.
 
 use super::PickleError;
+use crate::dtype::{fortran_to_c, DType};
 
-/// The element type of an unpickled numpy array.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum ElemType {
-    /// `bool`.
-    Bool,
-    /// `uint8`.
-    U8,
-    /// `int8`.
-    I8,
-    /// `uint16`.
-    U16,
-    /// `int16`.
-    I16,
-    /// `uint32`.
-    U32,
-    /// `int32`.
-    I32,
-    /// `uint64`.
-    U64,
-    /// `int64`.
-    I64,
-    /// `float32`.
-    F32,
-    /// `float64`.
-    F64,
-}
-
-impl ElemType {
-    /// Parses numpy's dtype name as pickled (`'f8'`, `'i4'`, `'b1'`, `'u4'`, ...). `None` for
-    /// object, string, structured and other dtypes.
-    ///
-    /// ```
-    /// use rig::pickle::ElemType;
-    /// assert_eq!(ElemType::from_numpy_name("f8"), Some(ElemType::F64));
-    /// assert_eq!(ElemType::from_numpy_name("O8"), None);
-    /// ```
-    pub fn from_numpy_name(name: &str) -> Option<ElemType> {
-        Some(match name {
-            "b1" | "?" => ElemType::Bool,
-            "u1" => ElemType::U8,
-            "i1" => ElemType::I8,
-            "u2" => ElemType::U16,
-            "i2" => ElemType::I16,
-            "u4" => ElemType::U32,
-            "i4" => ElemType::I32,
-            "u8" => ElemType::U64,
-            "i8" => ElemType::I64,
-            "f4" => ElemType::F32,
-            "f8" => ElemType::F64,
-            _ => return None,
-        })
+/// Parses numpy's dtype name as pickled (`'f8'`, `'<i4'`, `'>f8'`, `'b1'`, `'?'`, ...) into the
+/// dtype and whether the data is big-endian. `None` for object, string, structured and other
+/// dtypes: a FLAME pickle only holds numbers.
+///
+/// ```
+/// use rig::dtype::DType;
+/// use rig::pickle::numeric_dtype;
+/// assert_eq!(numeric_dtype("f8"), Some((DType::F64, false)));
+/// assert_eq!(numeric_dtype(">i4"), Some((DType::I32, true)));
+/// assert_eq!(numeric_dtype("O8"), None);
+/// assert_eq!(numeric_dtype("S3"), None);
+/// ```
+pub fn numeric_dtype(name: &str) -> Option<(DType, bool)> {
+    if name == "?" {
+        return Some((DType::Bool, false));
     }
-
-    /// Bytes per element.
-    pub fn size(self) -> usize {
-        match self {
-            ElemType::Bool | ElemType::U8 | ElemType::I8 => 1,
-            ElemType::U16 | ElemType::I16 => 2,
-            ElemType::U32 | ElemType::I32 | ElemType::F32 => 4,
-            ElemType::U64 | ElemType::I64 | ElemType::F64 => 8,
-        }
-    }
-
-    /// Whether this is an integer (or bool) type.
-    pub fn is_integer(self) -> bool {
-        !matches!(self, ElemType::F32 | ElemType::F64)
-    }
+    DType::parse_descr(name).filter(|(d, _)| crate::dtype::is_numeric(*d))
 }
 
 /// A numpy array: element type, shape and little-endian bytes in C (row-major) order. Fortran
 /// order and big-endian payloads are converted when the array is rebuilt.
 ///
 /// ```
-/// use rig::pickle::{ElemType, NdArray};
-/// let a = NdArray::new(ElemType::I32, vec![2], [7i32, -1].iter().flat_map(|v| v.to_le_bytes()).collect()).unwrap();
+/// use rig::dtype::DType;
+/// use rig::pickle::NdArray;
+/// let a = NdArray::new(DType::I32, vec![2], [7i32, -1].iter().flat_map(|v| v.to_le_bytes()).collect()).unwrap();
 /// assert_eq!(a.to_i64_vec().unwrap(), vec![7, -1]);
 /// assert_eq!(a.to_f64_vec(), vec![7.0, -1.0]);
 /// ```
 #[derive(Clone, Debug, PartialEq)]
 pub struct NdArray {
     /// Element type.
-    pub dtype: ElemType,
+    pub dtype: DType,
     /// Shape (empty for a 0-d array).
     pub shape: Vec<usize>,
     /// Little-endian C-order bytes, `product(shape) * dtype.size()` of them.
@@ -96,7 +48,7 @@ pub(crate) fn checked_count(shape: &[usize]) -> Option<usize> {
 
 impl NdArray {
     /// An array from C-order little-endian bytes; checks the byte count.
-    pub fn new(dtype: ElemType, shape: Vec<usize>, data: Vec<u8>) -> Result<Self, PickleError> {
+    pub fn new(dtype: DType, shape: Vec<usize>, data: Vec<u8>) -> Result<Self, PickleError> {
         let expected = checked_count(&shape).and_then(|n| n.checked_mul(dtype.size()));
         if expected != Some(data.len()) {
             return Err(PickleError::BadObject {
@@ -114,7 +66,7 @@ impl NdArray {
     /// Builds an array from a pickled payload, byte-swapping big-endian data and transposing
     /// Fortran-order data into C order.
     pub(crate) fn from_payload(
-        dtype: ElemType,
+        dtype: DType,
         shape: Vec<usize>,
         big_endian: bool,
         fortran: bool,
@@ -152,13 +104,13 @@ impl NdArray {
         let d = &self.data;
         let f = |n: usize| d.chunks_exact(n);
         match self.dtype {
-            ElemType::F64 => f(8)
+            DType::F64 => f(8)
                 .map(|b| f64::from_le_bytes(b.try_into().unwrap_or([0; 8])))
                 .collect(),
-            ElemType::F32 => f(4)
+            DType::F32 => f(4)
                 .map(|b| f64::from(f32::from_le_bytes(b.try_into().unwrap_or([0; 4]))))
                 .collect(),
-            ElemType::U64 => f(8)
+            DType::U64 => f(8)
                 .map(|b| u64::from_le_bytes(b.try_into().unwrap_or([0; 8])) as f64)
                 .collect(),
             _ => self
@@ -176,57 +128,34 @@ impl NdArray {
         let d = &self.data;
         let f = |n: usize| d.chunks_exact(n);
         Some(match self.dtype {
-            ElemType::Bool => d.iter().map(|&b| i64::from(b != 0)).collect(),
-            ElemType::U8 => d.iter().map(|&b| i64::from(b)).collect(),
-            ElemType::I8 => d.iter().map(|&b| i64::from(b as i8)).collect(),
-            ElemType::U16 => f(2)
+            DType::Bool => d.iter().map(|&b| i64::from(b != 0)).collect(),
+            DType::U8 => d.iter().map(|&b| i64::from(b)).collect(),
+            DType::I8 => d.iter().map(|&b| i64::from(b as i8)).collect(),
+            DType::U16 => f(2)
                 .map(|b| i64::from(u16::from_le_bytes([b[0], b[1]])))
                 .collect(),
-            ElemType::I16 => f(2)
+            DType::I16 => f(2)
                 .map(|b| i64::from(i16::from_le_bytes([b[0], b[1]])))
                 .collect(),
-            ElemType::U32 => f(4)
+            DType::U32 => f(4)
                 .map(|b| i64::from(u32::from_le_bytes([b[0], b[1], b[2], b[3]])))
                 .collect(),
-            ElemType::I32 => f(4)
+            DType::I32 => f(4)
                 .map(|b| i64::from(i32::from_le_bytes([b[0], b[1], b[2], b[3]])))
                 .collect(),
-            ElemType::I64 => f(8)
+            DType::I64 => f(8)
                 .map(|b| i64::from_le_bytes(b.try_into().unwrap_or([0; 8])))
                 .collect(),
-            ElemType::U64 => {
+            DType::U64 => {
                 let mut out = Vec::with_capacity(d.len() / 8);
                 for b in f(8) {
                     out.push(i64::try_from(u64::from_le_bytes(b.try_into().ok()?)).ok()?);
                 }
                 out
             }
-            ElemType::F32 | ElemType::F64 => return None,
+            DType::F32 | DType::F64 | DType::Bytes(_) | DType::Unicode(_) => return None,
         })
     }
-}
-
-/// Reorders Fortran-order (column-major) bytes into C order.
-fn fortran_to_c(data: &[u8], shape: &[usize], item: usize) -> Vec<u8> {
-    let mut out = vec![0u8; data.len()];
-    let n = data.len() / item.max(1);
-    let mut fstride = vec![1usize; shape.len()];
-    for k in 1..shape.len() {
-        fstride[k] = fstride[k - 1] * shape[k - 1];
-    }
-    let mut idx = vec![0usize; shape.len()];
-    for c in 0..n {
-        let src: usize = idx.iter().zip(&fstride).map(|(i, s)| i * s).sum();
-        out[c * item..(c + 1) * item].copy_from_slice(&data[src * item..(src + 1) * item]);
-        for k in (0..shape.len()).rev() {
-            idx[k] += 1;
-            if idx[k] < shape[k] {
-                break;
-            }
-            idx[k] = 0;
-        }
-    }
-    out
 }
 
 /// A scipy `csc_matrix`: column pointers, row indices and values, checked.

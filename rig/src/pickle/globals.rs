@@ -3,9 +3,10 @@
 //! Nothing is looked up or executed: each allowed `module.name` maps to a fixed [`G`] whose
 //! behaviour is written out in [`Machine::reduce`] and [`Machine::build`].
 
-use super::array::{ElemType, NdArray};
+use super::array::{numeric_dtype, NdArray};
 use super::machine::{Machine, Obj, Tup, V};
 use super::PickleError;
+use crate::dtype::DType;
 use std::rc::Rc;
 
 /// Every `module.name` the unpickler accepts. Anything else is refused.
@@ -129,7 +130,7 @@ impl Machine<'_> {
             .collect()
     }
 
-    fn dtype_of(&self, opcode: &'static str, v: &V) -> Result<(ElemType, bool), PickleError> {
+    fn dtype_of(&self, opcode: &'static str, v: &V) -> Result<(DType, bool), PickleError> {
         match v {
             V::Obj(id) => match self.obj(*id) {
                 Obj::Dtype { ty, big_endian } => Ok((*ty, *big_endian)),
@@ -165,14 +166,8 @@ impl Machine<'_> {
                     .first()
                     .and_then(|a| self.text(a))
                     .ok_or_else(|| self.invalid(OP, "numpy.dtype expects a type name string"))?;
-                let (ty, big) = match name.as_bytes().first() {
-                    Some(b'<' | b'>' | b'|' | b'=') => (
-                        ElemType::from_numpy_name(&name[1..]),
-                        byte_order(&name[..1]) == Some(true),
-                    ),
-                    _ => (ElemType::from_numpy_name(&name), false),
-                };
-                let ty = ty.ok_or_else(|| PickleError::BadObject {
+                let parsed = numeric_dtype(&name);
+                let (ty, big) = parsed.ok_or_else(|| PickleError::BadObject {
                     context: "numpy.dtype".into(),
                     reason: format!(
                         "dtype {name:?} is not supported (only bool, integers, floats)"

@@ -74,7 +74,7 @@ pub(crate) enum Obj {
     PendingArray,
     Array(NdArray),
     Dtype {
-        ty: super::ElemType,
+        ty: crate::dtype::DType,
         big_endian: bool,
     },
     /// An instance of an allowed class (scipy csc, chumpy) with its state once built.

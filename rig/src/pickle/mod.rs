@@ -25,7 +25,7 @@ mod array;
 mod globals;
 mod machine;
 
-pub use array::{ElemType, NdArray, SparseCsc};
+pub use array::{numeric_dtype, NdArray, SparseCsc};
 pub use globals::ALLOWED_GLOBALS;
 
 /// A value of the unpickled tree.
@@ -54,7 +54,7 @@ pub enum Value {
     /// A numpy array.
     Array(NdArray),
     /// A numpy dtype object on its own (not inside an array).
-    Dtype(ElemType),
+    Dtype(crate::dtype::DType),
     /// A scipy CSC sparse matrix.
     Sparse(SparseCsc),
     /// An object of an allowed class (chumpy `Ch`, `Select`) with its state (usually a dict).

@@ -52,7 +52,7 @@ fn big_endian_fortran_array_is_converted() {
     let b = b"\x80\x02cnumpy._core.multiarray\n_reconstruct\nq\x00cnumpy\nndarray\nq\x01K\x00\x85q\x02c_codecs\nencode\nq\x03X\x01\x00\x00\x00bq\x04X\x06\x00\x00\x00latin1q\x05\x86q\x06Rq\x07\x87q\x08Rq\t(K\x01K\x02K\x03\x86q\ncnumpy\ndtype\nq\x0bX\x02\x00\x00\x00i4q\x0c\x89\x88\x87q\rRq\x0e(K\x03X\x01\x00\x00\x00>q\x0fNNNJ\xff\xff\xff\xffJ\xff\xff\xff\xffK\x00tq\x10b\x88h\x03X\x18\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x03\x00\x00\x00\x01\x00\x00\x00\x04\x00\x00\x00\x02\x00\x00\x00\x05q\x11h\x05\x86q\x12Rq\x13tq\x14b.";
     match unpickle(b).unwrap() {
         Value::Array(a) => {
-            assert_eq!(a.dtype, ElemType::I32);
+            assert_eq!(a.dtype, crate::dtype::DType::I32);
             assert_eq!(a.shape, vec![2, 3]);
             assert_eq!(a.to_i64_vec().unwrap(), vec![0, 1, 2, 3, 4, 5]);
         }
