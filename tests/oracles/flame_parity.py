@@ -15,7 +15,9 @@ lbs.py computes them), the body-models package (float32), and `meshlam pose`.
 Checks, each printed: zero parameters give the template; body-models (reading the pickle) vs
 numpy f64 <= 1e-5; our `meshlam convert-model` npz holds the pickle's exact arrays under
 FLAME's keys and body-models loads it to the same arrays (posed within 1e-6, its f32 rounding); `meshlam pose MODEL --params P.npz --out POSED.npy` vs numpy f64 <= 1e-10 and vs
-body-models <= 1e-5 (skipped, and said so, while this meshlam has no `pose` subcommand).
+body-models <= 1e-5 (skipped, and said so, while this meshlam has no `pose` subcommand); and
+body-models reading `meshlam convert-model builtin` poses the built-in head like `meshlam pose
+builtin` (<= 1e-5).
 tests/tests/flame_parity.rs checks rig::lbs against the written expectations offline
 (MESHLAM_FLAME_PARITY=DIR; DIR/py2_p2.pkl is the model when present). Prints
 'N passed, M failed'. The meshlam binary is $MESHLAM_BIN if set, else built with
@@ -165,6 +167,46 @@ def meshlam_checks(pkl, p, ref, bm, check):
             check("meshlam pose vs body-models", ok_shape and d <= TOL_BODY_MODELS, f"max diff {d:.3e} (<= {TOL_BODY_MODELS})")
 
 
+def builtin_head_checks(check):
+    """The built-in head through FLAME code: `meshlam convert-model builtin` pads its 24 identity
+    components to FLAME's 300 so body-models splits shape and expression right; body-models posing
+    that file must match `meshlam pose builtin` within its float32 rounding."""
+    exe = meshlam_bin()
+    rng = np.random.default_rng(7)
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        conv = tmp / "builtin.npz"
+        r = subprocess.run([str(exe), "convert-model", "builtin", str(conv)], capture_output=True, text=True)
+        check("meshlam convert-model builtin", r.returncode == 0, r.stderr.strip())
+        if r.returncode != 0:
+            return
+        z = np.load(conv)
+        s, e = int(z["meshlam_n_shape"]), int(z["meshlam_n_expression"])
+        check("builtin npz: expression components start at column 300", z["shapedirs"].shape[2] == 300 + e)
+        b = 3
+        p = {
+            "shape": rng.normal(size=(b, s)),
+            "expression": rng.normal(size=(b, e)) * 0.8,
+            "pose": rng.normal(size=(b, 15)) * 0.1,
+            "translation": rng.normal(size=(b, 3)) * 0.01,
+        }
+        params = tmp / "params.npz"
+        np.savez(params, **p)
+        posed = tmp / "posed.npy"
+        r = subprocess.run(
+            [str(exe), "pose", "builtin", "--params", str(params), "--out", str(posed)], capture_output=True, text=True
+        )
+        check("meshlam pose builtin", r.returncode == 0, r.stderr.strip())
+        if r.returncode != 0:
+            return
+        padded = dict(p)
+        padded["shape"] = np.concatenate([p["shape"], np.zeros((b, 300 - s))], axis=1)
+        bm = body_models_batch(conv, padded)
+        ours = np.load(posed)
+        d = np.abs(ours - bm).max() if ours.shape == bm.shape else float("inf")
+        check("body-models on the builtin npz vs meshlam pose builtin", d <= TOL_BODY_MODELS, f"max diff {d:.3e}")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     g = ap.add_mutually_exclusive_group(required=True)
@@ -203,6 +245,7 @@ def main():
     check("body-models(pkl) vs numpy f64", d <= TOL_BODY_MODELS, f"max diff {d:.3e} (<= {TOL_BODY_MODELS})")
     if not args.no_meshlam:
         meshlam_checks(pkl, p, ref, bm, check)
+        builtin_head_checks(check)
 
     if args.check is not None:
         d = args.check

@@ -139,7 +139,24 @@ fn side_files_and_open_layout_round_trip() {
 #[test]
 fn builtin_head_round_trips_through_the_open_layout() {
     let m = load_model("builtin").unwrap();
-    let back = model_from_npz(&model_to_npz(&m, "builtin.npz")).unwrap();
+    let z = model_to_npz(&m, "builtin.npz");
+    // FLAME code splits shapedirs at column 300: the identity block is zero-padded to 300 and the
+    // expression components follow it.
+    let (s, e) = (m.n_shape(), m.n_expression());
+    assert!(s < 300 && e > 0);
+    let sd = z.require("shapedirs").unwrap();
+    assert_eq!(sd.shape(), &[m.n_vertices(), 3, 300 + e]);
+    let values = sd.to_f64_vec().unwrap();
+    let (ids, exprs) = (
+        m.shape_basis().to_f64_vec(),
+        m.expression_basis().to_f64_vec(),
+    );
+    for (r, row) in values.chunks_exact(300 + e).enumerate() {
+        assert_eq!(&row[..s], &ids[r * s..(r + 1) * s]);
+        assert!(row[s..300].iter().all(|&x| x == 0.0), "row {r} padding");
+        assert_eq!(&row[300..], &exprs[r * e..(r + 1) * e]);
+    }
+    let back = model_from_npz(&z).unwrap();
     assert_eq!(
         (back.n_shape(), back.n_expression()),
         (m.n_shape(), m.n_expression())

@@ -20,12 +20,16 @@
 //! |---|---|
 //! | `meshlam_layout_version` | int64 scalar, [`LAYOUT_VERSION`] |
 //! | `meshlam_n_shape`, `meshlam_n_expression` | int64 scalars: how `shapedirs` splits |
+//! | `meshlam_expression_offset` | int64 scalar: the column where the expression components start |
 //! | `vt` (T, 2) float64, `ft` (F, 3) int64 | per-corner UVs, `FLAME_texture.npz`'s names |
 //! | `l_eyelid`, `r_eyelid` (N, 3) float64 | eyelid blendshapes |
 //! | `region_<name>` (M,) int64 | vertex indices of region `<name>` |
 //!
-//! A file without `meshlam_n_shape` (e.g. written by other FLAME code) is split at 300 identity
-//! components, clamped to the number present.
+//! A model with fewer than 300 identity components (the built-in head has 24) is written with
+//! zero columns after them up to column 300, where the expression components start, because
+//! FLAME code splits `shapedirs` at 300; `meshlam_expression_offset` records it and the reader
+//! drops the padding. A file without `meshlam_n_shape` (e.g. written by other FLAME code) is split
+//! at 300 identity components, clamped to the number present.
 
 use super::ModelIoError;
 use crate::tensor::{read_npz, write_npz, Array, Compression, DType, Element, Npz, TensorError};
@@ -46,30 +50,49 @@ fn arr<T: Element>(shape: &[usize], v: Vec<T>) -> Array {
     Array::from_vec(shape, v).unwrap_or_else(|_| Array::scalar(0u8))
 }
 
-/// Concatenates two bases column-wise into FLAME's `(N, 3, S + E)` layout.
-fn concat_bases(a: &Basis, b: &Basis) -> Array {
+/// FLAME's number of identity components: FLAME code reads `shapedirs[:, :, :300]` as the
+/// identity basis and `shapedirs[:, :, 300:]` as the expression basis.
+pub const FLAME_N_SHAPE: usize = 300;
+
+/// Concatenates two bases column-wise into FLAME's `(N, 3, offset + E)` layout: the `S` identity
+/// components, zero columns up to `offset`, then the `E` expression components.
+fn concat_bases(a: &Basis, b: &Basis, offset: usize) -> Array {
+    fn rows<T: Copy + Default>(
+        x: &[T],
+        y: &[T],
+        n_rows: usize,
+        s: usize,
+        e: usize,
+        offset: usize,
+    ) -> Vec<T> {
+        let mut out = Vec::with_capacity(n_rows * (offset + e));
+        for r in 0..n_rows {
+            out.extend_from_slice(&x[r * s..(r + 1) * s]);
+            out.resize(out.len() + (offset - s), T::default());
+            out.extend_from_slice(&y[r * e..(r + 1) * e]);
+        }
+        out
+    }
     let n = a.n_vertices();
     let (s, e) = (a.n_components(), b.n_components());
-    let l = s + e;
-    let shape = [n, 3, l];
+    let shape = [n, 3, offset + e];
     match (a.data(), b.data()) {
-        (BasisData::F32(x), BasisData::F32(y)) => {
-            let mut out = Vec::with_capacity(3 * n * l);
-            for r in 0..3 * n {
-                out.extend_from_slice(&x[r * s..(r + 1) * s]);
-                out.extend_from_slice(&y[r * e..(r + 1) * e]);
-            }
-            arr(&shape, out)
-        }
+        (BasisData::F32(x), BasisData::F32(y)) => arr(&shape, rows(x, y, 3 * n, s, e, offset)),
         _ => {
             let (x, y) = (a.to_f64_vec(), b.to_f64_vec());
-            let mut out = Vec::with_capacity(3 * n * l);
-            for r in 0..3 * n {
-                out.extend_from_slice(&x[r * s..(r + 1) * s]);
-                out.extend_from_slice(&y[r * e..(r + 1) * e]);
-            }
-            arr(&shape, out)
+            arr(&shape, rows(&x, &y, 3 * n, s, e, offset))
         }
+    }
+}
+
+/// Where the expression components start in `shapedirs`: at [`FLAME_N_SHAPE`] when the model has
+/// fewer identity components and some expression components (so FLAME code splits it right),
+/// right after the identity components otherwise.
+fn expression_offset(m: &HeadModel) -> usize {
+    if m.n_shape() < FLAME_N_SHAPE && m.n_expression() > 0 {
+        FLAME_N_SHAPE
+    } else {
+        m.n_shape()
     }
 }
 
@@ -110,9 +133,10 @@ pub fn model_to_npz(m: &HeadModel, name: &str) -> Npz {
             m.faces().iter().flatten().copied().collect(),
         ),
     );
+    let offset = expression_offset(m);
     z.insert(
         "shapedirs",
-        concat_bases(m.shape_basis(), m.expression_basis()),
+        concat_bases(m.shape_basis(), m.expression_basis(), offset),
     );
     z.insert("posedirs", basis_array(m.pose_basis()));
     z.insert("J_regressor", arr(&[k, n], dense(m.joint_regressor())));
@@ -130,6 +154,7 @@ pub fn model_to_npz(m: &HeadModel, name: &str) -> Npz {
     );
     z.insert("meshlam_layout_version", Array::scalar(LAYOUT_VERSION));
     z.insert("meshlam_n_shape", Array::scalar(m.n_shape() as i64));
+    z.insert("meshlam_expression_offset", Array::scalar(offset as i64));
     z.insert(
         "meshlam_n_expression",
         Array::scalar(m.n_expression() as i64),
@@ -178,7 +203,14 @@ pub fn model_to_npz(m: &HeadModel, name: &str) -> Npz {
 pub fn write_model_npz(path: impl AsRef<Path>, m: &HeadModel) -> Result<(), ModelIoError> {
     let path = path.as_ref();
     let z = model_to_npz(m, &path.display().to_string());
-    Ok(write_npz(path, &z, Compression::Stored)?)
+    // The zero padding of a small model compresses to almost nothing; a full-size FLAME model's
+    // bases do not compress, so it is stored as is (faster to write and to read).
+    let compression = if expression_offset(m) > m.n_shape() {
+        Compression::Deflated
+    } else {
+        Compression::Stored
+    };
+    Ok(write_npz(path, &z, compression)?)
 }
 
 /// Reads an open-layout (or FLAME-style) `.npz` model.
@@ -272,17 +304,26 @@ pub fn model_from_npz(z: &Npz) -> Result<HeadModel, ModelIoError> {
     let n = template.len();
     let sd = c.shaped("shapedirs", &[Some(n), Some(3), None])?;
     let l = sd.shape()[2];
-    let s = c.scalar("meshlam_n_shape")?.unwrap_or(300).min(l);
+    let s = c.scalar("meshlam_n_shape")?.unwrap_or(FLAME_N_SHAPE).min(l);
+    let offset = c.scalar("meshlam_expression_offset")?.unwrap_or(s);
+    if offset < s || offset > l {
+        return Err(c.bad(
+            "meshlam_expression_offset",
+            format!(
+                "offset {offset} is outside {s}..={l} (identity components .. shapedirs width)"
+            ),
+        ));
+    }
     if let Some(e) = c.scalar("meshlam_n_expression")? {
-        if s + e != l {
+        if offset + e != l {
             return Err(c.bad(
                 "meshlam_n_expression",
-                format!("{s} + {e} components declared, shapedirs has {l}"),
+                format!("{e} components from column {offset} declared, shapedirs has {l}"),
             ));
         }
     }
     let shape_basis = c.basis("shapedirs", sd, n, 0, s)?;
-    let expression_basis = c.basis("shapedirs", sd, n, s, l - s)?;
+    let expression_basis = c.basis("shapedirs", sd, n, offset, l - offset)?;
     let pose_basis = match z.get("posedirs") {
         Some(_) => {
             let pd = c.shaped("posedirs", &[Some(n), Some(3), None])?;
