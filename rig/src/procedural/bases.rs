@@ -4,6 +4,7 @@
 //! centre under identity changes, and the inner lip roll follows its lip-line vertex.
 
 use super::build::{eye_centre, layout, Built, Side, Tag};
+use super::ear::ear_centre;
 use super::surface::{smoothstep, V3};
 use std::f64::consts::TAU;
 
@@ -63,6 +64,15 @@ fn gauss(p: &V3, c: [f64; 3], s: [f64; 3]) -> f64 {
     (-(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])).exp()
 }
 
+/// A flat-topped bump (`exp(-d^4)`): near its centre it moves everything alike, so the mouth
+/// corners, where the closed lips nearly touch, translate instead of folding.
+fn flat_bump(p: &V3, c: [f64; 3], s: [f64; 3]) -> f64 {
+    let d2 = ((p.x - c[0]) / s[0]).powi(2)
+        + ((p.y - c[1]) / s[1]).powi(2)
+        + ((p.z - c[2]) / s[2]).powi(2);
+    (-d2 * d2).exp()
+}
+
 /// Sum of a mirrored pair of bumps at `(+-x, y, z)`, each times its side's sign if `odd`.
 fn pair(p: &V3, c: [f64; 3], s: [f64; 3], odd: bool) -> f64 {
     let l = gauss(p, c, s);
@@ -83,7 +93,7 @@ fn v(x: f64, y: f64, z: f64) -> V3 {
 }
 
 /// An identity field at a rest position.
-fn shape_field(i: usize, p: &V3) -> V3 {
+fn shape_field(i: usize, p: &V3, ear_c: &[V3; 2]) -> V3 {
     let (mx, my) = (layout::MOUTH_C[0], layout::MOUTH_C[1]);
     match i {
         0 => (p - v(0.0, 0.0, -0.02)) * 0.04,
@@ -139,11 +149,7 @@ fn shape_field(i: usize, p: &V3) -> V3 {
         15 => v(0.12 * p.x, 0.0, 0.0) * gauss(p, [mx, my, 0.075], [0.035, 0.015, 0.03]),
         16 => {
             let s = [0.02, 0.035, 0.025];
-            let e = if p.x >= 0.0 {
-                v(0.074, 0.008, -0.018)
-            } else {
-                v(-0.074, 0.008, -0.018)
-            };
+            let e = ear_c[usize::from(p.x < 0.0)];
             (p - e) * (0.15 * gauss(p, [e.x, e.y, e.z], s))
         }
         17 => v(0.06 * p.x, 0.0, 0.06 * (p.z + 0.02)) * smoothstep(-0.08, -0.13, p.y),
@@ -189,8 +195,8 @@ fn expression_field(i: usize, p: &V3) -> V3 {
     let flat = |y: f64, s: f64| (-((y - my) / s).powi(4)).exp();
     match i {
         0 => {
-            let l = gauss(p, corner, cs);
-            let r = gauss(p, [-corner[0], corner[1], corner[2]], cs);
+            let l = flat_bump(p, corner, cs);
+            let r = flat_bump(p, [-corner[0], corner[1], corner[2]], cs);
             let cheek = pair(p, [0.04, -0.02, 0.05], [0.015, 0.015, 0.02], false);
             v(
                 0.0025 * (l - r),
@@ -198,7 +204,11 @@ fn expression_field(i: usize, p: &V3) -> V3 {
                 -0.002 * (l + r) + 0.001 * cheek,
             )
         }
-        1 => v(0.0, -0.003 * pair(p, corner, cs, false), 0.0),
+        1 => {
+            let l = flat_bump(p, corner, cs);
+            let r = flat_bump(p, [-corner[0], corner[1], corner[2]], cs);
+            v(0.0, -0.003 * (l + r), 0.0)
+        }
         2 => {
             let b = pair(p, [0.03, 0.045, 0.05], [0.025, 0.015, 0.03], false);
             v(
@@ -252,7 +262,7 @@ fn expression_field(i: usize, p: &V3) -> V3 {
         12 | 13 => {
             let s = if i == 12 { 1.0 } else { -1.0 };
             let c = [s * corner[0], corner[1], corner[2]];
-            let g = gauss(p, c, cs);
+            let g = flat_bump(p, c, cs);
             let cheek = gauss(p, [s * 0.04, -0.02, 0.05], [0.015, 0.015, 0.02]);
             v(
                 0.0025 * s * g,
@@ -390,8 +400,9 @@ fn apply_rigidity(b: &Built, f: impl Fn(&V3) -> V3) -> Vec<V3> {
 
 /// The identity basis, one field per component.
 pub(crate) fn shape_basis(b: &Built) -> Vec<Vec<V3>> {
+    let ear_c = [ear_centre(&b.surface, 1.0), ear_centre(&b.surface, -1.0)];
     (0..SHAPE_NAMES.len())
-        .map(|i| apply_rigidity(b, |p| shape_field(i, p)))
+        .map(|i| apply_rigidity(b, |p| shape_field(i, p, &ear_c)))
         .collect()
 }
 

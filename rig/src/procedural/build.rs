@@ -1,6 +1,8 @@
-//! Builds the procedural head's mesh: a ring-structured head surface with an eye patch and pocket
-//! per eye and a mouth patch with an inner lip roll, plus two UV-sphere eyeballs.
+//! Builds the procedural head's mesh: a ring-structured head surface (denser on the face) with an
+//! eye patch and pocket per eye, a mouth patch with an inner lip roll and an ear stitched into
+//! each side, plus two UV-sphere eyeballs.
 
+use super::ear::{self, EAR_K, EAR_M};
 use super::surface::{angles, direction, Prim, Surface, V3};
 use std::collections::HashMap;
 use std::f64::consts::{PI, TAU};
@@ -36,6 +38,8 @@ pub(crate) enum Tag {
     Roll { ring: usize, j: usize },
     /// An eyeball vertex.
     Eyeball { side: Side },
+    /// Ear ring `ring` (0 on the skull, [`EAR_K`] the canal), around-index `j`.
+    Ear { side: Side, ring: usize, j: usize },
 }
 
 /// Which UV chart a face belongs to.
@@ -45,6 +49,7 @@ pub(crate) enum Chart {
     Pocket(Side),
     Roll,
     Eyeball(Side),
+    Ear(Side),
 }
 
 /// Fixed layout numbers of the head, metres.
@@ -82,6 +87,9 @@ pub(crate) mod layout {
 pub(crate) struct Built {
     pub surface: Surface,
     pub pos: Vec<V3>,
+    /// Where each vertex takes its skin weights from (its position, except on the lips, whose
+    /// weights are those of a slightly open mouth so the jaw parts them cleanly).
+    pub wpos: Vec<V3>,
     pub tag: Vec<Tag>,
     pub faces: Vec<[u32; 3]>,
     pub chart: Vec<Chart>,
@@ -120,27 +128,28 @@ pub(crate) fn head_surface() -> Surface {
         ell([0.0, -0.027, -0.004], [0.068, 0.078, 0.082], 0.03),
         Prim::Cylinder {
             cx: 0.0,
-            cz: -0.02,
-            rx: 0.056,
-            rz: 0.054,
+            cz: -0.028,
+            rx: 0.058,
+            rz: 0.053,
             y_max: -0.01,
             k: 0.02,
         },
-        ell([0.0, 0.047, 0.03], [0.056, 0.012, 0.028], 0.016),
+        ell([0.0, 0.047, 0.03], [0.052, 0.013, 0.024], 0.03),
         ell([0.0, 0.012, 0.055], [0.010, 0.028, 0.022], 0.008),
         ell([0.0, -0.012, 0.074], [0.015, 0.012, 0.016], 0.01),
         ell([0.0, -0.039, 0.071], [0.026, 0.008, 0.012], 0.006),
         ell([0.0, -0.053, 0.069], [0.024, 0.0085, 0.012], 0.006),
-        ell([0.0, -0.083, 0.04], [0.026, 0.022, 0.028], 0.025),
+        // The mandible (a broad, flat-bottomed jaw) and the chin's small protuberance.
+        ell([0.0, -0.077, 0.008], [0.05, 0.028, 0.06], 0.03),
+        ell([0.0, -0.088, 0.05], [0.016, 0.013, 0.016], 0.016),
     ];
     for s in [1.0, -1.0] {
-        prims.push(ell([s * 0.043, -0.01, 0.021], [0.028, 0.026, 0.03], 0.025));
+        prims.push(ell([s * 0.041, -0.004, 0.017], [0.027, 0.024, 0.03], 0.02));
         prims.push(ell(
             [s * 0.013, -0.018, 0.063],
             [0.009, 0.008, 0.011],
             0.006,
         ));
-        prims.push(ell([s * 0.074, 0.008, -0.018], [0.014, 0.03, 0.02], 0.01));
         prims.push(ell([s * e[0], e[1], e[2]], [lid, lid, lid], 0.004));
     }
     Surface {
@@ -256,6 +265,7 @@ fn band(a: &[u32], b: &[u32], out: &mut Vec<[u32; 3]>) {
 
 struct Mesh {
     pos: Vec<V3>,
+    wpos: Vec<V3>,
     tag: Vec<Tag>,
     faces: Vec<[u32; 3]>,
     chart: Vec<Chart>,
@@ -264,7 +274,13 @@ struct Mesh {
 
 impl Mesh {
     fn add(&mut self, p: V3, t: Tag) -> u32 {
+        self.add_weighted(p, p, t)
+    }
+
+    /// Adds a vertex at `p` that takes its skin weights from `w`.
+    fn add_weighted(&mut self, p: V3, w: V3, t: Tag) -> u32 {
         self.pos.push(p);
+        self.wpos.push(w);
         self.tag.push(t);
         (self.pos.len() - 1) as u32
     }
@@ -391,12 +407,21 @@ impl Mesh {
     }
 }
 
+/// Around each ring of the head grid, vertices are denser on the face than at the back: the
+/// angle from the back `phi = warp(u)` for evenly spaced `u` (monotone, `warp(0) = 0`,
+/// `warp(2 pi) = 2 pi`, slope `1 - FACE_DENSITY` at the front).
+fn warp(u: f64) -> f64 {
+    const FACE_DENSITY: f64 = 0.3;
+    u + FACE_DENSITY * u.sin()
+}
+
 /// Builds the whole mesh.
 pub(crate) fn build() -> Built {
     let surface = head_surface();
     let mer = Meridians::new(&surface);
     let mut m = Mesh {
         pos: Vec::new(),
+        wpos: Vec::new(),
         tag: Vec::new(),
         faces: Vec::new(),
         chart: Vec::new(),
@@ -404,7 +429,7 @@ pub(crate) fn build() -> Built {
     };
     // The ring grid.
     let rows = 62;
-    let h = 0.0072;
+    let h = 0.0080;
     let mut rings: Vec<Vec<(u32, f64)>> = Vec::new();
     for i in 0..=rows {
         let s = i as f64 / rows as f64;
@@ -425,7 +450,7 @@ pub(crate) fn build() -> Built {
         };
         let ring = (0..n)
             .map(|j| {
-                let phi = TAU * (j as f64 + 0.5 * (i % 2) as f64) / n as f64;
+                let phi = warp(TAU * (j as f64 + 0.5 * (i % 2) as f64) / n as f64);
                 let p = surface.point(&direction(mer.theta(s, phi), phi));
                 (m.add(p, Tag::Grid), phi)
             })
@@ -456,6 +481,9 @@ pub(crate) fn build() -> Built {
         eye(&mut m, &surface, side);
     }
     mouth(&mut m, &surface);
+    for side in [Side::Left, Side::Right] {
+        ear_patch(&mut m, &surface, side);
+    }
 
     // Orient the head surface consistently and outward, then drop unreferenced vertices.
     orient(&mut m, &surface.origin);
@@ -469,11 +497,13 @@ pub(crate) fn build() -> Built {
     }
     let mut remap = vec![u32::MAX; m.pos.len()];
     let mut pos = Vec::new();
+    let mut wpos = Vec::new();
     let mut tag = Vec::new();
     for v in 0..m.pos.len() {
         if used[v] {
             remap[v] = pos.len() as u32;
             pos.push(m.pos[v]);
+            wpos.push(m.wpos[v]);
             tag.push(m.tag[v]);
         }
     }
@@ -498,6 +528,7 @@ pub(crate) fn build() -> Built {
     let head_count = pos.len();
     let mut out = Mesh {
         pos,
+        wpos,
         tag,
         faces,
         chart,
@@ -512,6 +543,7 @@ pub(crate) fn build() -> Built {
     Built {
         surface,
         pos: out.pos,
+        wpos: out.wpos,
         tag: out.tag,
         faces: out.faces,
         chart: out.chart,
@@ -627,7 +659,10 @@ pub(crate) fn mouth_angle(j: usize, f: f64) -> f64 {
 fn mouth(m: &mut Mesh, s: &Surface) {
     use layout::*;
     let (mx, my) = (MOUTH_C[0], MOUTH_C[1]);
-    let (w0, h0) = (0.024, 0.0012);
+    // The lips meet at rest (a slit of 2 * h0, a little more open towards the corners so that
+    // expressions, which pull the corners most, never fold one lip over the other); skin
+    // weights come from a 2.4 mm opening.
+    let (w0, h0, h0_open) = (0.024, 0.00013, 0.0012);
     let (w1, h1) = (0.035, 0.0145);
     let (ra, rb) = (0.0405, 0.0195);
     let beta = move |p: &V3| (p.y - my).atan2(p.x - mx).rem_euclid(TAU);
@@ -638,14 +673,22 @@ fn mouth(m: &mut Mesh, s: &Surface) {
     let mut rings: Vec<Vec<u32>> = Vec::new();
     for k in 0..MOUTH_K {
         let f = k as f64 / (MOUTH_K - 1) as f64;
-        let (w, hh) = (w0 + f * (w1 - w0), h0 + f * (h1 - h0));
+        let w = w0 + f * (w1 - w0);
+        let hh = h0 + f * (h1 - h0);
+        let hh_open = h0_open + f * (h1 - h0_open);
         let ring = (0..MOUTH_M)
             .map(|j| {
                 let bt = mouth_angle(j, f);
                 // Lens-like: pointed corners on the lip line, rounder outside.
                 let sy = bt.sin() * (1.0 - (1.0 - f) * 0.35 * (1.0 - bt.sin().abs()));
-                let p = s.project_front(mx + w * bt.cos(), my + hh * sy);
-                m.add(p, Tag::MouthPatch { ring: k, j })
+                let sy_lip = if k == 0 {
+                    bt.sin().signum() * bt.sin().abs().sqrt()
+                } else {
+                    sy
+                };
+                let p = s.project_front(mx + w * bt.cos(), my + hh * sy_lip);
+                let wp = s.project_front(mx + w * bt.cos(), my + hh_open * sy);
+                m.add_weighted(p, wp, Tag::MouthPatch { ring: k, j })
             })
             .collect();
         rings.push(ring);
@@ -685,6 +728,48 @@ fn mouth(m: &mut Mesh, s: &Surface) {
         m.add_faces(f, Chart::Roll);
         prev = ring;
     }
+}
+
+/// The ear: a hole cut where the auricle attaches, the auricle's rings (see [`ear`]) stitched to
+/// the hole's rim, and a fan closing the rings at the canal.
+fn ear_patch(m: &mut Mesh, s: &Surface, side: Side) {
+    let sg = side.sign();
+    let hole = m.cut_hole(|p| ear::in_attachment(p, sg), ear::beta_of);
+    let mut rings: Vec<Vec<u32>> = Vec::new();
+    for k in 0..EAR_K {
+        let ring = (0..EAR_M)
+            .map(|j| {
+                let p = ear::ear_point(s, sg, k, j);
+                m.add(p, Tag::Ear { side, ring: k, j })
+            })
+            .collect();
+        rings.push(ring);
+    }
+    let outer: Vec<(u32, f64)> = rings[0]
+        .iter()
+        .map(|&v| (v, ear::beta_of(&m.pos[v as usize])))
+        .collect();
+    let mut f = Vec::new();
+    zip(&outer, &hole, &mut f);
+    m.add_faces(f, Chart::Head);
+    for k in 0..EAR_K - 1 {
+        let mut f = Vec::new();
+        band(&rings[k], &rings[k + 1], &mut f);
+        m.add_faces(f, Chart::Ear(side));
+    }
+    let canal = m.add(
+        ear::ear_point(s, sg, EAR_K, 0),
+        Tag::Ear {
+            side,
+            ring: EAR_K,
+            j: 0,
+        },
+    );
+    let last = &rings[EAR_K - 1];
+    let f = (0..EAR_M)
+        .map(|j| [last[j], canal, last[(j + 1) % EAR_M]])
+        .collect();
+    m.add_faces(f, Chart::Ear(side));
 }
 
 /// Flood-fills a consistent orientation over each connected piece of alive faces, then flips
@@ -752,7 +837,7 @@ fn orient(m: &mut Mesh, origin: &V3) {
 /// A UV-sphere eyeball with poles on the eye's axis (front pole = pupil), outward oriented.
 fn eyeball(m: &mut Mesh, side: Side) {
     let c = eye_centre(side);
-    let (rings, segs) = (14, 24);
+    let (rings, segs) = (12, 20);
     let r = layout::EYE_R;
     let front = m.add(c + V3::new(0.0, 0.0, r), Tag::Eyeball { side });
     let mut grid = Vec::new();

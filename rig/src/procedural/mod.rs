@@ -1,11 +1,12 @@
 //! The built-in procedural head, generated deterministically by our own code.
 //!
 //! A FLAME-like head at FLAME's scale and axes (metres, y up, z out of the face): a head surface
-//! with a neck boundary and a mouth opening (behind an inner lip roll), two closed eyeballs in
-//! pockets behind the lids, a UV atlas with seams, FLAME's region names, FLAME's five joints
-//! (global, neck, jaw, left eye, right eye), [`SHAPE_NAMES`] identity and [`EXPRESSION_NAMES`]
-//! expression components, pose correctives for the four non-root joints and eyelid blendshapes.
-//! Left means the subject's left, +x.
+//! with a neck boundary and a mouth opening (behind an inner lip roll; the lips meet at rest,
+//! leaving a slit under half a millimetre), ears with a rim, a concha and a lobe that are part
+//! of the same surface, two closed eyeballs in pockets behind the lids, a UV atlas with seams,
+//! FLAME's region names, FLAME's five joints (global, neck, jaw, left eye, right eye),
+//! [`SHAPE_NAMES`] identity and [`EXPRESSION_NAMES`] expression components, pose correctives for
+//! the four non-root joints and eyelid blendshapes. Left means the subject's left, +x.
 //!
 //! ```
 //! let head = rig::procedural::builtin_head();
@@ -16,7 +17,10 @@
 
 mod bases;
 mod build;
+mod ear;
 mod surface;
+#[cfg(test)]
+mod tests;
 
 pub use bases::{EXPRESSION_NAMES, SHAPE_NAMES};
 
@@ -160,8 +164,8 @@ fn rig_weights(b: &Built) -> (sprs::CsMat<f64>, sprs::CsMat<f64>) {
         }
         // The lip roll follows its lip-line vertex.
         let q = match *t {
-            Tag::Roll { j, .. } => &b.pos[lip0[j]],
-            _ => p,
+            Tag::Roll { j, .. } => &b.wpos[lip0[j]],
+            _ => &b.wpos[v],
         };
         let sigma = 0.0008 + 0.8 * ((q.x - mx).abs() - 0.021).max(0.0);
         let jaw_mouth = smoothstep(sigma, -sigma, q.y - my);
@@ -233,6 +237,19 @@ fn uvs(b: &Built) -> UvLayout {
                             0.03 + 0.03 * ring as f64,
                         ]
                     }
+                    Chart::Ear(side) => {
+                        let (ring, j) = match b.tag[v] {
+                            Tag::Ear { ring, j, .. } => (ring, j),
+                            _ => (0, 0),
+                        };
+                        let rho = 1.0 - ring as f64 / ear::EAR_K as f64;
+                        let ang = TAU * (j as f64 + 0.5) / ear::EAR_M as f64;
+                        let cx = if side == Side::Left { 0.15 } else { 0.85 };
+                        [
+                            cx + 0.095 * rho * ang.cos(),
+                            0.875 + 0.095 * rho * ang.sin(),
+                        ]
+                    }
                     Chart::Eyeball(side) => {
                         let (a, az) = eye_local(v, side);
                         let x0 = if side == Side::Left { 0.01 } else { 0.21 };
@@ -247,7 +264,7 @@ fn uvs(b: &Built) -> UvLayout {
             Chart::Roll => (0.8, 0.19),
             Chart::Eyeball(Side::Left) => (0.01, 0.18),
             Chart::Eyeball(Side::Right) => (0.21, 0.18),
-            Chart::Pocket(_) => (0.0, 0.0),
+            Chart::Pocket(_) | Chart::Ear(_) => (0.0, 0.0),
         };
         let mut shifted = [false; 3];
         if span > 0.0 {
@@ -290,6 +307,8 @@ fn uvs(b: &Built) -> UvLayout {
             Chart::Roll => 3,
             Chart::Eyeball(Side::Left) => 4,
             Chart::Eyeball(Side::Right) => 5,
+            Chart::Ear(Side::Left) => 7,
+            Chart::Ear(Side::Right) => 8,
         };
         let mut ft = [0u32; 3];
         for k in 0..3 {
@@ -316,6 +335,10 @@ fn regions(b: &Built) -> BTreeMap<String, Vec<u32>> {
         build::eye_centre(Side::Right),
     ];
     let (mx, my) = (layout::MOUTH_C[0], layout::MOUTH_C[1]);
+    let ear_c = [
+        ear::ear_centre(&b.surface, 1.0),
+        ear::ear_centre(&b.surface, -1.0),
+    ];
     for (v, (p, t)) in b.pos.iter().zip(&b.tag).enumerate() {
         let side_name = |s: Side| if s == Side::Left { "left" } else { "right" };
         match *t {
@@ -335,6 +358,10 @@ fn regions(b: &Built) -> BTreeMap<String, Vec<u32>> {
             Tag::Roll { .. } => {
                 put("lips", v);
                 put("face", v);
+                continue;
+            }
+            Tag::Ear { side, .. } => {
+                put(&format!("{}_ear", side_name(side)), v);
                 continue;
             }
             Tag::MouthPatch { ring, .. } => {
@@ -361,13 +388,10 @@ fn regions(b: &Built) -> BTreeMap<String, Vec<u32>> {
                 put("eye_region", v);
             }
         }
+        // The skin just around each ear belongs to the ear too.
         let ear = |s: f64| {
-            let d = V3::new(
-                (p.x - s * 0.074) / 0.016,
-                (p.y - 0.008) / 0.03,
-                (p.z + 0.018) / 0.02,
-            );
-            d.norm() < 1.5 && s * p.x > 0.055
+            let c = if s > 0.0 { &ear_c[0] } else { &ear_c[1] };
+            s * p.x > 0.04 && (p - c).norm() < 0.036
         };
         let is_ear = ear(1.0) || ear(-1.0);
         if ear(1.0) {

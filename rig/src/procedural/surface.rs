@@ -34,13 +34,21 @@ pub(crate) fn smoothstep(e0: f64, e1: f64, x: f64) -> f64 {
 }
 
 /// The far hit of the ray `o + t d` (t > 0) with a unit quadric given by scaled coordinates.
+///
+/// A ray that misses gets the mirror image of the hit formula, `(-b - sqrt(-disc)) / 2a`: it
+/// equals the tangent point's `t` at tangency and falls off beyond, so a primitive the origin
+/// lies outside of fades out continuously instead of dropping to 0 at its silhouette (which,
+/// inside a smooth-max blend, left a step in the surface).
 fn far_hit(o: [f64; 3], d: [f64; 3]) -> f64 {
     let a: f64 = d.iter().map(|x| x * x).sum();
     let b: f64 = 2.0 * o.iter().zip(&d).map(|(x, y)| x * y).sum::<f64>();
     let c: f64 = o.iter().map(|x| x * x).sum::<f64>() - 1.0;
     let disc = b * b - 4.0 * a * c;
-    if a <= 0.0 || disc < 0.0 {
+    if a <= 0.0 {
         return 0.0;
+    }
+    if disc < 0.0 {
+        return ((-b - (-disc).sqrt()) / (2.0 * a)).max(0.0);
     }
     ((-b + disc.sqrt()) / (2.0 * a)).max(0.0)
 }
@@ -126,6 +134,28 @@ impl Surface {
             }
         }
         V3::new(x, y, 0.5 * (lo + hi))
+    }
+}
+
+impl Surface {
+    /// The surface point seen from side `s` (`+1` left, `-1` right) at `(y, z)`: the outermost
+    /// crossing of the line `(x, y, z)` on that side, found by bisection from the origin's `x`.
+    pub fn project_side(&self, s: f64, y: f64, z: f64) -> V3 {
+        let inside = |x: f64| {
+            let q = V3::new(x, y, z) - self.origin;
+            let n = q.norm();
+            n < 1e-12 || n < self.radius(&(q / n))
+        };
+        let (mut lo, mut hi) = (self.origin.x, self.origin.x + s * 0.3);
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            if inside(mid) {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        V3::new(0.5 * (lo + hi), y, z)
     }
 }
 
