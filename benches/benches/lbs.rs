@@ -1,13 +1,16 @@
 //! Linear blend skinning on a FLAME-size synthetic model (5023 vertices, 300 + 100 components,
 //! 5 joints, random bases generated in code): one frame with the identity prepared,
-//! single-threaded, next to a memcpy of the bytes that frame must read (expression basis, pose
-//! correctives, shaped template, skin weights) in the same group; and batch-64 throughput.
+//! single-threaded, into a reused workspace and output buffer, next to a memcpy of the bytes
+//! that frame reads (the blocked expression and pose bases, the per-block skin weights and the
+//! shaped template, [`PreparedIdentity::frame_bytes`]) in the same group; and batch-64
+//! throughput (the bases read once per batch).
 //!
 //! Run with `cargo bench -p meshlam-benches --bench lbs`. `meshlam bench lbs synthetic` times
-//! the same frame from the command line.
+//! the same frame from the command line, and `benches/compare/lbs_vs_numpy.py` compares it with
+//! numpy in the same run.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use rig::lbs::{Frame, PreparedIdentity};
+use rig::lbs::{Frame, FrameWorkspace, PreparedIdentity};
 use rig::synthetic::{synthetic_model, SplitMix64, SyntheticSize};
 use std::hint::black_box;
 
@@ -31,17 +34,15 @@ fn lbs(c: &mut Criterion) {
         };
         let id = PreparedIdentity::new(&model, &shape).expect("valid shape");
         let frame = frames(1, model.n_expression(), model.n_joints(), 5).remove(0);
-        let read = model.expression_basis().byte_len()
-            + model.pose_basis().byte_len()
-            + 8 * 3 * model.n_vertices()
-            + 12 * model.skin_weights().nnz();
+        let read = id.frame_bytes();
         let mut group = c.benchmark_group(format!("lbs_frame_{label}"));
         group.throughput(Throughput::Bytes(read as u64));
+        let mut ws = FrameWorkspace::new();
         let mut out = vec![[0.0f64; 3]; model.n_vertices()];
-        // `frame_into` runs on the calling thread only.
+        // `frame_with` runs on the calling thread only and allocates nothing.
         group.bench_function("prepared_identity_one_thread", |b| {
             b.iter(|| {
-                id.frame_into(black_box(&frame), &mut out)
+                id.frame_with(black_box(&frame), &mut ws, &mut out)
                     .expect("valid frame")
             })
         });
@@ -50,17 +51,21 @@ fn lbs(c: &mut Criterion) {
         group.bench_function("memcpy_of_the_bytes_read", |b| {
             b.iter(|| {
                 dst.copy_from_slice(black_box(&src));
-                black_box(&dst);
+                black_box(&mut dst);
             })
         });
         group.finish();
 
         let batch = frames(64, model.n_expression(), model.n_joints(), 9);
+        let mut outs = vec![vec![[0.0f64; 3]; model.n_vertices()]; batch.len()];
         let mut group = c.benchmark_group(format!("lbs_batch64_{label}"));
         group.sample_size(10);
         group.throughput(Throughput::Elements(64));
-        group.bench_function("frames", |b| {
-            b.iter(|| id.frames::<f64>(black_box(&batch)).expect("valid frames"))
+        group.bench_function("frames_into", |b| {
+            b.iter(|| {
+                id.frames_into(black_box(&batch), &mut outs)
+                    .expect("valid frames")
+            })
         });
         group.finish();
     }

@@ -8,13 +8,19 @@
 //! `v' = (sum_k w_vk A_k) (v_posed, 1)`; then the global translation; then the eyelid blendshapes.
 //!
 //! [`PreparedIdentity`] computes the shaped template and joints once per identity, so a frame
-//! costs the expression blend, the pose correctives and the skinning only, fused in one pass over
-//! the vertices that streams each basis row once. [`PreparedIdentity::frames`] poses a batch with
-//! a matrix-matrix product (each basis block read once per group of frames), in parallel.
-//! Results do not depend on the number of threads.
+//! costs the expression blend, the pose correctives and the skinning only, fused in one pass
+//! over blocks of vertices that reads each basis value once (a blocked copy of the expression
+//! and pose bases built once per model, see `blocks.rs`). [`PreparedIdentity::frame_with`]
+//! reuses a [`FrameWorkspace`] and a caller's output buffer, so a frame allocates nothing.
+//! [`PreparedIdentity::frames`] poses a batch reading the bases once for the whole batch (a
+//! matrix-matrix product, block by block, vertex ranges in parallel); each frame of a batch is
+//! bit-identical to the single frame, and results never depend on the number of threads.
+
+pub(crate) mod blocks;
 
 use crate::model::{BasisData, HeadModel};
-use nalgebra::{DMatrix, DMatrixView, Matrix3, Matrix4, Vector3};
+use blocks::{block_offsets, skin_block, BlockData, Elem, FrameBlocks, SkinInputs, LANES, ROWS};
+use nalgebra::{Matrix3, Matrix4, Vector3};
 use rayon::prelude::*;
 
 /// Why a parameter set cannot be posed.
@@ -55,6 +61,14 @@ pub enum LbsError {
         /// `N`.
         expected: usize,
         /// The buffer's length.
+        found: usize,
+    },
+    /// A batch was given a different number of output buffers than frames.
+    #[error("{found} output buffers given for {expected} frames")]
+    BatchLength {
+        /// The number of frames.
+        expected: usize,
+        /// The number of buffers.
         found: usize,
     },
 }
@@ -101,7 +115,7 @@ pub struct Posed<T> {
 }
 
 /// Posed joints and transforms of one frame.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct PosedJoints {
     /// Posed joint positions `G_k[:3, 3] + translation`.
     pub positions: Vec<[f64; 3]>,
@@ -133,25 +147,6 @@ impl Real for f64 {
     #[inline(always)]
     fn from_f64(x: f64) -> Self {
         x
-    }
-}
-
-/// A basis element type that widens to `f64` exactly.
-trait Elem: Copy + Send + Sync {
-    fn widen(self) -> f64;
-}
-
-impl Elem for f32 {
-    #[inline(always)]
-    fn widen(self) -> f64 {
-        f64::from(self)
-    }
-}
-
-impl Elem for f64 {
-    #[inline(always)]
-    fn widen(self) -> f64 {
-        self
     }
 }
 
@@ -190,39 +185,6 @@ fn dot<T: Elem>(row: &[T], c: &[f64]) -> f64 {
     s
 }
 
-/// Dot products of three consecutive rows of length `l` (one vertex's x, y, z rows) with the
-/// same coefficients: the coefficient loads are shared; 4 accumulators per row, fixed order.
-#[inline(always)]
-fn dot3<T: Elem>(rows: &[T], l: usize, c: &[f64]) -> [f64; 3] {
-    let (r0, rest) = rows.split_at(l);
-    let (r1, r2) = rest.split_at(l);
-    let c = &c[..l];
-    let mut a0 = [0.0f64; 4];
-    let mut a1 = [0.0f64; 4];
-    let mut a2 = [0.0f64; 4];
-    let chunks = r0
-        .chunks_exact(4)
-        .zip(r1.chunks_exact(4))
-        .zip(r2.chunks_exact(4).zip(c.chunks_exact(4)));
-    for ((x0, x1), (x2, ck)) in chunks {
-        for i in 0..4 {
-            a0[i] += x0[i].widen() * ck[i];
-            a1[i] += x1[i].widen() * ck[i];
-            a2[i] += x2[i].widen() * ck[i];
-        }
-    }
-    let n4 = l / 4 * 4;
-    let mut out = [0.0; 3];
-    for (o, (a, row)) in out.iter_mut().zip([(a0, r0), (a1, r1), (a2, r2)]) {
-        let mut s = (a[0] + a[2]) + (a[1] + a[3]);
-        for (x, y) in row[n4..].iter().zip(&c[n4..]) {
-            s += x.widen() * y;
-        }
-        *o = s;
-    }
-    out
-}
-
 fn check_finite(part: &'static str, v: &[f64]) -> Result<(), LbsError> {
     match v.iter().position(|x| !x.is_finite()) {
         Some(index) => Err(LbsError::NonFinite { part, index }),
@@ -241,19 +203,66 @@ fn check_coefficients(part: &'static str, v: &[f64], max: usize) -> Result<(), L
     check_finite(part, v)
 }
 
-/// Per-frame quantities computed before the vertex pass.
-struct FrameSetup {
-    /// Expression coefficients padded to `E`.
-    psi: Vec<f64>,
-    /// Pose feature, `9 (K - 1)` values (empty if the model has no correctives).
-    feature: Vec<f64>,
+/// Reusable per-frame buffers: the coefficients, the joint chain and the posed joints of the
+/// last frame posed with it. After the first frame of a model, posing into the same workspace
+/// allocates nothing.
+///
+/// ```
+/// use rig::lbs::{Frame, FrameWorkspace, PreparedIdentity};
+/// let model = rig::procedural::builtin_head();
+/// let id = PreparedIdentity::new(model, &[]).unwrap();
+/// let mut ws = FrameWorkspace::new();
+/// let mut out = vec![[0.0f64; 3]; model.n_vertices()];
+/// for t in 0..3 {
+///     let f = Frame { expression: vec![0.1 * t as f64], ..Default::default() };
+///     id.frame_with(&f, &mut ws, &mut out).unwrap();
+/// }
+/// assert_eq!(ws.joints().positions.len(), model.n_joints());
+/// ```
+#[derive(Debug, Clone, Default)]
+pub struct FrameWorkspace {
+    /// Expression coefficients padded to `E`, then the pose feature (`9 (K - 1)` values if the
+    /// model has correctives): the order of the blocked bases.
+    coef: Vec<f64>,
+    /// The frame's shaped joints `J_T + J_S beta + J_E psi`, `3 K` values.
+    rest_joints: Vec<f64>,
+    /// Joint rotations.
+    rot: Vec<Matrix3<f64>>,
+    /// World transforms `G_k`.
+    g: Vec<Matrix4<f64>>,
     /// Relative transforms as 3 x 4 row-major.
     a: Vec<[f64; 12]>,
-    /// Global translation.
     translation: [f64; 3],
-    /// Eyelid coefficients `[left, right]`.
     eyelids: [f64; 2],
     joints: PosedJoints,
+}
+
+impl FrameWorkspace {
+    /// An empty workspace (its buffers grow on first use).
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// The posed joints of the last frame posed with this workspace.
+    pub fn joints(&self) -> &PosedJoints {
+        &self.joints
+    }
+
+    /// Gives the posed joints of the last frame away.
+    pub fn into_joints(self) -> PosedJoints {
+        self.joints
+    }
+
+    fn skin_inputs<'a>(&'a self, m: &'a HeadModel) -> SkinInputs<'a> {
+        SkinInputs {
+            a: &self.a,
+            translation: self.translation,
+            eyelids: match m.eyelids() {
+                Some(e) if self.eyelids != [0.0; 2] => Some((&e.left, &e.right, self.eyelids)),
+                _ => None,
+            },
+        }
+    }
 }
 
 /// The identity part of the forward pass, computed once: the shaped template
@@ -271,6 +280,8 @@ pub struct PreparedIdentity<'m> {
     model: &'m HeadModel,
     /// `T + S beta`, `3 N` values.
     shaped: Vec<f64>,
+    /// The same values in block row order (`ROWS` per block of `LANES` vertices, zero padded).
+    shaped_blocks: Vec<f64>,
     /// `J_T + J_S beta`, `3 K` values.
     joints: Vec<f64>,
 }
@@ -293,11 +304,19 @@ impl<'m> PreparedIdentity<'m> {
             }
         }
         debug_assert_eq!(shaped.len(), 3 * n);
+        let mut shaped_blocks = vec![0.0; n.div_ceil(LANES) * ROWS];
+        for (v, p) in shaped.chunks_exact(3).enumerate() {
+            let (b, j) = (v / LANES, v % LANES);
+            for axis in 0..3 {
+                shaped_blocks[b * ROWS + axis * LANES + j] = p[axis];
+            }
+        }
         let mut joints: Vec<f64> = model.rest_joints().iter().flatten().copied().collect();
         add_matvec(&mut joints, model.joint_shape_dirs(), &beta);
         Ok(PreparedIdentity {
             model,
             shaped,
+            shaped_blocks,
             joints,
         })
     }
@@ -317,7 +336,22 @@ impl<'m> PreparedIdentity<'m> {
         &self.joints
     }
 
-    fn setup(&self, frame: &Frame) -> Result<FrameSetup, LbsError> {
+    /// The bytes one frame reads from memory: the blocked expression and pose bases, the dense
+    /// per-block skin weights and the blocked shaped template (the basis layout is built here
+    /// if it was not yet).
+    ///
+    /// ```
+    /// let model = rig::procedural::builtin_head();
+    /// let id = rig::lbs::PreparedIdentity::new(model, &[]).unwrap();
+    /// assert!(id.frame_bytes() > model.expression_basis().byte_len());
+    /// ```
+    pub fn frame_bytes(&self) -> usize {
+        self.model.frame_blocks().byte_len() + 8 * self.shaped_blocks.len()
+    }
+
+    /// Checks a frame and computes everything before the vertex pass into `ws`: coefficients,
+    /// pose feature, joint chain, relative transforms and posed joints.
+    fn setup(&self, frame: &Frame, ws: &mut FrameWorkspace) -> Result<(), LbsError> {
         let m = self.model;
         let k = m.n_joints();
         check_coefficients("expression", &frame.expression, m.n_expression())?;
@@ -333,84 +367,81 @@ impl<'m> PreparedIdentity<'m> {
         if m.eyelids().is_none() && frame.eyelids != [0.0; 2] {
             return Err(LbsError::NoEyelids);
         }
-        let mut psi = frame.expression.clone();
-        psi.resize(m.n_expression(), 0.0);
-        let mut j = self.joints.clone();
-        add_matvec(&mut j, m.joint_expression_dirs(), &psi);
-        let rot: Vec<Matrix3<f64>> = (0..k)
-            .map(|i| {
-                let r = if frame.pose.is_empty() {
-                    [0.0; 3]
-                } else {
-                    [
-                        frame.pose[3 * i],
-                        frame.pose[3 * i + 1],
-                        frame.pose[3 * i + 2],
-                    ]
-                };
-                rodrigues(r)
-            })
-            .collect();
-        let feature = if m.has_pose_correctives() {
-            let mut f = Vec::with_capacity(9 * (k - 1));
-            for r in &rot[1..] {
+        let n_e = m.n_expression();
+        ws.coef.clear();
+        ws.coef.extend_from_slice(&frame.expression);
+        ws.coef.resize(n_e, 0.0);
+        ws.rest_joints.clear();
+        ws.rest_joints.extend_from_slice(&self.joints);
+        add_matvec(&mut ws.rest_joints, m.joint_expression_dirs(), &ws.coef);
+        ws.rot.clear();
+        for i in 0..k {
+            let r = match frame.pose.get(3 * i..3 * i + 3) {
+                Some(r) => [r[0], r[1], r[2]],
+                None => [0.0; 3],
+            };
+            ws.rot.push(rodrigues(r));
+        }
+        if m.has_pose_correctives() {
+            for r in &ws.rot[1..] {
                 for a in 0..3 {
                     for b in 0..3 {
-                        f.push(r[(a, b)] - if a == b { 1.0 } else { 0.0 });
+                        ws.coef.push(r[(a, b)] - if a == b { 1.0 } else { 0.0 });
                     }
                 }
             }
-            f
-        } else {
-            Vec::new()
-        };
+        }
+        let j = &ws.rest_joints;
         let jv = |i: usize| Vector3::new(j[3 * i], j[3 * i + 1], j[3 * i + 2]);
-        let mut g: Vec<Matrix4<f64>> = Vec::with_capacity(k);
-        for (i, r) in rot.iter().enumerate() {
+        ws.g.clear();
+        for (i, r) in ws.rot.iter().enumerate() {
             let (parent_g, rel) = match m.parents()[i] {
-                Some(p) => (Some(g[p]), jv(i) - jv(p)),
+                Some(p) => (Some(ws.g[p]), jv(i) - jv(p)),
                 None => (None, jv(i)),
             };
             let mut local = Matrix4::identity();
             local.fixed_view_mut::<3, 3>(0, 0).copy_from(r);
             local.fixed_view_mut::<3, 1>(0, 3).copy_from(&rel);
-            g.push(match parent_g {
+            ws.g.push(match parent_g {
                 Some(pg) => pg * local,
                 None => local,
             });
         }
         let t = Vector3::from(frame.translation);
-        let mut transforms = Vec::with_capacity(k);
-        let mut positions = Vec::with_capacity(k);
-        let mut a = Vec::with_capacity(k);
-        for (i, gi) in g.iter().enumerate() {
+        ws.joints.transforms.clear();
+        ws.joints.positions.clear();
+        ws.a.clear();
+        for (i, gi) in ws.g.iter().enumerate() {
             let rg = gi.fixed_view::<3, 3>(0, 0).into_owned();
             let tg = gi.fixed_view::<3, 1>(0, 3).into_owned();
             let ta = tg - rg * jv(i);
             let mut ai = *gi;
             ai.fixed_view_mut::<3, 1>(0, 3).copy_from(&ta);
-            transforms.push(ai);
+            ws.joints.transforms.push(ai);
             let p = tg + t;
-            positions.push([p.x, p.y, p.z]);
+            ws.joints.positions.push([p.x, p.y, p.z]);
             let mut flat = [0.0; 12];
             for r in 0..3 {
                 for c in 0..4 {
                     flat[4 * r + c] = ai[(r, c)];
                 }
             }
-            a.push(flat);
+            ws.a.push(flat);
         }
-        Ok(FrameSetup {
-            psi,
-            feature,
-            a,
-            translation: frame.translation,
-            eyelids: frame.eyelids,
-            joints: PosedJoints {
-                positions,
-                transforms,
-            },
-        })
+        ws.translation = frame.translation;
+        ws.eyelids = frame.eyelids;
+        Ok(())
+    }
+
+    fn check_output<T>(&self, out: &[T]) -> Result<(), LbsError> {
+        let n = self.model.n_vertices();
+        if out.len() != n {
+            return Err(LbsError::OutputLength {
+                expected: n,
+                found: out.len(),
+            });
+        }
+        Ok(())
     }
 
     /// Poses one frame, single-threaded.
@@ -420,7 +451,7 @@ impl<'m> PreparedIdentity<'m> {
         Ok(Posed { vertices, joints })
     }
 
-    /// Poses one frame into a caller's buffer of `N` vertices (no allocation in the vertex pass).
+    /// Poses one frame into a caller's buffer of `N` vertices, single-threaded.
     ///
     /// ```
     /// use rig::lbs::{Frame, PreparedIdentity};
@@ -434,110 +465,86 @@ impl<'m> PreparedIdentity<'m> {
         frame: &Frame,
         out: &mut [[T; 3]],
     ) -> Result<PosedJoints, LbsError> {
-        let n = self.model.n_vertices();
-        if out.len() != n {
-            return Err(LbsError::OutputLength {
-                expected: n,
-                found: out.len(),
-            });
-        }
-        let s = self.setup(frame)?;
-        let m = self.model;
-        let e = m.expression_basis();
-        let p = m.pose_basis();
-        match (e.data(), p.data()) {
-            (BasisData::F32(ed), BasisData::F32(pd)) => self.vertex_pass(ed, pd, &s, out),
-            (BasisData::F32(ed), BasisData::F64(pd)) => self.vertex_pass(ed, pd, &s, out),
-            (BasisData::F64(ed), BasisData::F32(pd)) => self.vertex_pass(ed, pd, &s, out),
-            (BasisData::F64(ed), BasisData::F64(pd)) => self.vertex_pass(ed, pd, &s, out),
-        }
-        Ok(s.joints)
+        let mut ws = FrameWorkspace::new();
+        self.frame_with(frame, &mut ws, out)?;
+        Ok(ws.into_joints())
     }
 
-    /// The fused per-vertex pass: expression blend, pose correctives, skinning, translation.
-    fn vertex_pass<TE: Elem, TP: Elem, T: Real>(
+    /// Poses one frame into a caller's buffer of `N` vertices with a reusable workspace (which
+    /// then holds the posed joints), single-threaded: no allocation once the workspace has been
+    /// used with this model. The vertices are exactly [`PreparedIdentity::frame`]'s.
+    ///
+    /// ```
+    /// use rig::lbs::{Frame, FrameWorkspace, PreparedIdentity};
+    /// let model = rig::procedural::builtin_head();
+    /// let id = PreparedIdentity::new(model, &[]).unwrap();
+    /// let mut ws = FrameWorkspace::new();
+    /// let mut out = vec![[0.0f64; 3]; model.n_vertices()];
+    /// let f = Frame { expression: vec![0.5], ..Default::default() };
+    /// id.frame_with(&f, &mut ws, &mut out).unwrap();
+    /// assert_eq!(out, id.frame::<f64>(&f).unwrap().vertices);
+    /// ```
+    pub fn frame_with<T: Real>(
         &self,
-        ed: &[TE],
-        pd: &[TP],
-        s: &FrameSetup,
+        frame: &Frame,
+        ws: &mut FrameWorkspace,
         out: &mut [[T; 3]],
-    ) {
-        let m = self.model;
-        let le = m.expression_basis().n_components();
-        let lp = m.pose_basis().n_components();
-        self.skin_range(s, 0..m.n_vertices(), out, |_, v| {
-            let mut val = [0.0; 3];
-            if le > 0 {
-                val = dot3(&ed[3 * v * le..3 * (v + 1) * le], le, &s.psi);
-            }
-            if lp > 0 {
-                let p = dot3(&pd[3 * v * lp..3 * (v + 1) * lp], lp, &s.feature);
-                for a in 0..3 {
-                    val[a] += p[a];
-                }
-            }
-            val
+    ) -> Result<(), LbsError> {
+        self.frame_with_arch(pulp::Arch::new(), frame, ws, out)
+    }
+
+    /// [`PreparedIdentity::frame_with`] with the vertex pass compiled for `arch` (tests compare
+    /// the instruction sets).
+    fn frame_with_arch<T: Real>(
+        &self,
+        arch: pulp::Arch,
+        frame: &Frame,
+        ws: &mut FrameWorkspace,
+        out: &mut [[T; 3]],
+    ) -> Result<(), LbsError> {
+        self.check_output(out)?;
+        self.setup(frame, ws)?;
+        let fb = self.model.frame_blocks();
+        arch.dispatch(FramePass {
+            id: self,
+            fb,
+            ws,
+            out,
         });
+        Ok(())
     }
 
-    /// Skins vertices `range` into `out` (one slot per vertex of the range): `offset(local, v)`
-    /// gives the blend-shape offset (expression + pose correctives) of vertex `v`, `local`
-    /// counting from the range's start.
+    /// The fused pass over the blocks: expression blend and pose correctives (one read of each
+    /// basis value), skinning, translation, eyelids. Inlined into [`FramePass`], so it is
+    /// compiled for the instruction set the dispatch picked.
     #[inline(always)]
-    fn skin_range<T: Real>(
+    fn vertex_pass<TE: Elem, T: Real>(
         &self,
-        s: &FrameSetup,
-        range: std::ops::Range<usize>,
+        data: &[TE],
+        fb: &FrameBlocks,
+        ws: &FrameWorkspace,
         out: &mut [[T; 3]],
-        offset: impl Fn(usize, usize) -> [f64; 3],
     ) {
-        let m = self.model;
-        let w = m.skin_weights();
-        let (indptr, indices, wdata) = (w.indptr(), w.indices(), w.data());
-        let indptr = indptr.raw_storage();
-        let t = s.translation;
-        let lids = match m.eyelids() {
-            Some(e) if s.eyelids != [0.0; 2] => Some((&e.left, &e.right, s.eyelids)),
-            _ => None,
-        };
-        let v0 = range.start;
-        for (v, o) in range.zip(out.iter_mut()) {
-            let d = offset(v - v0, v);
-            let x = [
-                self.shaped[3 * v] + d[0],
-                self.shaped[3 * v + 1] + d[1],
-                self.shaped[3 * v + 2] + d[2],
-            ];
-            let mut mtx = [0.0f64; 12];
-            for idx in indptr[v]..indptr[v + 1] {
-                let wk = wdata[idx];
-                let ak = &s.a[indices[idx]];
-                for c in 0..12 {
-                    mtx[c] += wk * ak[c];
-                }
-            }
-            for axis in 0..3 {
-                let row = &mtx[4 * axis..4 * axis + 4];
-                let mut y = row[0] * x[0] + row[1] * x[1] + row[2] * x[2] + row[3] + t[axis];
-                if let Some((left, right, c)) = lids {
-                    y += right[v][axis] * c[1] + left[v][axis] * c[0];
-                }
-                o[axis] = T::from_f64(y);
-            }
+        let l = fb.n_components();
+        let inputs = ws.skin_inputs(self.model);
+        for (b, o) in out.chunks_mut(LANES).enumerate() {
+            let offsets = block_offsets(&data[b * l * ROWS..(b + 1) * l * ROWS], &ws.coef);
+            let shaped = &self.shaped_blocks[b * ROWS..(b + 1) * ROWS];
+            skin_block(shaped, &offsets, fb.block_weights(b), &inputs, b * LANES, o);
         }
     }
 }
 
-/// How many frames [`PreparedIdentity::frames`] poses together (one read of the bases per group).
-/// Fixed, so results never depend on the thread count.
-const FRAME_GROUP: usize = 16;
-/// How many vertices one block of the batched product covers.
-const VERTEX_BLOCK: usize = 64;
+/// How many blocks of vertices one parallel task of [`PreparedIdentity::frames`] covers. Fixed,
+/// though the results would not change with another value.
+const CHUNK_BLOCKS: usize = 16;
 
 impl PreparedIdentity<'_> {
-    /// Poses a batch of frames: per group of frames the bases are read once, block by block, as a
-    /// matrix-matrix product; groups run in parallel (rayon). The results do not depend on the
-    /// thread count; they equal [`PreparedIdentity::frame`]'s up to rounding (summation order).
+    /// Poses a batch of frames. The bases are read once for the whole batch: block by block,
+    /// every frame's offsets are computed from the block while it is in cache (a matrix-matrix
+    /// product `3 N x L` times `L x B`, the `f32` values widened once per block), then skinned;
+    /// ranges of vertices run in parallel (rayon). Each frame's result is bit-identical to
+    /// [`PreparedIdentity::frame`]'s, whatever the thread count.
     ///
     /// ```
     /// use rig::lbs::{Frame, PreparedIdentity};
@@ -546,94 +553,158 @@ impl PreparedIdentity<'_> {
     /// let frames = vec![Frame { expression: vec![0.5], ..Default::default() }; 3];
     /// let posed = id.frames::<f32>(&frames).unwrap();
     /// assert_eq!(posed.len(), 3);
+    /// assert_eq!(posed[1], id.frame::<f32>(&frames[1]).unwrap());
     /// ```
     pub fn frames<T: Real>(&self, frames: &[Frame]) -> Result<Vec<Posed<T>>, LbsError> {
-        let setups: Vec<FrameSetup> = frames
-            .iter()
-            .map(|f| self.setup(f))
-            .collect::<Result<_, _>>()?;
         let n = self.model.n_vertices();
         let mut outs: Vec<Vec<[T; 3]>> = vec![vec![[T::default(); 3]; n]; frames.len()];
-        outs.par_chunks_mut(FRAME_GROUP)
-            .zip(setups.par_chunks(FRAME_GROUP))
-            .for_each(|(o, s)| self.group_pass(s, o));
+        let joints = self.frames_into(frames, &mut outs)?;
         Ok(outs
             .into_iter()
-            .zip(setups)
-            .map(|(vertices, s)| Posed {
-                vertices,
-                joints: s.joints,
-            })
+            .zip(joints)
+            .map(|(vertices, joints)| Posed { vertices, joints })
             .collect())
     }
 
-    /// One group of frames through the blocked product and the skinning.
-    fn group_pass<T: Real>(&self, setups: &[FrameSetup], outs: &mut [Vec<[T; 3]>]) {
-        let m = self.model;
-        let n = m.n_vertices();
-        let g = setups.len();
-        let e = m.expression_basis();
-        let p = m.pose_basis();
-        let (le, lp) = (e.n_components(), p.n_components());
-        // Coefficients as G x L column-major (frame g, component l at l * G + g).
-        let ce = DMatrix::from_fn(g, le, |gi, l| setups[gi].psi[l]);
-        let cp = DMatrix::from_fn(g, lp, |gi, l| setups[gi].feature[l]);
-        let mut scratch = Vec::new();
-        let mut ye = DMatrix::<f64>::zeros(g, 3 * VERTEX_BLOCK);
-        let mut yp = DMatrix::<f64>::zeros(g, 3 * VERTEX_BLOCK);
-        let mut v0 = 0;
-        while v0 < n {
-            let v1 = (v0 + VERTEX_BLOCK).min(n);
-            let rows = 3 * (v1 - v0);
-            let mut ye_b = ye.columns_mut(0, rows);
-            block_product(e, 3 * v0, rows, &ce, &mut scratch, &mut ye_b);
-            let mut yp_b = yp.columns_mut(0, rows);
-            block_product(p, 3 * v0, rows, &cp, &mut scratch, &mut yp_b);
-            for (gi, (s, out)) in setups.iter().zip(outs.iter_mut()).enumerate() {
-                let ye_b = &ye;
-                let yp_b = &yp;
-                self.skin_range(s, v0..v1, &mut out[v0..v1], |local, _| {
-                    let mut val = [0.0; 3];
-                    for (a, x) in val.iter_mut().enumerate() {
-                        if le > 0 {
-                            *x += ye_b[(gi, 3 * local + a)];
-                        }
-                        if lp > 0 {
-                            *x += yp_b[(gi, 3 * local + a)];
-                        }
-                    }
-                    val
-                });
+    /// [`PreparedIdentity::frames`] into caller's buffers (one of `N` vertices per frame);
+    /// returns the posed joints of every frame.
+    ///
+    /// ```
+    /// use rig::lbs::{Frame, PreparedIdentity};
+    /// let model = rig::procedural::builtin_head();
+    /// let id = PreparedIdentity::new(model, &[]).unwrap();
+    /// let frames = vec![Frame::default(); 2];
+    /// let mut outs = vec![vec![[0.0f64; 3]; model.n_vertices()]; 2];
+    /// let joints = id.frames_into(&frames, &mut outs).unwrap();
+    /// assert_eq!(joints.len(), 2);
+    /// ```
+    pub fn frames_into<T: Real>(
+        &self,
+        frames: &[Frame],
+        outs: &mut [Vec<[T; 3]>],
+    ) -> Result<Vec<PosedJoints>, LbsError> {
+        if outs.len() != frames.len() {
+            return Err(LbsError::BatchLength {
+                expected: frames.len(),
+                found: outs.len(),
+            });
+        }
+        for o in outs.iter() {
+            self.check_output(o)?;
+        }
+        let wss: Vec<FrameWorkspace> = frames
+            .iter()
+            .map(|f| {
+                let mut ws = FrameWorkspace::new();
+                self.setup(f, &mut ws).map(|()| ws)
+            })
+            .collect::<Result<_, _>>()?;
+        let chunk_vertices = CHUNK_BLOCKS * LANES;
+        let n_chunks = self.model.n_vertices().div_ceil(chunk_vertices);
+        // Per chunk of vertices, every frame's slice of its output.
+        let mut per_chunk: Vec<Vec<&mut [[T; 3]]>> = (0..n_chunks)
+            .map(|_| Vec::with_capacity(outs.len()))
+            .collect();
+        for o in outs.iter_mut() {
+            for (c, s) in o.chunks_mut(chunk_vertices).enumerate() {
+                per_chunk[c].push(s);
             }
-            v0 = v1;
+        }
+        let fb = self.model.frame_blocks();
+        per_chunk.into_par_iter().enumerate().for_each_init(
+            Vec::new,
+            |scratch, (c, mut slices)| {
+                pulp::Arch::new().dispatch(BatchPass {
+                    id: self,
+                    fb,
+                    wss: &wss,
+                    c,
+                    slices: &mut slices,
+                    scratch,
+                });
+            },
+        );
+        Ok(wss.into_iter().map(FrameWorkspace::into_joints).collect())
+    }
+
+    /// Chunk `c` of the batch: per block, the values widened to `f64` once (into `scratch` for
+    /// `f32` storage), then every frame's offsets and skinning. Inlined into [`BatchPass`].
+    #[inline(always)]
+    fn batch_chunk<T: Real>(
+        &self,
+        fb: &FrameBlocks,
+        wss: &[FrameWorkspace],
+        c: usize,
+        slices: &mut [&mut [[T; 3]]],
+        scratch: &mut Vec<f64>,
+    ) {
+        let l = fb.n_components();
+        let b0 = c * CHUNK_BLOCKS;
+        let b1 = (b0 + CHUNK_BLOCKS).min(fb.n_blocks());
+        let inputs: Vec<SkinInputs<'_>> = wss.iter().map(|w| w.skin_inputs(self.model)).collect();
+        for b in b0..b1 {
+            let range = b * l * ROWS..(b + 1) * l * ROWS;
+            let block: &[f64] = match fb.data() {
+                BlockData::F64(d) => &d[range],
+                BlockData::F32(d) => {
+                    scratch.clear();
+                    scratch.extend(d[range].iter().map(|&x| f64::from(x)));
+                    scratch
+                }
+            };
+            let shaped = &self.shaped_blocks[b * ROWS..(b + 1) * ROWS];
+            let weights = fb.block_weights(b);
+            let lo = (b - b0) * LANES;
+            for ((ws, s), out) in wss.iter().zip(&inputs).zip(slices.iter_mut()) {
+                let hi = (lo + LANES).min(out.len());
+                let offsets = block_offsets(block, &ws.coef);
+                skin_block(shaped, &offsets, weights, s, b * LANES, &mut out[lo..hi]);
+            }
         }
     }
 }
 
-/// `y (G x rows) = C (G x L) * B[rows r0.., :]^T`, the basis block widened to `f64` if needed.
-fn block_product(
-    b: &crate::model::Basis,
-    r0: usize,
-    rows: usize,
-    c: &DMatrix<f64>,
-    scratch: &mut Vec<f64>,
-    y: &mut nalgebra::DMatrixViewMut<'_, f64>,
-) {
-    let l = b.n_components();
-    if l == 0 {
-        return;
-    }
-    let block: &[f64] = match b.data() {
-        BasisData::F64(d) => &d[r0 * l..(r0 + rows) * l],
-        BasisData::F32(d) => {
-            scratch.clear();
-            scratch.extend(d[r0 * l..(r0 + rows) * l].iter().map(|&x| f64::from(x)));
-            scratch
+/// The single-frame vertex pass as a [`pulp::WithSimd`] operation: `pulp::Arch::dispatch`
+/// runs it inside a function compiled for the best instruction set the CPU has (AVX2 and FMA
+/// when present, else baseline SSE2). The kernels are plain code without fused multiply-adds,
+/// so every instruction set computes the same roundings: results are identical on every CPU.
+struct FramePass<'a, 'm, T> {
+    id: &'a PreparedIdentity<'m>,
+    fb: &'a FrameBlocks,
+    ws: &'a FrameWorkspace,
+    out: &'a mut [[T; 3]],
+}
+
+impl<T: Real> pulp::WithSimd for FramePass<'_, '_, T> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) {
+        match self.fb.data() {
+            BlockData::F32(d) => self.id.vertex_pass(d, self.fb, self.ws, self.out),
+            BlockData::F64(d) => self.id.vertex_pass(d, self.fb, self.ws, self.out),
         }
-    };
-    // The row-major block (rows x L) is the column-major L x rows matrix B^T.
-    let bt = DMatrixView::from_slice(block, l, rows);
-    y.gemm(1.0, c, &bt, 0.0);
+    }
+}
+
+/// One chunk of a batch as a [`pulp::WithSimd`] operation (see [`FramePass`]).
+struct BatchPass<'a, 'b, 'm, T> {
+    id: &'a PreparedIdentity<'m>,
+    fb: &'a FrameBlocks,
+    wss: &'a [FrameWorkspace],
+    c: usize,
+    slices: &'a mut [&'b mut [[T; 3]]],
+    scratch: &'a mut Vec<f64>,
+}
+
+impl<T: Real> pulp::WithSimd for BatchPass<'_, '_, '_, T> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) {
+        self.id
+            .batch_chunk(self.fb, self.wss, self.c, self.slices, self.scratch)
+    }
 }
 
 /// `shaped[r] += sum_l B[r, l] * coef[l]` for every row.
@@ -690,3 +761,6 @@ pub fn forward_batch<T: Real>(
 ) -> Result<Vec<Posed<T>>, LbsError> {
     params.par_iter().map(|p| forward(model, p)).collect()
 }
+
+#[cfg(test)]
+mod tests;

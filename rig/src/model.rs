@@ -19,6 +19,7 @@
 use sprs::CsMat;
 use std::collections::BTreeMap;
 use std::fmt;
+use std::sync::OnceLock;
 
 /// How far a vertex's skin weights may sum away from 1 before [`HeadModel::new`] refuses them.
 pub const WEIGHT_SUM_TOLERANCE: f64 = 1e-5;
@@ -357,6 +358,8 @@ pub struct HeadModel {
     joint_shape_dirs: Vec<f64>,
     /// `J_regressor (x) expression_basis`: `3 K x E` row-major.
     joint_expression_dirs: Vec<f64>,
+    /// The expression and pose bases re-laid out for the per-frame pass, built on first use.
+    frame_blocks: OnceLock<crate::lbs::blocks::FrameBlocks>,
 }
 
 impl fmt::Debug for HeadModel {
@@ -586,6 +589,7 @@ impl HeadModel {
             rest_joints,
             joint_shape_dirs,
             joint_expression_dirs,
+            frame_blocks: OnceLock::new(),
         })
     }
 
@@ -718,6 +722,14 @@ impl HeadModel {
         let reg_csr = m.parts.joint_regressor.to_csr();
         m.joint_shape_dirs = regress_basis(&reg_csr, &m.parts.shape_basis);
         m.joint_expression_dirs = regress_basis(&reg_csr, &m.parts.expression_basis);
+        m.frame_blocks = OnceLock::new();
         m
+    }
+
+    /// The bases in the per-frame layout of [`crate::lbs`], built on first use (a copy of the
+    /// expression and pose bases, kept with the model).
+    pub(crate) fn frame_blocks(&self) -> &crate::lbs::blocks::FrameBlocks {
+        self.frame_blocks
+            .get_or_init(|| crate::lbs::blocks::FrameBlocks::new(self))
     }
 }

@@ -309,7 +309,7 @@ pub struct LbsBenchArgs {
     /// random bases: 5023 vertices, 300 + 100 components, 5 joints).
     model: String,
     /// Frames posed per repetition: 1 times one frame single-threaded, more times the batched
-    /// product (in parallel).
+    /// product (the bases read once per batch, vertex ranges in parallel).
     #[arg(long, default_value_t = 1)]
     batch: usize,
     /// Timed repetitions.
@@ -320,12 +320,32 @@ pub struct LbsBenchArgs {
     f32: bool,
 }
 
+fn median_and_min(mut t: Vec<f64>) -> (f64, f64) {
+    t.sort_by(f64::total_cmp);
+    let n = t.len();
+    let median = if n % 2 == 1 {
+        t[n / 2]
+    } else {
+        0.5 * (t[n / 2 - 1] + t[n / 2])
+    };
+    (median, t[0])
+}
+
 /// Runs `meshlam bench lbs`: the identity is prepared once (not timed); each repetition poses
-/// `batch` frames with random expression and pose (fixed seed).
+/// `batch` frames with random expression and pose (fixed seed) into reused buffers, then copies
+/// the bytes one frame must read (blocked bases, skin weights, shaped template) with a memcpy,
+/// so both are timed in the same process, interleaved. The memcpy figure is printed first as its
+/// own JSON line (`op` `lbs_memcpy`, with `bytes` and the ratios frame / memcpy); the last line
+/// is the usual report.
 pub fn bench_lbs(args: LbsBenchArgs) -> Result<super::bench::BenchReport, CliError> {
     use rig::synthetic::{synthetic_model, SplitMix64, SyntheticSize};
+    use std::hint::black_box;
+    use std::time::Instant;
     if args.batch == 0 {
         return Err(CliError::Invalid("--batch must be at least 1".into()));
+    }
+    if args.repeat == 0 {
+        return Err(CliError::Invalid("--repeat must be at least 1".into()));
     }
     let model = if args.model == "synthetic" {
         synthetic_model(SyntheticSize::FLAME, 1, args.f32)
@@ -351,16 +371,55 @@ pub fn bench_lbs(args: LbsBenchArgs) -> Result<super::bench::BenchReport, CliErr
             ..Default::default()
         })
         .collect();
-    if args.batch == 1 {
-        let mut out = vec![[0.0f64; 3]; model.n_vertices()];
-        super::bench::time_op("lbs", args.repeat, || {
-            id.frame_into(&frames[0], &mut out).map_err(invalid)
-        })
-    } else {
-        super::bench::time_op("lbs", args.repeat, || {
-            id.frames::<f64>(&frames).map_err(invalid)
-        })
+    let n = model.n_vertices();
+    let mut ws = rig::lbs::FrameWorkspace::new();
+    let mut out = vec![[0.0f64; 3]; n];
+    let mut outs = vec![vec![[0.0f64; 3]; n]; if args.batch > 1 { args.batch } else { 0 }];
+    let mut pose_all = || -> Result<(), CliError> {
+        if args.batch == 1 {
+            id.frame_with(&frames[0], &mut ws, &mut out)
+                .map_err(invalid)
+        } else {
+            id.frames_into(&frames, &mut outs)
+                .map(|_| ())
+                .map_err(invalid)
+        }
+    };
+    let bytes = id.frame_bytes();
+    let src = vec![1u8; bytes];
+    let mut dst = vec![0u8; bytes];
+    // Warm-up: builds the blocked layout, faults the pages in.
+    pose_all()?;
+    dst.copy_from_slice(&src);
+    let mut t_pose = Vec::with_capacity(args.repeat);
+    let mut t_copy = Vec::with_capacity(args.repeat);
+    for _ in 0..args.repeat {
+        let start = Instant::now();
+        pose_all()?;
+        t_pose.push(start.elapsed().as_secs_f64());
+        let start = Instant::now();
+        dst.copy_from_slice(black_box(&src));
+        black_box(&mut dst);
+        t_copy.push(start.elapsed().as_secs_f64());
     }
+    let (median, min) = median_and_min(t_pose);
+    let (copy_median, copy_min) = median_and_min(t_copy);
+    let memcpy = serde_json::json!({
+        "op": "lbs_memcpy",
+        "bytes": bytes,
+        "repeat": args.repeat,
+        "median_seconds": copy_median,
+        "min_seconds": copy_min,
+        "frame_over_memcpy_median": median / copy_median,
+        "frame_over_memcpy_min": min / copy_min,
+    });
+    println!("{memcpy}");
+    Ok(super::bench::BenchReport {
+        op: "lbs".into(),
+        repeat: args.repeat,
+        median_seconds: median,
+        min_seconds: min,
+    })
 }
 
 #[cfg(test)]
