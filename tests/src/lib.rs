@@ -61,3 +61,68 @@ pub fn files_with_suffix(dir: &Path, suffix: &str) -> Result<Vec<PathBuf>, Strin
     files.sort();
     Ok(files)
 }
+
+/// The issue's hair-like deformation of a head (shared by the topology-correction oracle test and
+/// the benchmarks): every vertex listed in `scalp` moves along its rest normal `n_v` (the
+/// normalised sum of the cross products of its incident faces) by `0.05 w`, with
+/// `w = t^2 (3 - 2 t)`, `t = clamp((y_v - y_min) / (0.3 (y_max - y_min)), 0, 1)` over the scalp's
+/// y range; the other vertices stay. Sums run in the order numpy's `np.add.at` uses in
+/// `tests/oracles/correct_oracle.py`, so both give the same positions.
+///
+/// ```
+/// let (v, f) = meshcore::generate::icosphere(1);
+/// let top: Vec<u32> = (0..v.len() as u32).filter(|&i| v[i as usize][1] > 0.0).collect();
+/// let out = meshlam_tests::hair_like_deformation(&v, &f, &top);
+/// // The highest scalp vertex moves out by 0.05 along its (outward) normal.
+/// let i = top.iter().copied().max_by(|&a, &b| v[a as usize][1].total_cmp(&v[b as usize][1])).unwrap() as usize;
+/// let r = |p: [f64; 3]| (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
+/// assert!((r(out[i]) - r(v[i]) - 0.05).abs() < 1e-3);
+/// // Vertices off the scalp stay.
+/// let low = (0..v.len()).find(|&i| v[i][1] <= 0.0).unwrap();
+/// assert_eq!(out[low], v[low]);
+/// ```
+pub fn hair_like_deformation(
+    rest: &[[f64; 3]],
+    faces: &[[u32; 3]],
+    scalp: &[u32],
+) -> Vec<[f64; 3]> {
+    let sub = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+    let face_normals: Vec<[f64; 3]> = faces
+        .iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|i| rest[i as usize]);
+            let (u, w) = (sub(b, a), sub(c, a));
+            [
+                u[1] * w[2] - u[2] * w[1],
+                u[2] * w[0] - u[0] * w[2],
+                u[0] * w[1] - u[1] * w[0],
+            ]
+        })
+        .collect();
+    let mut normals = vec![[0.0f64; 3]; rest.len()];
+    for k in 0..3 {
+        for (t, n) in faces.iter().zip(&face_normals) {
+            let acc = &mut normals[t[k] as usize];
+            for c in 0..3 {
+                acc[c] += n[c];
+            }
+        }
+    }
+    let (mut y_min, mut y_max) = (f64::INFINITY, f64::NEG_INFINITY);
+    for &i in scalp {
+        y_min = y_min.min(rest[i as usize][1]);
+        y_max = y_max.max(rest[i as usize][1]);
+    }
+    let mut out = rest.to_vec();
+    for &i in scalp {
+        let i = i as usize;
+        let n = normals[i];
+        let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+        let t = ((rest[i][1] - y_min) / (0.3 * (y_max - y_min))).clamp(0.0, 1.0);
+        let w = t * t * (3.0 - 2.0 * t);
+        for c in 0..3 {
+            out[i][c] = rest[i][c] + 0.05 * w * (n[c] / len);
+        }
+    }
+    out
+}

@@ -91,6 +91,45 @@ fn check_provenance(
     Ok(())
 }
 
+/// The output invariants of every correction: valid, two-manifold, no face below the area
+/// tolerance, every unpinned edge at most `max_edge`, closed components outward.
+fn check_output_invariants(
+    input: &Mesh,
+    out: &meshcore::remesh::Correction,
+    params: &CorrectionParams,
+) -> Result<(), TestCaseError> {
+    let m = &out.mesh;
+    prop_assert!(m.validate().is_ok(), "{:?}", m.validate());
+    prop_assert!(m.vertices().all(|v| m.is_manifold_vertex(v)));
+    let min_area = params.area_tolerance * params.max_edge * params.max_edge;
+    let tiny = m.faces().filter(|&f| m.face_area(f) < min_area).count();
+    prop_assert_eq!(
+        tiny,
+        0,
+        "{} faces below the area tolerance: {:?}",
+        tiny,
+        out.report
+    );
+    prop_assert!(
+        out.report.max_unlocked_edge_out <= params.max_edge,
+        "edge {} > eps {}",
+        out.report.max_unlocked_edge_out,
+        params.max_edge
+    );
+    if input.boundary_loops().is_empty() && input.connected_components().count == 1 {
+        // Closed inputs wound inward are re-wound; splits and in-face flips keep the volume, so
+        // without fold or tiny-face repairs the output is outward.
+        prop_assert_eq!(out.report.rewound_faces > 0, input.signed_volume() < 0.0);
+        let r = &out.report;
+        if r.folds_fixed_by_flip + r.folds_fixed_by_collapse + r.removed_faces == 0 {
+            prop_assert!(m.signed_volume() > 0.0, "closed output wound inward");
+        }
+    }
+    prop_assert_eq!(out.report.vertices_out, m.n_vertices());
+    prop_assert_eq!(out.report.faces_out, m.n_faces());
+    Ok(())
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
 
@@ -104,7 +143,7 @@ proptest! {
         }
         let out = correct_topology(&mesh, &params).unwrap();
         prop_assert!(out.mesh.validate().is_ok(), "{:?}", out.mesh.validate());
-        prop_assert!(out.report.max_unlocked_edge_out <= eps, "edge {} > eps {}", out.report.max_unlocked_edge_out, eps);
+        check_output_invariants(&mesh, &out, &params)?;
         prop_assert_eq!(out.mesh.euler_characteristic(), mesh.euler_characteristic());
         prop_assert_eq!(out.mesh.boundary_loops().len(), mesh.boundary_loops().len());
         prop_assert_eq!(out.face_provenance.len(), out.mesh.n_faces());
@@ -236,4 +275,82 @@ fn invalid_parameters_are_typed_errors() {
     let mut p = CorrectionParams::new(1.0);
     p.reference = Some(vec![[0.0; 3]; 2]);
     assert!(correct_topology(&mesh, &p).is_err());
+}
+
+#[test]
+fn inward_closed_components_are_rewound_and_corners_follow() {
+    // An icosphere wound inward next to an outward one: only the inward one is re-wound, and
+    // every output corner's provenance names the input corner at the same vertex.
+    let (v, f) = generate::icosphere(1);
+    let n = v.len() as u32;
+    let mut faces: Vec<[u32; 3]> = f.iter().map(|t| [t[0], t[2], t[1]]).collect();
+    let mut positions = v.clone();
+    positions.extend(v.iter().map(|p| [p[0] + 3.0, p[1], p[2]]));
+    faces.extend(f.iter().map(|t| t.map(|i| i + n)));
+    let mesh = Mesh::from_triangles(positions.clone(), &faces).unwrap();
+    let out = correct_topology(&mesh, &CorrectionParams::new(10.0)).unwrap();
+    out.mesh.validate().unwrap();
+    assert_eq!(out.report.rewound_faces, f.len());
+    assert_eq!(out.report.splits, 0);
+    let labels = out.mesh.connected_components();
+    assert_eq!(labels.count, 2);
+    let mut volume = [0.0f64; 2];
+    for face in out.mesh.faces() {
+        let [a, b, c] = out.mesh.face_vertices(face).map(|x| out.mesh.position(x));
+        let cr = [
+            b[1] * c[2] - b[2] * c[1],
+            b[2] * c[0] - b[0] * c[2],
+            b[0] * c[1] - b[1] * c[0],
+        ];
+        let l = labels.vertex_labels[out.mesh.face_vertices(face)[0].index()] as usize;
+        volume[l] += (a[0] * cr[0] + a[1] * cr[1] + a[2] * cr[2]) / 6.0;
+    }
+    assert!(volume[0] > 0.0 && volume[1] > 0.0, "{volume:?}");
+    for (i, face) in out.mesh.faces().enumerate() {
+        for (k, vtx) in out.mesh.face_vertices(face).into_iter().enumerate() {
+            let row = out.corner_provenance.outer_view(3 * i + k).unwrap();
+            assert_eq!(row.nnz(), 1);
+            let c = row.indices()[0];
+            let input_vertex = faces[c / 3][c % 3];
+            let p = out.provenance.outer_view(vtx.index()).unwrap();
+            assert_eq!(p.indices(), &[input_vertex as usize]);
+            assert_eq!(out.face_provenance[i] as usize, c / 3);
+        }
+    }
+}
+
+#[test]
+fn results_are_bit_identical_across_runs() {
+    // A torus with spikes, with and without a reference: two runs give the same mesh, the same
+    // provenance and the same report, bit for bit.
+    let (v, f) = generate::torus(6, 5);
+    let d = Deformation {
+        stretch: [2.5, 1.0, 0.7],
+        spikes: vec![
+            (3, [4.0, -2.0, 1.0]),
+            (11, [-3.0, 0.5, 5.0]),
+            (17, [0.0, 6.0, 0.0]),
+        ],
+    };
+    let deformed = deform(&v, &d);
+    let mesh = Mesh::from_triangles(deformed, &f).unwrap();
+    for reference in [None, Some(v.clone())] {
+        let mut params = CorrectionParams::new(0.4);
+        params.reference = reference;
+        let a = correct_topology(&mesh, &params).unwrap();
+        let b = correct_topology(&mesh, &params).unwrap();
+        assert_eq!(a.report, b.report);
+        assert_eq!(a.mesh.to_triangles().1, b.mesh.to_triangles().1);
+        let bits = |m: &Mesh| -> Vec<u64> {
+            m.positions()
+                .iter()
+                .flat_map(|p| p.map(f64::to_bits))
+                .collect()
+        };
+        assert_eq!(bits(&a.mesh), bits(&b.mesh));
+        assert_eq!(a.provenance, b.provenance);
+        assert_eq!(a.corner_provenance, b.corner_provenance);
+        assert_eq!(a.face_provenance, b.face_provenance);
+        assert!(a.report.splits > 0);
+    }
 }

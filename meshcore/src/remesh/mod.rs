@@ -2,8 +2,12 @@
 //! the provenance rows that record where every new vertex came from ([`provenance`]).
 
 // Modules: one line each, in alphabetical order.
+pub mod continuous;
 pub mod correct;
+mod hole_fill;
+mod orient;
 pub mod provenance;
+mod rebuild;
 
 // Re-exports: one line each.
 pub use correct::{

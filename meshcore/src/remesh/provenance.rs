@@ -88,3 +88,184 @@ pub fn provenance_matrix(
     }
     Ok(tri.to_csr())
 }
+
+/// Sparse rows in one flat arena, one row per element slot: the remeshers' internal form of a
+/// provenance column. Rows are immutable once written, so copying a row is copying its span;
+/// combining two rows appends their merged entries. No allocation per row.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct RowArena {
+    cols: Vec<u32>,
+    weights: Vec<f64>,
+    /// Per element slot: (start, len) into `cols` / `weights`.
+    span: Vec<(u32, u32)>,
+}
+
+impl RowArena {
+    /// `n` identity rows: slot `i` is input `i` with weight 1.
+    pub(crate) fn identity(n: usize) -> Self {
+        RowArena {
+            cols: (0..n as u32).collect(),
+            weights: vec![1.0; n],
+            span: (0..n as u32).map(|i| (i, 1)).collect(),
+        }
+    }
+
+    /// Appends `n` slots whose rows are the inputs `0..n` with weight 1 (on an empty arena:
+    /// the same as [`RowArena::identity`], into the reserved room).
+    pub(crate) fn push_identity(&mut self, n: usize) {
+        for i in 0..n as u32 {
+            self.span.push((self.cols.len() as u32, 1));
+            self.cols.push(i);
+            self.weights.push(1.0);
+        }
+    }
+
+    /// An arena of `n` empty rows.
+    pub(crate) fn empty(n: usize) -> Self {
+        RowArena {
+            cols: Vec::new(),
+            weights: Vec::new(),
+            span: vec![(0, 0); n],
+        }
+    }
+
+    /// Reserves room for `slots` more slots and `entries` more entries.
+    pub(crate) fn reserve(&mut self, slots: usize, entries: usize) {
+        self.span.reserve(slots);
+        self.cols.reserve(entries);
+        self.weights.reserve(entries);
+    }
+
+    /// Number of slots.
+    pub(crate) fn len(&self) -> usize {
+        self.span.len()
+    }
+
+    /// Grows to `n` slots with empty rows.
+    pub(crate) fn resize(&mut self, n: usize) {
+        if n > self.span.len() {
+            self.span.resize(n, (0, 0));
+        }
+    }
+
+    /// The entries of slot `i`.
+    pub(crate) fn row(&self, i: usize) -> (&[u32], &[f64]) {
+        let (s, l) = self.span[i];
+        let r = s as usize..(s + l) as usize;
+        (&self.cols[r.clone()], &self.weights[r])
+    }
+
+    /// Makes `dst` the single entry `col` with weight 1.
+    pub(crate) fn set_single(&mut self, dst: usize, col: u32) {
+        self.span[dst] = (self.cols.len() as u32, 1);
+        self.cols.push(col);
+        self.weights.push(1.0);
+    }
+
+    /// Makes `dst` hold the row of `src`.
+    pub(crate) fn copy(&mut self, dst: usize, src: usize) {
+        self.span[dst] = self.span[src];
+    }
+
+    /// Writes `(1 - t) row(a) + t row(b)` into `dst` (`dst` may be `a` or `b`); a zero weight
+    /// drops its row.
+    pub(crate) fn mix(&mut self, dst: usize, a: usize, b: usize, t: f64) {
+        let (sa, la) = self.span[a];
+        let (sb, lb) = self.span[b];
+        let (wa, wb) = (1.0 - t, t);
+        let (la, lb) = (
+            if wa == 0.0 { 0 } else { la as usize },
+            if wb == 0.0 { 0 } else { lb as usize },
+        );
+        let (sa, sb) = (sa as usize, sb as usize);
+        let start = self.cols.len();
+        let (mut i, mut j) = (0, 0);
+        while i < la || j < lb {
+            let ca = if i < la { self.cols[sa + i] } else { u32::MAX };
+            let cb = if j < lb { self.cols[sb + j] } else { u32::MAX };
+            let (c, w) = if j >= lb || (i < la && ca < cb) {
+                i += 1;
+                (ca, self.weights[sa + i - 1] * wa)
+            } else if i >= la || cb < ca {
+                j += 1;
+                (cb, self.weights[sb + j - 1] * wb)
+            } else {
+                i += 1;
+                j += 1;
+                (
+                    ca,
+                    self.weights[sa + i - 1] * wa + self.weights[sb + j - 1] * wb,
+                )
+            };
+            self.cols.push(c);
+            self.weights.push(w);
+        }
+        self.span[dst] = (start as u32, (self.cols.len() - start) as u32);
+    }
+
+    /// Appends a slot holding `(1 - t) row(a) + t row(b)`.
+    pub(crate) fn push_mix(&mut self, a: usize, b: usize, t: f64) {
+        self.span.push((0, 0));
+        let dst = self.span.len() - 1;
+        self.mix(dst, a, b, t);
+    }
+
+    /// Keeps the slots listed in `keep`, in that order (the arena itself is not shrunk).
+    pub(crate) fn gather(&mut self, keep: &[u32]) {
+        self.span = keep.iter().map(|&i| self.span[i as usize]).collect();
+    }
+
+    /// The CSR matrix whose row `r` is slot `order[r]`, with `n_cols` columns.
+    pub(crate) fn to_csr(&self, order: &[usize], n_cols: usize) -> CsMat<f64> {
+        self.to_csr_iter(order.iter().copied(), n_cols)
+    }
+
+    /// The CSR matrix whose row `r` is the `r`-th slot of `order` (walked twice: once for the
+    /// exact sizes, once for the entries), with `n_cols` columns.
+    pub(crate) fn to_csr_iter<I>(&self, order: I, n_cols: usize) -> CsMat<f64>
+    where
+        I: Iterator<Item = usize> + Clone,
+    {
+        let (mut rows, mut nnz) = (0usize, 0usize);
+        for i in order.clone() {
+            rows += 1;
+            nnz += self.span[i].1 as usize;
+        }
+        let mut indptr = Vec::with_capacity(rows + 1);
+        let mut indices = Vec::with_capacity(nnz);
+        let mut data = Vec::with_capacity(nnz);
+        indptr.push(0usize);
+        for i in order {
+            let (c, w) = self.row(i);
+            indices.extend(c.iter().map(|&c| c as usize));
+            data.extend_from_slice(w);
+            indptr.push(indices.len());
+        }
+        CsMat::new((rows, n_cols), indptr, indices, data)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn arena_rows_mix_like_provenance_rows() {
+        let mut a = RowArena::identity(3);
+        a.push_mix(0, 1, 0.25);
+        a.push_mix(3, 2, 0.5);
+        a.mix(0, 0, 3, 1.0);
+        assert_eq!(a.row(3), (&[0u32, 1][..], &[0.75, 0.25][..]));
+        assert_eq!(a.row(4), (&[0u32, 1, 2][..], &[0.375, 0.125, 0.5][..]));
+        assert_eq!(a.row(0), a.row(3));
+        let p = a.to_csr(&[4, 1], 3);
+        assert_eq!(
+            p.outer_view(0).unwrap().to_dense().to_vec(),
+            vec![0.375, 0.125, 0.5]
+        );
+        assert_eq!(
+            p.outer_view(1).unwrap().to_dense().to_vec(),
+            vec![0.0, 1.0, 0.0]
+        );
+    }
+}

@@ -1,10 +1,12 @@
 //! `meshlam correct IN OUT --max-edge EPS [--reference REF] [--lock FILE] [--provenance P.npz]
 //! [--json]`: the paper's topology correction on a mesh file, and `meshlam bench correct`.
 //!
-//! The input OBJ is imported in repair mode (faces wound against their neighbours are re-wound
-//! and counted as `rewound_faces`), then [`meshcore::remesh::correct_topology`] runs. `REF` (an
-//! OBJ or an `N x 3` .npy) holds the positions before the deformation, one per vertex of `IN`;
-//! `FILE` lists the vertex indices of `IN` to lock (an integer .npy or whitespace-separated text).
+//! The input OBJ is imported in repair mode (faces wound against their neighbours are re-wound),
+//! then [`meshcore::remesh::correct_topology`] runs (closed components wound inward are re-wound
+//! outward); `rewound_faces` counts both (`import_rewound_faces` + `outward_rewound_faces`).
+//! `REF` (an OBJ or an `N x 3` .npy) holds the positions before the deformation, one per vertex
+//! of `IN`; `FILE` lists the vertex indices of `IN` to lock (an integer .npy or
+//! whitespace-separated text).
 //! The provenance matrix `P` (`N_out x N_in` over the vertices of `IN`) is written in scipy's
 //! `save_npz` CSR layout.
 //!
@@ -189,14 +191,19 @@ pub fn correct_file(
         "vertices_out": r.vertices_out,
         "faces_out": r.faces_out,
         "splits": r.splits,
-        "rewound_faces": repaired.report.flipped_faces.len(),
+        "rewound_faces": repaired.report.flipped_faces.len() + r.rewound_faces,
+        "import_rewound_faces": repaired.report.flipped_faces.len(),
+        "outward_rewound_faces": r.rewound_faces,
         "folds_fixed": r.folds_fixed_by_flip + r.folds_fixed_by_collapse,
         "folds_fixed_by_flip": r.folds_fixed_by_flip,
         "folds_fixed_by_collapse": r.folds_fixed_by_collapse,
         "folds_remaining": r.folds_remaining,
         "removed_faces": r.removed_faces,
         "tiny_faces_remaining": r.tiny_faces_remaining,
-        "holes_filled": 0,
+        "holes_filled": r.holes_filled,
+        "holes_unfilled": r.holes_unfilled,
+        "deleted_faces": r.deleted_faces,
+        "refine_flips": r.refine_flips,
         "locked_long_edges": r.locked_long_edges,
         "pinned_long_edges": r.pinned_long_edges,
         "max_edge_out": r.max_edge_out,
@@ -237,7 +244,8 @@ pub fn run(args: CorrectArgs) -> Result<(), CliError> {
     Ok(())
 }
 
-/// Runs `meshlam bench correct`: times `correct_topology` on the imported mesh (import not timed).
+/// Runs `meshlam bench correct`: times `correct_topology` on the imported mesh; reading and
+/// importing the files happens once, before the timed repetitions.
 pub fn bench_correct(args: BenchCorrectArgs) -> Result<BenchReport, CliError> {
     let (repaired, params, _) =
         prepare(&args.mesh, args.max_edge, args.reference.as_deref(), None)?;

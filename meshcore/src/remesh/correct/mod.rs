@@ -1,0 +1,538 @@
+//! The paper's topology correction, run after every deformation step: split every edge longer
+//! than `max_edge`, resolve folded faces, remove geometrically invalid (tiny) faces, and record
+//! the provenance of every output vertex, face and corner.
+//!
+//! Steps, in order:
+//! 1. Outward orientation: a closed component with negative signed volume is re-wound (all its
+//!    faces; corners and the corner provenance follow their vertex).
+//! 2. Rounds of: splitting every edge longer than `max_edge` at its midpoint, longest first
+//!    (with flips inside one input face that shorten an edge instead of splitting it, see
+//!    `refine`); resolving folded faces by a flip when that removes the fold, otherwise by
+//!    collapsing the face's shortest edge to its midpoint; removing tiny faces by collapsing
+//!    their shortest edge (a needle) or flipping their longest edge (a cap). Only faces touched
+//!    by the previous edits are examined again.
+//! 3. Faces still folded or tiny are removed with their neighbourhood (a disk) and the hole is
+//!    filled by a constrained Delaunay triangulation of its boundary projected on the best-fit
+//!    plane (see [`hole_fill`](super::hole_fill)); no vertex is added. A fill face takes the
+//!    face provenance of the invalid face it replaces, and its corner at vertex `v` the corner
+//!    provenance of the removed face whose boundary edge ends at `v`. When no fill is possible the
+//!    face is left and counted in `holes_unfilled`.
+//! 4. A last split pass.
+//!
+//! Locked vertices are never moved and never part of a flip, a collapse or a removal; an edge
+//! between two locked vertices is never split. Vertices move only through what the provenance
+//! matrix records: `V_out = P * V_in`.
+//!
+//! ```
+//! use meshcore::remesh::{correct_topology, CorrectionParams};
+//! use meshcore::{generate, Mesh};
+//! let (v, f) = generate::grid(4, 4);
+//! let mesh = Mesh::from_triangles(v, &f).unwrap();
+//! let out = correct_topology(&mesh, &CorrectionParams::new(0.6)).unwrap();
+//! assert!(out.report.max_edge_out <= 0.6);
+//! assert_eq!(out.provenance.rows(), out.mesh.n_vertices());
+//! out.mesh.validate().unwrap();
+//! ```
+
+mod refine;
+mod repair;
+mod state;
+
+use super::hole_fill::{apply_plan, plan_hole};
+use super::orient::inward_faces;
+use super::provenance::RowArena;
+use super::rebuild::{rebuild, NewFace};
+use crate::handles::{FaceId, VertexId};
+use crate::mesh::Mesh;
+use crate::ops::geometry::dot;
+use sprs::CsMat;
+use state::{area_vector, Room, State};
+
+/// Parameters of [`correct_topology`].
+#[derive(Debug, Clone)]
+pub struct CorrectionParams {
+    /// The longest edge allowed in the output (the paper's eps).
+    pub max_edge: f64,
+    /// Vertex positions before the deformation (same vertices as the mesh); folds are judged
+    /// against the reference face normals. Without it, against the neighbouring faces.
+    pub reference: Option<Vec<[f64; 3]>>,
+    /// Per-vertex lock flags (empty: nothing locked). Locked vertices are never moved, flipped
+    /// around or collapsed.
+    pub locked: Vec<bool>,
+    /// A face is tiny when its area is below `area_tolerance * max_edge^2`.
+    pub area_tolerance: f64,
+    /// Rounds of split / fold / tiny-face passes before giving up (what is left is reported).
+    pub max_rounds: usize,
+}
+
+impl CorrectionParams {
+    /// Defaults for a given `max_edge`: no reference, nothing locked, area tolerance 1e-6,
+    /// 8 rounds.
+    pub fn new(max_edge: f64) -> Self {
+        CorrectionParams {
+            max_edge,
+            reference: None,
+            locked: Vec::new(),
+            area_tolerance: 1e-6,
+            max_rounds: 8,
+        }
+    }
+}
+
+/// What [`correct_topology`] did.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct CorrectionReport {
+    /// Input vertex count.
+    pub vertices_in: usize,
+    /// Input face count.
+    pub faces_in: usize,
+    /// Output vertex count.
+    pub vertices_out: usize,
+    /// Output face count.
+    pub faces_out: usize,
+    /// Edge splits.
+    pub splits: usize,
+    /// Edges longer than `max_edge` left alone because both ends are locked.
+    pub locked_long_edges: usize,
+    /// Edges longer than `max_edge` left alone because they are pinned (see the module docs),
+    /// the locked long edges included.
+    pub pinned_long_edges: usize,
+    /// Folded faces resolved by a flip.
+    pub folds_fixed_by_flip: usize,
+    /// Folded faces resolved by a collapse.
+    pub folds_fixed_by_collapse: usize,
+    /// Folded faces that could not be resolved.
+    pub folds_remaining: usize,
+    /// Geometrically invalid faces removed: tiny faces resolved by a collapse or a flip, plus the
+    /// faces deleted around invalid faces for hole filling (`deleted_faces`).
+    pub removed_faces: usize,
+    /// Faces deleted around faces that stayed folded or tiny, before their hole was filled.
+    pub deleted_faces: usize,
+    /// Holes opened by removing invalid faces and filled by a constrained Delaunay triangulation.
+    pub holes_filled: usize,
+    /// Invalid faces whose neighbourhood could not be removed and filled (left in place).
+    pub holes_unfilled: usize,
+    /// Faces re-wound because their closed component had a negative signed volume.
+    pub rewound_faces: usize,
+    /// Flips inside one input face made by the split phase instead of a split.
+    pub refine_flips: usize,
+    /// Tiny faces that could not be removed.
+    pub tiny_faces_remaining: usize,
+    /// The longest edge in the output, locked edges included.
+    pub max_edge_out: f64,
+    /// The longest edge in the output that is not pinned (pinned: both ends locked, or in a
+    /// face with a long edge whose ends are both locked). At most `max_edge`.
+    pub max_unlocked_edge_out: f64,
+    /// Rounds used.
+    pub rounds: usize,
+}
+
+/// The corrected mesh and where everything in it came from.
+#[derive(Debug, Clone)]
+pub struct Correction {
+    /// The corrected mesh (compact; input attributes carried by their rules).
+    pub mesh: Mesh,
+    /// `N_out x N_in`, non-negative, rows summing to 1: `V_out = P * V_in`.
+    pub provenance: CsMat<f64>,
+    /// Output face -> the input face it was cut from.
+    pub face_provenance: Vec<u32>,
+    /// `3 F_out x 3 F_in`: output corner `3 f + k` (corner `k` of output face `f`) as a
+    /// combination of input corners; per-corner attributes map through it exactly.
+    pub corner_provenance: CsMat<f64>,
+    /// What was done.
+    pub report: CorrectionReport,
+}
+
+/// Why the correction could not run.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum CorrectionError {
+    /// `max_edge` is not a positive finite number.
+    #[error("max_edge must be positive and finite, got {0}")]
+    InvalidMaxEdge(f64),
+    /// The reference has another vertex count than the mesh.
+    #[error("the reference has {got} vertices, the mesh {expected}")]
+    ReferenceLength {
+        /// Mesh vertex count.
+        expected: usize,
+        /// Reference vertex count.
+        got: usize,
+    },
+    /// The lock flags have another length than the mesh's vertices.
+    #[error("the lock flags have {got} entries, the mesh has {expected} vertices")]
+    LockedLength {
+        /// Mesh vertex count.
+        expected: usize,
+        /// Flag count.
+        got: usize,
+    },
+    /// A reference coordinate is not finite.
+    #[error("reference vertex {0} has a non-finite coordinate")]
+    NonFiniteReference(usize),
+}
+
+impl State {
+    /// Replaces the (compact) mesh by `faces` over the same vertex slots; face `i` takes the
+    /// source face of old face `faces[i].src`, and every corner the corner row of its source.
+    fn apply_rebuild(&mut self, faces: &[NewFace]) -> bool {
+        let Ok(r) = rebuild(&self.mesh, faces) else {
+            return false;
+        };
+        let mut crow = RowArena::empty(0);
+        std::mem::swap(&mut crow, &mut self.crow);
+        let old_len = crow.len();
+        crow.resize(old_len + 1); // slot old_len: an empty row
+        let gather: Vec<u32> = r
+            .corner_src
+            .iter()
+            .map(|&c| if c == u32::MAX { old_len as u32 } else { c })
+            .collect();
+        crow.gather(&gather);
+        self.crow = crow;
+        self.src_face = faces
+            .iter()
+            .map(|f| self.src_face[f.src as usize])
+            .collect();
+        self.mesh = r.mesh;
+        self.pinned = vec![false; self.mesh.edge_capacity()];
+        self.take_touched();
+        for f in self.mesh.faces().collect::<Vec<_>>() {
+            self.touch(f);
+        }
+        true
+    }
+
+    /// The current faces as rebuild entries (the mesh must be compact).
+    fn current_faces(&self) -> Vec<NewFace> {
+        self.mesh
+            .faces()
+            .map(|f| NewFace {
+                verts: self.mesh.face_vertices(f).map(|v| v.0),
+                src: f.0,
+                corners: self.mesh.face_corners(f).map(|h| h.0),
+            })
+            .collect()
+    }
+
+    /// Re-winds closed components with a negative signed volume; returns the faces re-wound.
+    fn orient_outward(&mut self) -> usize {
+        let inward = inward_faces(&self.mesh);
+        let count = inward.iter().filter(|&&x| x).count();
+        if count == 0 {
+            return 0;
+        }
+        let faces: Vec<NewFace> = self
+            .current_faces()
+            .into_iter()
+            .map(|mut f| {
+                if inward[f.src as usize] {
+                    f.verts.swap(1, 2);
+                    f.corners.swap(1, 2);
+                }
+                f
+            })
+            .collect();
+        if self.apply_rebuild(&faces) {
+            count
+        } else {
+            0
+        }
+    }
+
+    /// Removes the faces around every face still folded or tiny and fills the holes; returns
+    /// `(holes filled, faces deleted, unfilled)`.
+    fn remove_invalid(&mut self, bad: &[FaceId], min_area: f64) -> (usize, usize, usize) {
+        let mut used = vec![false; self.mesh.vertex_capacity()];
+        let mut plans = Vec::new();
+        let mut unfilled = 0;
+        for &f in bad {
+            if !self.mesh.is_valid_face(f) {
+                continue;
+            }
+            if self.mesh.face_vertices(f).iter().any(|v| used[v.index()]) {
+                continue; // inside or next to a region planned already
+            }
+            let blocked = |v: VertexId| self.is_locked(v) || used[v.index()];
+            let valid = |t: [VertexId; 3]| {
+                let a = area_vector(t.map(|v| self.position(v)));
+                if 0.5 * dot(a, a).sqrt() < min_area {
+                    return false;
+                }
+                match &self.reference {
+                    Some(r) => dot(a, area_vector(t.map(|v| r[v.index()]))) > 0.0,
+                    None => true,
+                }
+            };
+            let plan = (0..3).find_map(|rings| plan_hole(&self.mesh, f, rings, &blocked, &valid));
+            match plan {
+                Some(p) => {
+                    for &g in &p.removed {
+                        for v in self.mesh.face_vertices(g) {
+                            used[v.index()] = true;
+                        }
+                    }
+                    plans.push(p);
+                }
+                None => unfilled += 1,
+            }
+        }
+        let deleted = plans.iter().map(|p| p.removed.len()).sum();
+        for p in &plans {
+            let new_faces = apply_plan(&mut self.mesh, p);
+            self.crow.resize(self.mesh.halfedge_capacity());
+            self.pinned.resize(self.mesh.edge_capacity(), false);
+            let src = self.src_face[p.seed.index()];
+            for (&f, corners) in new_faces.iter().zip(&p.fill_corners) {
+                for (h, c) in self.mesh.face_corners(f).into_iter().zip(corners) {
+                    self.crow.copy(h.index(), c.index());
+                }
+                self.src_face.push(src);
+                self.touch(f);
+            }
+        }
+        (plans.len(), deleted, unfilled)
+    }
+
+    /// Rounds of split / fold / tiny passes until nothing changes. The faces examined are
+    /// `initial` plus every face an edit touched; in the first round with a reference, a face cut
+    /// by the splits from an input face that was not folded is not folded either (midpoint
+    /// sub-triangles keep the orientation in both positions), so only its area is checked.
+    fn rounds(
+        &mut self,
+        params: &CorrectionParams,
+        min_area: f64,
+        report: &mut CorrectionReport,
+        initial: Vec<FaceId>,
+    ) {
+        let suspect: Option<Vec<bool>> = self.reference.as_ref().map(|_| {
+            let mut s = vec![false; self.src_face.iter().max().map_or(0, |&m| m as usize + 1)];
+            for f in &initial {
+                if let Some(x) = s.get_mut(self.src_face[f.index()] as usize) {
+                    *x = true;
+                }
+            }
+            s
+        });
+        let mut carry = initial;
+        for round in 0..params.max_rounds.max(1) {
+            report.rounds += 1;
+            report.locked_long_edges = self.mark_pinned(params.max_edge);
+            let (s, f) = self.refine(params.max_edge, min_area);
+            report.splits += s;
+            report.refine_flips += f;
+            let mut candidates = self.take_touched();
+            candidates.append(&mut carry);
+            let skip_fold = match (&suspect, round) {
+                (Some(sus), 0) => Some(sus),
+                _ => None,
+            };
+            let (by_flip, by_collapse) = self.fix_folds(&candidates, min_area, skip_fold);
+            report.folds_fixed_by_flip += by_flip;
+            report.folds_fixed_by_collapse += by_collapse;
+            let fixed = self.take_touched();
+            candidates.extend(fixed.iter().copied());
+            let tiny = self.remove_tiny(&candidates, min_area);
+            report.removed_faces += tiny;
+            for f in fixed {
+                self.touch(f);
+            }
+            carry = self.take_touched();
+            if by_flip + by_collapse + tiny == 0 {
+                break;
+            }
+        }
+    }
+
+    /// The faces that are folded or tiny.
+    fn invalid_faces(&self, min_area: f64) -> Vec<FaceId> {
+        self.mesh
+            .faces()
+            .filter(|&f| self.is_invalid(f, min_area))
+            .collect()
+    }
+}
+
+/// Runs the topology correction; see the [module docs](self).
+pub fn correct_topology(
+    mesh: &Mesh,
+    params: &CorrectionParams,
+) -> Result<Correction, CorrectionError> {
+    if !(params.max_edge.is_finite() && params.max_edge > 0.0) {
+        return Err(CorrectionError::InvalidMaxEdge(params.max_edge));
+    }
+    // A mesh with tombstones is compacted first (a copy); a compact one is copied only once,
+    // into arrays with room for the splits (`State::new`).
+    let compacted = mesh.has_garbage().then(|| {
+        let mut work = mesh.clone();
+        let maps = work.compact();
+        (work, maps)
+    });
+    let work = compacted.as_ref().map_or(mesh, |(w, _)| w);
+    let n_in = work.n_vertices();
+    let f_in = work.n_faces();
+    // Per-vertex inputs are given for the input's vertex slots; bring them to the compact order.
+    let slot = |i: usize| match &compacted {
+        Some((_, maps)) => maps.vertices.get(i).is_some_and(|v| v.is_valid()),
+        None => true,
+    };
+    let live: Vec<usize> = (0..mesh.vertex_capacity()).filter(|&i| slot(i)).collect();
+    let reference = match &params.reference {
+        Some(r) => {
+            if r.len() != mesh.vertex_capacity() {
+                return Err(CorrectionError::ReferenceLength {
+                    expected: mesh.vertex_capacity(),
+                    got: r.len(),
+                });
+            }
+            if let Some(i) = r.iter().position(|p| !p.iter().all(|c| c.is_finite())) {
+                return Err(CorrectionError::NonFiniteReference(i));
+            }
+            Some(live.iter().map(|&i| r[i]).collect::<Vec<_>>())
+        }
+        None => None,
+    };
+    let locked = if params.locked.is_empty() {
+        Vec::new()
+    } else {
+        if params.locked.len() != mesh.vertex_capacity() {
+            return Err(CorrectionError::LockedLength {
+                expected: mesh.vertex_capacity(),
+                got: params.locked.len(),
+            });
+        }
+        live.iter().map(|&i| params.locked[i]).collect()
+    };
+    let tolerance = if params.area_tolerance.is_finite() {
+        params.area_tolerance.max(0.0)
+    } else {
+        0.0
+    };
+    let min_area = tolerance * params.max_edge * params.max_edge;
+    let room = Room::for_splits(work, params.max_edge);
+    let mut s = State::new(work, reference, locked, 3 * f_in, room);
+    drop(compacted);
+    let mut report = CorrectionReport {
+        vertices_in: n_in,
+        faces_in: f_in,
+        ..Default::default()
+    };
+    report.rewound_faces = s.orient_outward();
+    let initial = s.invalid_faces(min_area);
+    s.rounds(params, min_area, &mut report, initial);
+    // Then, at most twice: a last split pass (collapses may have lengthened edges), and the
+    // faces still folded or tiny are removed with their neighbourhood and the holes filled, after
+    // which the faces the fill touched are repaired.
+    let mut bad;
+    let mut passes = 0;
+    loop {
+        report.locked_long_edges = s.mark_pinned(params.max_edge);
+        let (splits, flips) = s.refine(params.max_edge, min_area);
+        report.splits += splits;
+        report.refine_flips += flips;
+        bad = s.invalid_faces(min_area);
+        if bad.is_empty() {
+            report.holes_unfilled = 0;
+            break;
+        }
+        if passes == 2 {
+            break;
+        }
+        passes += 1;
+        let (filled, deleted, unfilled) = s.remove_invalid(&bad, min_area);
+        report.holes_filled += filled;
+        report.deleted_faces += deleted;
+        report.removed_faces += deleted;
+        report.holes_unfilled = unfilled;
+        if filled == 0 {
+            break;
+        }
+        let mut touched = s.take_touched();
+        touched.extend(bad.iter().copied().filter(|&f| s.mesh.is_valid_face(f)));
+        s.rounds(params, min_area, &mut report, touched);
+    }
+    for &f in &bad {
+        if s.is_tiny(f, min_area) {
+            report.tiny_faces_remaining += 1;
+        }
+        if s.is_folded(f) {
+            report.folds_remaining += 1;
+        }
+    }
+    // The rows are read through the slot lists below instead of being gathered.
+    let keep = s.mesh.has_garbage().then(|| s.compact_except_rows());
+    report.locked_long_edges = s.mark_pinned(params.max_edge);
+
+    let m = &s.mesh;
+    report.vertices_out = m.n_vertices();
+    report.faces_out = m.n_faces();
+    for e in m.edges() {
+        let l = s.edge_length(e);
+        report.max_edge_out = report.max_edge_out.max(l);
+        if !s.pinned[e.index()] {
+            report.max_unlocked_edge_out = report.max_unlocked_edge_out.max(l);
+        } else if l > params.max_edge {
+            report.pinned_long_edges += 1;
+        }
+    }
+    let (v_slot, h_slot) = match &keep {
+        Some((v, h)) => (Some(v.as_slice()), Some(h.as_slice())),
+        None => (None, None),
+    };
+    let slot = |map: Option<&[u32]>, i: usize| map.map_or(i, |k| k[i] as usize);
+    let provenance = s
+        .vrow
+        .to_csr_iter((0..m.vertex_capacity()).map(|v| slot(v_slot, v)), n_in);
+    // The mesh is compact: its faces are the slots 0..n_faces.
+    let corner_order = (0..m.n_faces() as u32)
+        .flat_map(|f| m.face_corners(FaceId(f)).map(|h| slot(h_slot, h.index())));
+    let corner_provenance = s.crow.to_csr_iter(corner_order, 3 * f_in);
+    let face_provenance = s.src_face;
+    Ok(Correction {
+        mesh: s.mesh,
+        provenance,
+        face_provenance,
+        corner_provenance,
+        report,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::generate;
+
+    #[test]
+    fn a_fold_no_edit_can_fix_is_removed_and_filled() {
+        // A flat 6 x 6 grid whose middle vertex is dragged across its ring: against the flat
+        // reference its faces are folded. The removal takes the disk around one folded face and
+        // fills it without new vertices.
+        let (v, f) = generate::grid(6, 6);
+        let mut moved = v.clone();
+        moved[24][0] += 1.6;
+        let mesh = Mesh::from_triangles(moved, &f).unwrap();
+        let n_corners = 3 * mesh.n_faces();
+        let mut s = State::new(&mesh, Some(v), Vec::new(), n_corners, Room::default());
+        let bad = s.invalid_faces(1e-9);
+        assert!(!bad.is_empty());
+        let (filled, deleted, unfilled) = s.remove_invalid(&bad, 1e-9);
+        assert_eq!((filled, unfilled), (1, 0));
+        assert!(deleted >= 6);
+        s.mesh.validate().unwrap();
+        assert!(s.invalid_faces(1e-9).is_empty());
+        // Every corner of every face has a corner provenance row, every face a source face.
+        for g in s.mesh.faces() {
+            assert!(s.src_face[g.index()] < f.len() as u32);
+            for h in s.mesh.face_corners(g) {
+                let (cols, w) = s.crow.row(h.index());
+                assert_eq!(cols.len(), 1);
+                assert_eq!(w, &[1.0]);
+                // The named input corner is at the same vertex.
+                let c = cols[0] as usize;
+                assert_eq!(f[c / 3][c % 3], s.mesh.to_vertex(h).0);
+            }
+        }
+        assert_eq!(s.mesh.boundary_loops().len(), 1);
+        s.compact();
+        s.mesh.validate().unwrap();
+        assert_eq!(s.mesh.euler_characteristic(), 1);
+    }
+}

@@ -1,0 +1,180 @@
+//! Folded and tiny faces: a fold (normal opposite to the reference face normal, or to the sum of
+//! the neighbouring faces' normals without a reference) is resolved by an edge flip that removes
+//! it, else by collapsing the face's shortest edge to its midpoint; a tiny face (area below the
+//! tolerance) by collapsing its shortest edge (a needle) or flipping its longest edge (a cap).
+//! Only candidate faces are examined: all faces once, then the faces the edits touched.
+
+use super::state::{area_vector, State};
+use crate::handles::{EdgeId, FaceId, HalfedgeId, VertexId};
+use crate::ops::geometry::dot;
+
+impl State {
+    fn face_points(&self, f: FaceId) -> [[f64; 3]; 3] {
+        self.mesh.face_vertices(f).map(|v| self.position(v))
+    }
+
+    pub fn face_area_vector(&self, f: FaceId) -> [f64; 3] {
+        area_vector(self.face_points(f))
+    }
+
+    /// The direction a face's normal should have: the reference face normal, or the sum of the
+    /// neighbouring faces' area vectors.
+    fn expected_normal(&self, f: FaceId) -> [f64; 3] {
+        if let Some(r) = &self.reference {
+            area_vector(self.mesh.face_vertices(f).map(|v| r[v.index()]))
+        } else {
+            let mut n = [0.0; 3];
+            for h in self.mesh.face_corners(f) {
+                if let Some(g) = self.mesh.face(h.twin()) {
+                    let a = self.face_area_vector(g);
+                    n = [n[0] + a[0], n[1] + a[1], n[2] + a[2]];
+                }
+            }
+            n
+        }
+    }
+
+    pub fn is_folded(&self, f: FaceId) -> bool {
+        dot(self.face_area_vector(f), self.expected_normal(f)) < 0.0
+    }
+
+    pub fn is_tiny(&self, f: FaceId, min_area: f64) -> bool {
+        let n = self.face_area_vector(f);
+        0.5 * dot(n, n).sqrt() < min_area
+    }
+
+    /// `is_tiny(f, min_area) || is_folded(f)`, reading the face's vertices and area once.
+    pub fn is_invalid(&self, f: FaceId, min_area: f64) -> bool {
+        let vs = self.mesh.face_vertices(f);
+        let n = area_vector(vs.map(|v| self.position(v)));
+        if 0.5 * dot(n, n).sqrt() < min_area {
+            return true;
+        }
+        let expected = match &self.reference {
+            Some(r) => area_vector(vs.map(|v| r[v.index()])),
+            None => self.expected_normal(f),
+        };
+        dot(n, expected) < 0.0
+    }
+
+    fn can_touch(&self, vs: &[VertexId]) -> bool {
+        vs.iter().all(|&v| !self.is_locked(v))
+    }
+
+    /// Flips `e` if allowed, no locked vertex is involved, and neither new face would be folded
+    /// or tiny. The new faces are judged before the flip, so a refused flip changes nothing.
+    fn try_fix_flip(&mut self, e: EdgeId, min_area: f64) -> bool {
+        if self.mesh.check_flip(e).is_err() {
+            return false;
+        }
+        let m = &self.mesh;
+        let h = e.halfedge(0);
+        let o = h.twin();
+        let (hn, hp, on, op) = (m.next(h), m.prev(h), m.next(o), m.prev(o));
+        let (a, b) = (m.from_vertex(h), m.to_vertex(h));
+        let (c, d) = (m.to_vertex(hn), m.to_vertex(on));
+        if !self.can_touch(&[a, b, c, d]) {
+            return false;
+        }
+        // After the flip: faces (a, d, c) and (b, c, d).
+        let new = [[a, d, c], [b, c, d]];
+        let areas = new.map(|t| area_vector(t.map(|v| self.position(v))));
+        let across = |k: HalfedgeId| {
+            m.face(k.twin())
+                .map(|g| self.face_area_vector(g))
+                .unwrap_or([0.0; 3])
+        };
+        let expected = if let Some(r) = &self.reference {
+            new.map(|t| area_vector(t.map(|v| r[v.index()])))
+        } else {
+            let add = |x: [f64; 3], y: [f64; 3], z: [f64; 3]| {
+                [x[0] + y[0] + z[0], x[1] + y[1] + z[1], x[2] + y[2] + z[2]]
+            };
+            [
+                add(across(on), areas[1], across(hp)),
+                add(across(hn), areas[0], across(op)),
+            ]
+        };
+        for k in 0..2 {
+            let a2 = dot(areas[k], areas[k]).sqrt();
+            if 0.5 * a2 < min_area || dot(areas[k], expected[k]) < 0.0 {
+                return false;
+            }
+        }
+        self.flip(e)
+    }
+
+    /// Collapses the shortest collapsible edge of `f` to its midpoint.
+    fn try_collapse_shortest(&mut self, f: FaceId) -> bool {
+        let mut edges: [(f64, HalfedgeId); 3] = self
+            .mesh
+            .face_corners(f)
+            .map(|h| (self.edge_length(h.edge()), h));
+        edges.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        for (_, h) in edges {
+            let ends = [self.mesh.from_vertex(h), self.mesh.to_vertex(h)];
+            if self.can_touch(&ends) && self.mesh.check_collapse(h).is_ok() && self.collapse(h, 0.5)
+            {
+                return true;
+            }
+        }
+        false
+    }
+
+    /// Resolves the folded faces among `candidates`; returns `(by flip, by collapse)`.
+    /// With `skip`, a face whose source face is not flagged in it is known not to be folded.
+    pub fn fix_folds(
+        &mut self,
+        candidates: &[FaceId],
+        min_area: f64,
+        skip: Option<&Vec<bool>>,
+    ) -> (usize, usize) {
+        let (mut by_flip, mut by_collapse) = (0, 0);
+        for &f in candidates {
+            if !self.mesh.is_valid_face(f) {
+                continue;
+            }
+            if let Some(sus) = skip {
+                if !sus
+                    .get(self.src_face[f.index()] as usize)
+                    .copied()
+                    .unwrap_or(true)
+                {
+                    continue;
+                }
+            }
+            if !self.is_folded(f) {
+                continue;
+            }
+            let edges = self.mesh.face_corners(f).map(|h| h.edge());
+            if edges.into_iter().any(|e| self.try_fix_flip(e, min_area)) {
+                by_flip += 1;
+            } else if self.try_collapse_shortest(f) {
+                by_collapse += 1;
+            }
+        }
+        (by_flip, by_collapse)
+    }
+
+    /// Removes the tiny faces among `candidates` by a collapse or a flip; returns how many.
+    pub fn remove_tiny(&mut self, candidates: &[FaceId], min_area: f64) -> usize {
+        let mut removed = 0;
+        for &f in candidates {
+            if !self.mesh.is_valid_face(f) || !self.is_tiny(f, min_area) {
+                continue;
+            }
+            let mut by_length = self
+                .mesh
+                .face_corners(f)
+                .map(|h| (self.edge_length(h.edge()), h.edge()));
+            by_length.sort_by(|x, y| y.0.total_cmp(&x.0).then(x.1.cmp(&y.1)));
+            // A needle has one short edge: collapse it. A cap has one long edge opposite an
+            // angle near 180 degrees: flip it.
+            let longest = by_length[0].1;
+            if self.try_collapse_shortest(f) || self.try_fix_flip(longest, min_area) {
+                removed += 1;
+            }
+        }
+        removed
+    }
+}

@@ -1,0 +1,373 @@
+//! Hole filling without new vertices: the faces around an invalid face are removed and the
+//! hole they leave is re-triangulated by a constrained Delaunay triangulation (spade) of its
+//! boundary loop projected on the loop's best-fit plane, when that projection is a simple
+//! polygon and every new triangle is valid. Planning only: the caller applies the plan.
+
+use crate::handles::{FaceId, HalfedgeId, VertexId};
+use crate::mesh::Mesh;
+use crate::ops::geometry::{cross, dot, sub};
+use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
+use std::collections::{BTreeMap, BTreeSet};
+
+/// A planned hole: the faces to remove and the triangles that fill the hole.
+#[derive(Debug, Clone)]
+pub(crate) struct HolePlan {
+    /// The invalid face the plan was made for.
+    pub seed: FaceId,
+    /// The faces removed (a topological disk).
+    pub removed: Vec<FaceId>,
+    /// Fill triangles over the loop vertices, wound like the removed faces.
+    pub fill: Vec<[VertexId; 3]>,
+    /// Per fill triangle and corner: the removed face's corner (halfedge) at the same vertex.
+    pub fill_corners: Vec<[HalfedgeId; 3]>,
+}
+
+/// What a valid fill triangle must satisfy, given its three vertices.
+pub(crate) type TriangleCheck<'a> = &'a dyn Fn([VertexId; 3]) -> bool;
+
+/// The faces within `rings` vertex rings of `seed` (`rings = 0`: the faces sharing a vertex
+/// with `seed`).
+fn region(mesh: &Mesh, seed: FaceId, rings: usize) -> BTreeSet<FaceId> {
+    let mut verts: BTreeSet<VertexId> = mesh.face_vertices(seed).into_iter().collect();
+    let mut faces = BTreeSet::new();
+    for round in 0..=rings {
+        faces = verts.iter().flat_map(|&v| mesh.vertex_faces(v)).collect();
+        if round < rings {
+            verts = faces.iter().flat_map(|&f| mesh.face_vertices(f)).collect();
+        }
+    }
+    faces
+}
+
+fn segments_cross(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]) -> bool {
+    let orient = |p: [f64; 2], q: [f64; 2], r: [f64; 2]| {
+        (q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0])
+    };
+    let (o1, o2) = (orient(a, b, c), orient(a, b, d));
+    let (o3, o4) = (orient(c, d, a), orient(c, d, b));
+    // Touching or collinear counts as crossing: such a projection is not usable.
+    o1 * o2 <= 0.0 && o3 * o4 <= 0.0
+}
+
+fn inside(poly: &[[f64; 2]], p: [f64; 2]) -> bool {
+    let mut c = false;
+    let n = poly.len();
+    for i in 0..n {
+        let (a, b) = (poly[i], poly[(i + 1) % n]);
+        if (a[1] > p[1]) != (b[1] > p[1]) {
+            let x = a[0] + (p[1] - a[1]) / (b[1] - a[1]) * (b[0] - a[0]);
+            if p[0] < x {
+                c = !c;
+            }
+        }
+    }
+    c
+}
+
+/// Plans the removal of the faces within `rings` rings of `seed` and the fill of the hole.
+/// `None` when the region is not a disk away from the boundary, touches a vertex for which
+/// `blocked` holds, its loop does not project to a simple polygon, or a fill triangle fails
+/// `valid`.
+pub(crate) fn plan_hole(
+    mesh: &Mesh,
+    seed: FaceId,
+    rings: usize,
+    blocked: &dyn Fn(VertexId) -> bool,
+    valid: TriangleCheck<'_>,
+) -> Option<HolePlan> {
+    let faces = region(mesh, seed, rings);
+    let mut verts = BTreeSet::new();
+    let mut edges = BTreeSet::new();
+    // Loop halfedges: halfedges of region faces whose twin is outside the region.
+    let mut out_of: BTreeMap<VertexId, HalfedgeId> = BTreeMap::new();
+    let mut n_loop = 0usize;
+    for &f in &faces {
+        for h in mesh.face_corners(f) {
+            let v = mesh.to_vertex(h);
+            if blocked(v) || mesh.is_boundary_vertex(v) {
+                return None;
+            }
+            verts.insert(v);
+            edges.insert(h.edge());
+            let across = mesh.face(h.twin());
+            if across.is_none_or(|g| !faces.contains(&g)) {
+                if out_of.insert(mesh.from_vertex(h), h).is_some() {
+                    return None; // the loop touches itself
+                }
+                n_loop += 1;
+            }
+        }
+    }
+    // A disk: V - E + F = 1.
+    if verts.len() as i64 - edges.len() as i64 + faces.len() as i64 != 1 || n_loop < 3 {
+        return None;
+    }
+    let (&start, &h0) = out_of.iter().next()?;
+    let mut lp = vec![h0];
+    let mut v = mesh.to_vertex(h0);
+    while v != start {
+        let h = *out_of.get(&v)?;
+        lp.push(h);
+        v = mesh.to_vertex(h);
+        if lp.len() > n_loop {
+            return None;
+        }
+    }
+    if lp.len() != n_loop {
+        return None; // more than one loop
+    }
+    let loop_v: Vec<VertexId> = lp.iter().map(|&h| mesh.from_vertex(h)).collect();
+    let pts: Vec<[f64; 3]> = loop_v.iter().map(|&v| mesh.position(v)).collect();
+    // Best-fit plane: the covariance eigenvector of the smallest eigenvalue, oriented like the
+    // removed faces.
+    let n = pts.len() as f64;
+    let c = pts
+        .iter()
+        .fold([0.0; 3], |s, p| [s[0] + p[0], s[1] + p[1], s[2] + p[2]]);
+    let c = [c[0] / n, c[1] / n, c[2] / n];
+    let mut cov = nalgebra::Matrix3::<f64>::zeros();
+    for p in &pts {
+        let d = nalgebra::Vector3::new(p[0] - c[0], p[1] - c[1], p[2] - c[2]);
+        cov += d * d.transpose();
+    }
+    let eig = cov.symmetric_eigen();
+    let (imin, _) = eig
+        .eigenvalues
+        .iter()
+        .enumerate()
+        .min_by(|a, b| a.1.total_cmp(b.1))?;
+    let col = eig.eigenvectors.column(imin);
+    let mut normal = [col[0], col[1], col[2]];
+    let mut sum = [0.0; 3];
+    for &f in &faces {
+        let a = mesh.face_area_vector(f);
+        sum = [sum[0] + a[0], sum[1] + a[1], sum[2] + a[2]];
+    }
+    if dot(normal, sum) < 0.0 {
+        normal = normal.map(|x| -x);
+    }
+    let helper = if normal[0].abs() < 0.9 {
+        [1.0, 0.0, 0.0]
+    } else {
+        [0.0, 1.0, 0.0]
+    };
+    let e1 = cross(helper, normal);
+    let l1 = dot(e1, e1).sqrt();
+    let e1 = e1.map(|x| x / l1);
+    let e2 = cross(normal, e1);
+    let poly: Vec<[f64; 2]> = pts
+        .iter()
+        .map(|p| {
+            let d = sub(*p, c);
+            [dot(d, e1), dot(d, e2)]
+        })
+        .collect();
+    let m = poly.len();
+    let signed: f64 = (0..m)
+        .map(|i| {
+            let (a, b) = (poly[i], poly[(i + 1) % m]);
+            a[0] * b[1] - a[1] * b[0]
+        })
+        .sum();
+    if signed.is_nan() || signed <= 0.0 {
+        return None;
+    }
+    for i in 0..m {
+        for j in i + 2..m {
+            if i == 0 && j == m - 1 {
+                continue;
+            }
+            if segments_cross(poly[i], poly[(i + 1) % m], poly[j], poly[(j + 1) % m]) {
+                return None;
+            }
+        }
+    }
+    let mut cdt = ConstrainedDelaunayTriangulation::<Point2<f64>>::new();
+    let mut handles = Vec::with_capacity(m);
+    for (i, p) in poly.iter().enumerate() {
+        let h = cdt.insert(Point2::new(p[0], p[1])).ok()?;
+        if h.index() != i {
+            return None; // duplicate projected point
+        }
+        handles.push(h);
+    }
+    for i in 0..m {
+        let (a, b) = (handles[i], handles[(i + 1) % m]);
+        if !cdt.can_add_constraint(a, b) {
+            return None;
+        }
+        cdt.add_constraint(a, b);
+    }
+    let mut fill = Vec::new();
+    let mut fill_corners = Vec::new();
+    // The corner at loop vertex i: the removed face's halfedge pointing to it (lp[i - 1]).
+    let corner_at = |i: usize| lp[(i + m - 1) % m];
+    for face in cdt.inner_faces() {
+        let idx = face.vertices().map(|v| v.fix().index());
+        let q = idx.map(|i| poly[i]);
+        let centroid = [
+            (q[0][0] + q[1][0] + q[2][0]) / 3.0,
+            (q[0][1] + q[1][1] + q[2][1]) / 3.0,
+        ];
+        if !inside(&poly, centroid) {
+            continue;
+        }
+        let area2 =
+            (q[1][0] - q[0][0]) * (q[2][1] - q[0][1]) - (q[1][1] - q[0][1]) * (q[2][0] - q[0][0]);
+        let idx = if area2 > 0.0 {
+            idx
+        } else {
+            [idx[0], idx[2], idx[1]]
+        };
+        let tri = idx.map(|i| loop_v[i]);
+        let [a, b, c3] = tri.map(|v| mesh.position(v));
+        if dot(cross(sub(b, a), sub(c3, a)), normal) <= 0.0 || !valid(tri) {
+            return None;
+        }
+        fill.push(tri);
+        fill_corners.push(idx.map(corner_at));
+    }
+    if fill.len() != m - 2 {
+        return None;
+    }
+    // A diagonal must not exist already outside the region (that would make it non-manifold).
+    for t in &fill {
+        for k in 0..3 {
+            if let Some(h) = mesh.find_halfedge(t[k], t[(k + 1) % 3]) {
+                if !edges.contains(&h.edge()) {
+                    return None;
+                }
+            }
+        }
+    }
+    Some(HolePlan {
+        seed,
+        removed: faces.into_iter().collect(),
+        fill,
+        fill_corners,
+    })
+}
+
+/// Applies `plan` in place: deletes the removed faces, their inner edges and the interior
+/// vertices, and links the fill triangles into the loop (the loop halfedges are reused; each
+/// diagonal gets a new edge). Face attributes of the fill come from `plan.seed`, corner attributes
+/// from `plan.fill_corners`. Returns the new faces.
+pub(crate) fn apply_plan(mesh: &mut Mesh, plan: &HolePlan) -> Vec<FaceId> {
+    let removed: BTreeSet<FaceId> = plan.removed.iter().copied().collect();
+    let mut loop_he: BTreeMap<(VertexId, VertexId), HalfedgeId> = BTreeMap::new();
+    let mut inner_edges = BTreeSet::new();
+    let mut verts = BTreeSet::new();
+    for &f in &plan.removed {
+        for h in mesh.face_corners(f) {
+            verts.insert(mesh.to_vertex(h));
+            let outside = mesh.face(h.twin()).is_none_or(|g| !removed.contains(&g));
+            if outside {
+                loop_he.insert((mesh.from_vertex(h), mesh.to_vertex(h)), h);
+            } else {
+                inner_edges.insert(h.edge());
+            }
+        }
+    }
+    let loop_verts: BTreeSet<VertexId> = loop_he.keys().map(|k| k.0).collect();
+    for &f in &plan.removed {
+        mesh.delete_face_raw(f);
+    }
+    for &e in &inner_edges {
+        mesh.delete_edge_raw(e);
+    }
+    for &v in verts.difference(&loop_verts) {
+        mesh.delete_vertex_raw(v);
+    }
+    let mut diagonal: BTreeMap<(VertexId, VertexId), HalfedgeId> = BTreeMap::new();
+    let mut new_faces = Vec::with_capacity(plan.fill.len());
+    for (t, corners) in plan.fill.iter().zip(&plan.fill_corners) {
+        let mut hs = [HalfedgeId::INVALID; 3];
+        for k in 0..3 {
+            // Halfedge k of the face runs from t[k + 2] to t[k], so it is the corner at t[k].
+            let (x, y) = (t[(k + 2) % 3], t[k]);
+            hs[k] = if let Some(&h) = loop_he.get(&(x, y)) {
+                h
+            } else if let Some(&h) = diagonal.get(&(x, y)) {
+                h
+            } else {
+                let h = mesh.new_edge_raw(x, y);
+                diagonal.insert((y, x), h.twin());
+                h
+            };
+        }
+        let f = mesh.new_face_raw(hs[0]);
+        mesh.face_attrs.push_from(&[(plan.seed.index(), 1.0)]);
+        for k in 0..3 {
+            mesh.link(hs[k], hs[(k + 1) % 3]);
+            mesh.he_face[hs[k].index()] = f;
+            mesh.corner_attrs
+                .assign(hs[k].index(), &[(corners[k].index(), 1.0)]);
+        }
+        new_faces.push(f);
+    }
+    for (&(x, _), &h) in &loop_he {
+        mesh.v_out[x.index()] = h;
+        mesh.adjust_outgoing(x);
+    }
+    new_faces
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::generate;
+
+    #[test]
+    fn a_disk_around_a_face_is_refilled_without_new_vertices() {
+        // A 6 x 6 grid with its middle vertex lifted: the star of a middle face is a disk whose
+        // loop projects to a simple polygon.
+        let (mut v, f) = generate::grid(6, 6);
+        v[24][2] = 0.3;
+        let mesh = Mesh::from_triangles(v, &f).unwrap();
+        let seed = mesh.vertex_faces(VertexId(24)).next().unwrap();
+        let plan = plan_hole(&mesh, seed, 0, &|_| false, &|_| true).expect("fillable");
+        let loop_len = plan.fill.len() + 2;
+        // V - E + F = 1 for the removed disk; the fill has loop - 2 triangles.
+        assert!(plan.removed.len() >= 6);
+        for (t, c) in plan.fill.iter().zip(&plan.fill_corners) {
+            // Every fill corner names a removed face's corner at the same vertex.
+            for k in 0..3 {
+                assert_eq!(mesh.to_vertex(c[k]), t[k]);
+                assert!(plan.removed.contains(&mesh.face(c[k]).unwrap()));
+            }
+        }
+        let mut out = mesh.clone();
+        let new_faces = apply_plan(&mut out, &plan);
+        out.validate().unwrap();
+        assert_eq!(new_faces.len(), loop_len - 2);
+        for (f, t) in new_faces.iter().zip(&plan.fill) {
+            assert_eq!(out.face_vertices(*f), *t);
+        }
+        assert!(!out.is_valid_vertex(VertexId(24)));
+        assert_eq!(out.boundary_loops().len(), 1);
+        assert_eq!(out.euler_characteristic(), mesh.euler_characteristic());
+        assert_eq!(
+            out.n_faces(),
+            mesh.n_faces() - plan.removed.len() + loop_len - 2
+        );
+        out.compact();
+        out.validate().unwrap();
+        // The fill lies in the plane z = 0 and faces up like the grid.
+        for g in out.faces() {
+            assert!(out.face_area_vector(g)[2] > 0.0);
+        }
+    }
+
+    #[test]
+    fn regions_on_the_boundary_or_blocked_are_refused() {
+        let (v, f) = generate::grid(3, 3);
+        let mesh = Mesh::from_triangles(v, &f).unwrap();
+        assert!(plan_hole(&mesh, FaceId(0), 0, &|_| false, &|_| true).is_none());
+        let (v, f) = generate::grid(6, 6);
+        let mesh = Mesh::from_triangles(v, &f).unwrap();
+        let seed = mesh.vertex_faces(VertexId(24)).next().unwrap();
+        assert!(plan_hole(&mesh, seed, 0, &|_| false, &|_| true).is_some());
+        assert!(plan_hole(&mesh, seed, 0, &|x| x == VertexId(24), &|_| true).is_none());
+        assert!(plan_hole(&mesh, seed, 0, &|_| false, &|_| false).is_none());
+    }
+}

@@ -1,0 +1,178 @@
+//! Property tests of the continuous remeshing step (Palfinger 2022): every step keeps a valid
+//! two-manifold with the same Euler characteristic on closed meshes, an exact row-stochastic
+//! provenance matrix, averaged vertex attributes and untouched locked vertices; repeated steps
+//! with a uniform reference length bring the edge lengths into `[0.5 ref, 1.5 ref]`.
+
+use meshcore::generate::{self, Triangles};
+use meshcore::remesh::continuous::{continuous_remesh_step, ContinuousParams, EdgeLength};
+use meshcore::{AttributeRule, Mesh};
+use proptest::prelude::*;
+
+fn closed_base() -> impl Strategy<Value = Triangles> {
+    prop_oneof![
+        (0u32..3).prop_map(generate::icosphere),
+        (3usize..8, 3usize..8).prop_map(|(a, b)| generate::torus(a, b)),
+    ]
+}
+
+fn any_base() -> impl Strategy<Value = Triangles> {
+    prop_oneof![
+        (2usize..7, 2usize..7).prop_map(|(a, b)| generate::grid(a, b)),
+        closed_base(),
+    ]
+}
+
+/// Mean edge length of a mesh.
+fn mean_edge(m: &Mesh) -> f64 {
+    m.edges().map(|e| m.edge_length(e)).sum::<f64>() / m.n_edges() as f64
+}
+
+fn check_provenance(
+    input: &[[f64; 3]],
+    step: &meshcore::remesh::continuous::ContinuousStep,
+) -> Result<(), TestCaseError> {
+    let p = &step.provenance;
+    prop_assert_eq!(p.rows(), step.mesh.n_vertices());
+    prop_assert_eq!(p.cols(), input.len());
+    let scale = input
+        .iter()
+        .flat_map(|q| q.iter())
+        .fold(1.0f64, |m, c| m.max(c.abs()));
+    for (r, row) in p.outer_iterator().enumerate() {
+        let sum: f64 = row.iter().map(|(_, w)| *w).sum();
+        prop_assert!((sum - 1.0).abs() < 1e-12, "row {} sums to {}", r, sum);
+        prop_assert!(row.iter().all(|(_, w)| *w >= 0.0));
+        let mut q = [0.0; 3];
+        for (c, w) in row.iter() {
+            for k in 0..3 {
+                q[k] += w * input[c][k];
+            }
+        }
+        let actual = step.mesh.positions()[r];
+        for k in 0..3 {
+            prop_assert!(
+                (q[k] - actual[k]).abs() <= 1e-12 * scale,
+                "V_out != P V_in at row {}",
+                r
+            );
+        }
+    }
+    Ok(())
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
+
+    #[test]
+    fn a_step_keeps_every_invariant(tris in any_base(), factor in 0.2f64..2.0, noise in prop::collection::vec(-0.3f64..0.3, 64)) {
+        // Random vertex moves fold some faces; the reference length is a fraction of the mean edge.
+        let v: Vec<[f64; 3]> = tris.0.iter().enumerate().map(|(i, p)| {
+            let n = noise[i % noise.len()];
+            [p[0] + n * 0.3, p[1] - n * 0.2, p[2] + n * 0.1]
+        }).collect();
+        let mut mesh = Mesh::from_triangles(v.clone(), &tris.1).unwrap();
+        // A vertex attribute equal to x: after the step it must equal each vertex's x (averaged
+        // exactly like the positions).
+        let xs: Vec<f64> = v.iter().map(|p| p[0]).collect();
+        mesh.vertex_attributes_mut().insert_values("x", xs, 0.0, AttributeRule::Interpolate).unwrap();
+        let r = factor * mean_edge(&mesh);
+        let step = continuous_remesh_step(&mesh, &ContinuousParams::new(EdgeLength::Uniform(r))).unwrap();
+        prop_assert!(step.mesh.validate().is_ok(), "{:?}", step.mesh.validate());
+        prop_assert!(step.mesh.vertices().all(|w| step.mesh.is_manifold_vertex(w)));
+        if step.mesh.boundary_loops().is_empty() && mesh.boundary_loops().is_empty() {
+            prop_assert_eq!(step.mesh.euler_characteristic(), mesh.euler_characteristic());
+        }
+        prop_assert_eq!(step.face_provenance.len(), step.mesh.n_faces());
+        prop_assert_eq!(step.edge_length.len(), step.mesh.n_vertices());
+        prop_assert!(step.edge_length.iter().all(|&l| (l - r).abs() <= 1e-12 * r));
+        check_provenance(&v, &step)?;
+        let x = step.mesh.vertex_attributes().get::<f64>("x").unwrap();
+        for w in step.mesh.vertices() {
+            prop_assert!((x[w.index()] - step.mesh.position(w)[0]).abs() <= 1e-12);
+        }
+    }
+
+    #[test]
+    fn closed_meshes_keep_their_euler_characteristic(tris in closed_base(), factor in 0.2f64..2.0) {
+        let mesh = Mesh::from_triangles(tris.0.clone(), &tris.1).unwrap();
+        let r = factor * mean_edge(&mesh);
+        let step = continuous_remesh_step(&mesh, &ContinuousParams::new(EdgeLength::Uniform(r))).unwrap();
+        step.mesh.validate().unwrap();
+        prop_assert_eq!(step.mesh.euler_characteristic(), mesh.euler_characteristic());
+        prop_assert_eq!(step.mesh.connected_components().count, 1);
+    }
+
+    #[test]
+    fn locked_vertices_are_untouched(tris in any_base(), factor in 0.2f64..0.6, seed in any::<u64>()) {
+        let mesh = Mesh::from_triangles(tris.0.clone(), &tris.1).unwrap();
+        let n = tris.0.len();
+        let locked: Vec<bool> = (0..n).map(|i| (seed >> (i % 64)) & 1 == 1).collect();
+        let mut params = ContinuousParams::new(EdgeLength::Uniform(factor * mean_edge(&mesh)));
+        params.locked = locked.clone();
+        let step = continuous_remesh_step(&mesh, &params).unwrap();
+        step.mesh.validate().unwrap();
+        // Each locked vertex survives with its identity row, unmoved, and every edge between two
+        // locked vertices is still there.
+        let mut out_of = vec![None; n];
+        for (r, row) in step.provenance.outer_iterator().enumerate() {
+            if row.nnz() == 1 && row.data()[0] == 1.0 {
+                out_of[row.indices()[0]] = Some(meshcore::VertexId(r as u32));
+            }
+        }
+        for i in (0..n).filter(|&i| locked[i]) {
+            let w = out_of[i].expect("locked vertex lost");
+            prop_assert_eq!(step.mesh.position(w), tris.0[i]);
+        }
+        for e in mesh.edges() {
+            let [a, b] = mesh.edge_vertices(e);
+            if locked[a.index()] && locked[b.index()] {
+                prop_assert!(step.mesh.find_halfedge(out_of[a.index()].unwrap(), out_of[b.index()].unwrap()).is_some());
+            }
+        }
+    }
+}
+
+#[test]
+fn repeated_uniform_steps_bring_edges_into_the_band() {
+    // An icosphere of level 1 (edges about 0.6) remeshed towards ref = 0.12.
+    let (v, f) = generate::icosphere(1);
+    let mut mesh = Mesh::from_triangles(v, &f).unwrap();
+    let r = 0.12;
+    for _ in 0..12 {
+        let step =
+            continuous_remesh_step(&mesh, &ContinuousParams::new(EdgeLength::Uniform(r))).unwrap();
+        step.mesh.validate().unwrap();
+        mesh = step.mesh;
+    }
+    let (lo, hi) = mesh.edges().fold((f64::INFINITY, 0.0f64), |(lo, hi), e| {
+        let l = mesh.edge_length(e);
+        (lo.min(l), hi.max(l))
+    });
+    assert!(
+        lo >= 0.5 * r && hi <= 1.5 * r,
+        "edges in [{lo}, {hi}], band [{}, {}]",
+        0.5 * r,
+        1.5 * r
+    );
+    assert_eq!(mesh.euler_characteristic(), 2);
+}
+
+#[test]
+fn bad_parameters_are_typed_errors() {
+    let (v, f) = generate::grid(2, 2);
+    let mesh = Mesh::from_triangles(v, &f).unwrap();
+    for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+        assert!(
+            continuous_remesh_step(&mesh, &ContinuousParams::new(EdgeLength::Uniform(bad)))
+                .is_err()
+        );
+    }
+    assert!(continuous_remesh_step(
+        &mesh,
+        &ContinuousParams::new(EdgeLength::PerVertex(vec![1.0; 2]))
+    )
+    .is_err());
+    let mut p = ContinuousParams::new(EdgeLength::Uniform(1.0));
+    p.locked = vec![true];
+    assert!(continuous_remesh_step(&mesh, &p).is_err());
+}
