@@ -5,6 +5,7 @@
 pub mod continuous;
 pub mod correct;
 mod hole_fill;
+pub mod isotropic;
 mod orient;
 pub mod provenance;
 mod rebuild;
@@ -13,3 +14,4 @@ mod rebuild;
 pub use correct::{
     correct_topology, Correction, CorrectionError, CorrectionParams, CorrectionReport,
 };
+pub use isotropic::{isotropic_remesh, IsotropicError, IsotropicParams, IsotropicRemesh};

@@ -30,6 +30,8 @@ enum Command {
     Operator(cli::operator::OperatorArgs),
     /// Poses a head model (builtin, FLAME .pkl or .npz) and writes an OBJ with UVs or an .npy.
     Pose(cli::pose::PoseArgs),
+    /// Isotropic remeshing (Botsch & Kobbelt) with the provenance of every output vertex.
+    Remesh(cli::remesh::RemeshArgs),
     /// Repairs a mesh file (OBJ) into a valid mesh and reports every repair.
     Repair(cli::repair::RepairArgs),
 }
@@ -44,6 +46,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
         Command::Inspect(args) => cli::inspect::run(args),
         Command::Operator(args) => cli::operator::run(args),
         Command::Pose(args) => cli::pose::run(args),
+        Command::Remesh(args) => cli::remesh::run(args),
         Command::Repair(args) => cli::repair::run(args),
     }
 }

@@ -72,6 +72,8 @@ enum BenchOp {
     Lbs(super::pose::LbsBenchArgs),
     /// The Voronoi mass matrix.
     Mass(super::operator::BenchMeshArgs),
+    /// Isotropic remeshing (import not timed).
+    Remesh(super::remesh::BenchRemeshArgs),
 }
 
 /// Arguments of `meshlam bench build`.
@@ -95,6 +97,7 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
         BenchOp::LapLoss(a) => super::operator::bench_lap_loss(a)?,
         BenchOp::Lbs(a) => super::pose::bench_lbs(a)?,
         BenchOp::Mass(a) => super::operator::bench_mass(a)?,
+        BenchOp::Remesh(a) => super::remesh::bench_remesh(a)?,
     };
     println!(
         "{}",

@@ -8,6 +8,7 @@ pub mod correct;
 pub mod inspect;
 pub mod operator;
 pub mod pose;
+pub mod remesh;
 pub mod repair;
 
 /// An error of a subcommand, printed to stderr by `main`.

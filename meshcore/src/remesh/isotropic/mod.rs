@@ -1,0 +1,296 @@
+//! Isotropic remeshing (Botsch & Kobbelt 2004) with provenance: every output vertex is located
+//! on the input surface, and the location is returned as a sparse barycentric matrix `P`.
+//!
+//! Each iteration runs, in this order:
+//! 1. **split** every edge longer than `4/3 L` at its midpoint (edges between two locked vertices
+//!    are left alone);
+//! 2. **collapse** every edge shorter than `4/5 L` into the endpoint that must stay (locked,
+//!    corner, boundary or feature vertex), otherwise into the higher-valence one; refused when
+//!    the link condition fails, when a new edge would be longer than `4/3 L`, or when a face
+//!    around the removed vertex would turn over;
+//! 3. **flip** interior edges when that lowers the squared deviation of the four valences from
+//!    their targets (6 inside, 4 on the boundary) and neither new face folds;
+//! 4. **tangential relaxation**: every free interior vertex moves to the area-weighted centroid
+//!    of its incident faces' centroids, projected onto its tangent plane; a vertex on a boundary
+//!    or feature line moves to the midpoint of its two line neighbours;
+//! 5. **projection** back onto the input surface: interior vertices to the closest point of the
+//!    input faces, found by a walk over the input faces from the face the vertex was on (a
+//!    local minimum of the distance; when it ends farther than a quarter of the target length
+//!    the BVH confirms the global closest point), line vertices to the closest point of the
+//!    input line they slide on (searched along the line).
+//!
+//! Collapses, flips and relaxation moves are also refused when they would move the surface
+//! farther than `surface_tolerance` (a fraction of the target length) from where it was
+//! (see [`IsotropicParams::surface_tolerance`]).
+//!
+//! After the last iteration, caps (an angle above 170 degrees) are removed by flips, then
+//! slivers (a face with an angle below 30 degrees) by a flip that raises the smallest angle of the
+//! two faces, else by a collapse of one of their edges under the collapse rules above; the
+//! surface is projected once more when a collapse moved a vertex.
+//!
+//! Feature lines (connected sets of feature edges) shorter in total than two target lengths
+//! (the shortest one with adaptive sizing) are dropped: the target length cannot represent
+//! them, and their fixed ends would force slivers (on a noisy scan, most edges above the
+//! feature angle are such isolated edges).
+//!
+//! Constraints: boundary vertices stay on the input boundary polylines, feature edges (dihedral
+//! angle above `feature_angle_deg`) are never flipped or collapsed across and their vertices
+//! slide only along the input feature lines; corners (vertices where lines meet or end, or
+//! where a line turns by more than the feature angle, 45 degrees without one), locked vertices
+//! and isolated vertices never move and are never removed. Splits, collapses and flips
+//! keep the topology, so the output has the input's Euler characteristic, components and
+//! boundary loops.
+//!
+//! Provenance: row `i` of `P` is the location of output vertex `i` on the input surface: one
+//! entry 1.0 for a vertex that is an input vertex, two entries for a vertex on an input
+//! boundary or feature edge, otherwise the three barycentric weights of an input face. With
+//! `project` on (the default), `V_out = P * V_in` to rounding. Vertex attributes of the input are
+//! carried through `P` (each column by its rule), face attributes from the input face under the
+//! output face's centroid, corner attributes from the input chart of the output face (UV seams are respected: a face never mixes the two sides of a seam).
+//!
+//! Parallel passes (relaxation, projection) compute every vertex independently and apply the
+//! results in index order, so the output does not depend on the thread count.
+//!
+//! ```
+//! use meshcore::remesh::isotropic::{isotropic_remesh, IsotropicParams};
+//! use meshcore::{generate, Mesh};
+//! let (v, f) = generate::icosphere(3);
+//! let mesh = Mesh::from_triangles(v, &f).unwrap();
+//! let out = isotropic_remesh(&mesh, &IsotropicParams::new(0.2)).unwrap();
+//! out.mesh.validate().unwrap();
+//! assert_eq!(out.mesh.euler_characteristic(), 2);
+//! assert_eq!(out.provenance.rows(), out.mesh.n_vertices());
+//! assert!(out.report.band_fraction > 0.9);
+//! ```
+
+mod passes;
+mod relax;
+mod setup;
+mod surface;
+mod transfer;
+
+#[cfg(test)]
+mod tests;
+
+use crate::handles::VertexId;
+use crate::mesh::Mesh;
+use sprs::CsMat;
+
+/// Curvature-adaptive sizing: the target edge length at a vertex is
+/// `h = sqrt(6 e r - 3 e^2)` for the radius of curvature `r = 1 / kappa_max` and the
+/// approximation tolerance `e`, clamped to `[min_edge, max_edge]` (PMP's formula).
+///
+/// ```
+/// let s = meshcore::remesh::isotropic::AdaptiveSizing::new(0.01, 0.1, 0.001);
+/// assert_eq!(s.min_edge, 0.01);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AdaptiveSizing {
+    /// The shortest target edge length.
+    pub min_edge: f64,
+    /// The longest target edge length.
+    pub max_edge: f64,
+    /// The approximation tolerance `e` (distance between the surface and an edge's chord).
+    pub error: f64,
+}
+
+impl AdaptiveSizing {
+    /// Sizing clamped to `[min_edge, max_edge]` with tolerance `error`.
+    pub fn new(min_edge: f64, max_edge: f64, error: f64) -> Self {
+        AdaptiveSizing {
+            min_edge,
+            max_edge,
+            error,
+        }
+    }
+}
+
+/// How tangential relaxation places a vertex.
+///
+/// ```
+/// use meshcore::remesh::isotropic::Relaxation;
+/// assert_eq!(Relaxation::default(), Relaxation::Area);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Relaxation {
+    /// The mean of the neighbouring vertices.
+    Uniform,
+    /// The area-weighted mean of the incident faces' centroids.
+    #[default]
+    Area,
+}
+
+/// Parameters of [`isotropic_remesh`].
+///
+/// ```
+/// let p = meshcore::remesh::isotropic::IsotropicParams::new(0.05);
+/// assert_eq!((p.iterations, p.project), (10, true));
+/// ```
+#[derive(Debug, Clone, PartialEq)]
+pub struct IsotropicParams {
+    /// The target edge length `L` (with adaptive sizing: only used where no sizing applies).
+    pub target_edge: f64,
+    /// Iterations of split / collapse / flip / relax / project. Default 10, as PMP and pymeshlab.
+    pub iterations: usize,
+    /// Edges whose dihedral angle (between the face normals) is above this many degrees are
+    /// feature edges: kept, never flipped or collapsed across; their vertices slide along them.
+    pub feature_angle_deg: Option<f64>,
+    /// Curvature-adaptive target lengths instead of the uniform `target_edge`.
+    pub adaptive: Option<AdaptiveSizing>,
+    /// Per input vertex (length `vertex_capacity()` of the input, or empty): locked vertices are
+    /// never moved or removed, and edges between two locked vertices are never split, collapsed
+    /// or flipped.
+    pub locked: Vec<bool>,
+    /// Project onto the input surface after every relaxation (default true).
+    pub project: bool,
+    /// How relaxation places vertices (default area-weighted).
+    pub relaxation: Relaxation,
+    /// Remove caps (angles above 170 degrees) and slivers (angles below 30 degrees) by flips and
+    /// collapses at the end (default true).
+    pub remove_caps: bool,
+    /// Surface tolerance as a fraction of the local target length (default 0.1; `None`, zero,
+    /// negative or NaN: no
+    /// check): a collapse, flip or relaxation move is refused when a point of the current surface
+    /// it replaces (the removed vertex, the flipped edge's midpoint, the moved vertex's old
+    /// position) would end farther than this from the new faces, or the new edge's midpoint
+    /// farther from the old faces. This keeps thin and highly curved parts (ears, lips) that
+    /// the target length cannot resolve.
+    pub surface_tolerance: Option<f64>,
+}
+
+impl IsotropicParams {
+    /// Defaults for target edge length `target_edge`: 10 iterations, no features, uniform
+    /// sizing, nothing locked, projection on, area-weighted relaxation, cap removal on, surface
+    /// tolerance 0.1 of the target length.
+    pub fn new(target_edge: f64) -> Self {
+        IsotropicParams {
+            target_edge,
+            iterations: 10,
+            feature_angle_deg: None,
+            adaptive: None,
+            locked: Vec::new(),
+            project: true,
+            relaxation: Relaxation::Area,
+            remove_caps: true,
+            surface_tolerance: Some(0.1),
+        }
+    }
+}
+
+/// What [`isotropic_remesh`] did and the quality of its output.
+///
+/// ```
+/// let r = meshcore::remesh::isotropic::IsotropicReport::default();
+/// assert_eq!(r.splits, 0);
+/// ```
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct IsotropicReport {
+    /// Input vertex count.
+    pub vertices_in: usize,
+    /// Input face count.
+    pub faces_in: usize,
+    /// Output vertex count.
+    pub vertices_out: usize,
+    /// Output face count.
+    pub faces_out: usize,
+    /// Edge splits.
+    pub splits: usize,
+    /// Edge collapses.
+    pub collapses: usize,
+    /// Valence flips.
+    pub flips: usize,
+    /// Cap- and sliver-removal flips.
+    pub cap_flips: usize,
+    /// Iterations run.
+    pub iterations: usize,
+    /// Input edges marked as feature edges (after dropping lines shorter than two target
+    /// lengths).
+    pub feature_edges: usize,
+    /// Shortest output edge.
+    pub edge_min: f64,
+    /// Mean output edge length.
+    pub edge_mean: f64,
+    /// Longest output edge.
+    pub edge_max: f64,
+    /// Fraction of output edges with length in `[4/5 t, 4/3 t]` for their target `t`.
+    pub band_fraction: f64,
+    /// Smallest angle of the output, in degrees.
+    pub min_angle_deg: f64,
+    /// Largest angle of the output, in degrees.
+    pub max_angle_deg: f64,
+}
+
+/// The remeshed surface and where everything in it lies on the input.
+#[derive(Debug, Clone)]
+pub struct IsotropicRemesh {
+    /// The output mesh (compact, input attributes carried over).
+    pub mesh: Mesh,
+    /// `N_out x N_in` (over the input's live vertices in index order): each row the barycentric
+    /// location of an output vertex on the input surface, non-negative, summing to 1.
+    pub provenance: CsMat<f64>,
+    /// Output face -> the input face holding the projection of its centroid.
+    pub face_provenance: Vec<u32>,
+    /// Counts and quality measures.
+    pub report: IsotropicReport,
+}
+
+/// Why [`isotropic_remesh`] could not run; each variant names the offending value or element.
+///
+/// ```
+/// use meshcore::remesh::isotropic::{isotropic_remesh, IsotropicError, IsotropicParams};
+/// let (v, f) = meshcore::generate::icosphere(1);
+/// let m = meshcore::Mesh::from_triangles(v, &f).unwrap();
+/// let err = isotropic_remesh(&m, &IsotropicParams::new(-1.0)).unwrap_err();
+/// assert_eq!(err, IsotropicError::InvalidTargetEdge(-1.0));
+/// ```
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum IsotropicError {
+    /// The target edge length is not positive and finite.
+    #[error("the target edge length must be positive and finite, got {0}")]
+    InvalidTargetEdge(f64),
+    /// The feature angle is not in `[0, 180]` degrees.
+    #[error("the feature angle must be in [0, 180] degrees, got {0}")]
+    InvalidFeatureAngle(f64),
+    /// The adaptive sizing bounds are unusable.
+    #[error("adaptive sizing needs 0 < min_edge <= max_edge and error > 0 (all finite), got min {min_edge}, max {max_edge}, error {error}")]
+    InvalidSizing {
+        /// The given minimum.
+        min_edge: f64,
+        /// The given maximum.
+        max_edge: f64,
+        /// The given tolerance.
+        error: f64,
+    },
+    /// The lock flags have another length than the input's vertex slots.
+    #[error("the lock flags have {got} entries, the mesh has {expected} vertex slots")]
+    LockedLength {
+        /// The input's vertex capacity.
+        expected: usize,
+        /// The number of flags.
+        got: usize,
+    },
+    /// A vertex position is NaN or infinite.
+    #[error("vertex {0} has a non-finite position")]
+    NonFinitePosition(VertexId),
+    /// The input has no faces.
+    #[error("the mesh has no faces")]
+    NoFaces,
+    /// The target length is so small that the output would exceed the handle range.
+    #[error("the target edge length {target_edge} would give about {estimated_faces} faces, more than {limit}")]
+    TooManyFaces {
+        /// The smallest target length in use.
+        target_edge: f64,
+        /// The estimated output face count.
+        estimated_faces: f64,
+        /// The largest face count accepted.
+        limit: f64,
+    },
+}
+
+/// Remeshes `mesh` isotropically; see the [module docs](self).
+pub fn isotropic_remesh(
+    mesh: &Mesh,
+    params: &IsotropicParams,
+) -> Result<IsotropicRemesh, IsotropicError> {
+    setup::run(mesh, params)
+}

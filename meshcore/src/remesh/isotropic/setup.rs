@@ -1,0 +1,457 @@
+//! Parameter checks, the input surface, the remeshing loop and the assembly of the result.
+
+use super::passes::{angles, Kind, Remesher};
+use super::surface::{Adjacency, Chains, Location, Surface};
+use super::transfer;
+use super::{AdaptiveSizing, IsotropicError, IsotropicParams, IsotropicRemesh, IsotropicReport};
+use crate::attributes::Attributes;
+use crate::handles::{EdgeId, VertexId};
+use crate::mesh::Mesh;
+use crate::ops::geometry::{dot, sub};
+use crate::spatial::{FaceBvh, SpatialError};
+use rayon::prelude::*;
+use sprs::TriMat;
+
+/// The largest output face count accepted (estimated from the area and the target length).
+const FACE_LIMIT: f64 = 2.0e8;
+
+fn check(mesh: &Mesh, params: &IsotropicParams) -> Result<(), IsotropicError> {
+    let l = params.target_edge;
+    if !(l.is_finite() && l > 0.0) {
+        return Err(IsotropicError::InvalidTargetEdge(l));
+    }
+    if let Some(a) = params.feature_angle_deg {
+        if !(0.0..=180.0).contains(&a) {
+            return Err(IsotropicError::InvalidFeatureAngle(a));
+        }
+    }
+    if let Some(s) = params.adaptive {
+        let ok = [s.min_edge, s.max_edge, s.error]
+            .iter()
+            .all(|x| x.is_finite() && *x > 0.0)
+            && s.min_edge <= s.max_edge;
+        if !ok {
+            return Err(IsotropicError::InvalidSizing {
+                min_edge: s.min_edge,
+                max_edge: s.max_edge,
+                error: s.error,
+            });
+        }
+    }
+    if !params.locked.is_empty() && params.locked.len() != mesh.vertex_capacity() {
+        return Err(IsotropicError::LockedLength {
+            expected: mesh.vertex_capacity(),
+            got: params.locked.len(),
+        });
+    }
+    if let Some(v) = mesh
+        .vertices()
+        .find(|&v| !mesh.position(v).iter().all(|x| x.is_finite()))
+    {
+        return Err(IsotropicError::NonFinitePosition(v));
+    }
+    if mesh.n_faces() == 0 {
+        return Err(IsotropicError::NoFaces);
+    }
+    let smallest = params.adaptive.map_or(l, |s| s.min_edge.min(l));
+    let estimated =
+        (mesh.total_area() / (3f64.sqrt() / 4.0 * smallest * smallest)).max(mesh.n_faces() as f64);
+    if estimated.is_nan() || estimated > FACE_LIMIT {
+        return Err(IsotropicError::TooManyFaces {
+            target_edge: smallest,
+            estimated_faces: estimated,
+            limit: FACE_LIMIT,
+        });
+    }
+    Ok(())
+}
+
+/// Feature lines shorter in total than this many (shortest) target lengths are dropped.
+const MIN_FEATURE_LINE: f64 = 2.0;
+
+/// A line vertex where the line turns by more than this many degrees (without a feature angle)
+/// is a corner and stays fixed.
+const DEFAULT_CORNER_DEG: f64 = 45.0;
+
+/// Whether the line through input vertex `v` (two segments) turns there by more than the angle
+/// whose cosine is `corner_cos`.
+fn line_corner(surf: &Surface, v: u32, corner_cos: f64) -> bool {
+    let inc = surf.chains.incident(v);
+    let other = |s: u32| {
+        let [a, b] = surf.chains.seg[s as usize];
+        surf.positions[(if a == v { b } else { a }) as usize]
+    };
+    let p = surf.positions[v as usize];
+    let d1 = sub(p, other(inc[0]));
+    let d2 = sub(other(inc[1]), p);
+    let n = (dot(d1, d1) * dot(d2, d2)).sqrt();
+    n.is_nan() || n <= 0.0 || dot(d1, d2) < corner_cos * n
+}
+
+/// Per input vertex target lengths from curvature (see [`AdaptiveSizing`]).
+fn sizing_field(
+    work: &Mesh,
+    positions: &[[f64; 3]],
+    faces: &[[u32; 3]],
+    s: AdaptiveSizing,
+) -> Vec<f64> {
+    let n = positions.len();
+    let (Ok(hn), Ok(k), Ok(mass)) = (
+        crate::ops::mean_curvature_normal(positions, faces),
+        crate::ops::gaussian_curvature(positions, faces),
+        crate::ops::mass::vertex_masses(positions, faces, crate::ops::MassKind::Voronoi),
+    ) else {
+        return vec![s.max_edge; n];
+    };
+    let e = s.error;
+    let mut h: Vec<f64> = (0..n)
+        .map(|i| {
+            let hm = dot(hn[i], hn[i]).sqrt();
+            let kg = if mass[i] > 0.0 { k[i] / mass[i] } else { 0.0 };
+            let kmax = hm + (hm * hm - kg).max(0.0).sqrt();
+            if !(kmax.is_finite() && kmax > 0.0) {
+                return s.max_edge;
+            }
+            let r = 1.0 / kmax;
+            let x = 6.0 * e * r - 3.0 * e * e;
+            let h = if x > 0.0 { x.sqrt() } else { s.min_edge };
+            h.clamp(s.min_edge, s.max_edge)
+        })
+        .collect();
+    // Curvature is unreliable on the boundary: boundary vertices take the mean of their
+    // interior neighbours (or keep their own value when they have none).
+    let boundary: Vec<VertexId> = work
+        .vertices()
+        .filter(|&v| work.is_boundary_vertex(v))
+        .collect();
+    let fixed: Vec<(usize, f64)> = boundary
+        .iter()
+        .filter_map(|&v| {
+            let (sum, cnt) = work
+                .vertex_neighbors(v)
+                .filter(|&w| !work.is_boundary_vertex(w))
+                .fold((0.0, 0usize), |(s, c), w| (s + h[w.index()], c + 1));
+            (cnt > 0).then(|| (v.index(), sum / cnt as f64))
+        })
+        .collect();
+    for (i, x) in fixed {
+        h[i] = x;
+    }
+    h
+}
+
+/// Marks the input's feature edges (dihedral angle above `deg`).
+fn feature_edges(work: &Mesh, deg: f64) -> Vec<bool> {
+    let cos_limit = deg.to_radians().cos();
+    (0..work.edge_capacity())
+        .into_par_iter()
+        .with_min_len(1024)
+        .map(|i| {
+            let e = EdgeId(i as u32);
+            let (h, o) = (e.halfedge(0), e.halfedge(1));
+            match (work.face(h), work.face(o)) {
+                (Some(f), Some(g)) => {
+                    let (a, b) = (work.face_normal(f), work.face_normal(g));
+                    let zero = |n: [f64; 3]| n == [0.0; 3];
+                    !zero(a) && !zero(b) && dot(a, b) < cos_limit
+                }
+                _ => false,
+            }
+        })
+        .collect()
+}
+
+/// Unmarks the feature edges that make no line: every connected set of feature edges (through
+/// shared vertices; boundary edges do not count) shorter in total than `min_length`. A line
+/// shorter than about two target edges cannot be kept by edges of the target length: its ends
+/// would be fixed corners a target length apart or closer, which forces slivers around them (on
+/// noisy scans, where single edges pass the dihedral threshold, this is most feature edges).
+/// Returns how many edges were unmarked.
+fn prune_short_features(work: &Mesh, feature: &mut [bool], min_length: f64) -> usize {
+    let n = work.vertex_capacity();
+    let mut parent: Vec<u32> = (0..n as u32).collect();
+    fn root(parent: &mut [u32], mut x: u32) -> u32 {
+        while parent[x as usize] != x {
+            let up = parent[parent[x as usize] as usize];
+            parent[x as usize] = up;
+            x = up;
+        }
+        x
+    }
+    let marked: Vec<EdgeId> = work.edges().filter(|e| feature[e.index()]).collect();
+    for &e in &marked {
+        let [a, b] = work.edge_vertices(e);
+        let (ra, rb) = (root(&mut parent, a.0), root(&mut parent, b.0));
+        if ra != rb {
+            // The smaller root wins, so the result does not depend on the order of the unions.
+            let (lo, hi) = (ra.min(rb), ra.max(rb));
+            parent[hi as usize] = lo;
+        }
+    }
+    let mut length = vec![0.0f64; n];
+    for &e in &marked {
+        let [a, b] = work.edge_vertices(e);
+        let d = sub(work.position(a), work.position(b));
+        let r = root(&mut parent, a.0);
+        length[r as usize] += dot(d, d).sqrt();
+    }
+    let mut pruned = 0;
+    for &e in &marked {
+        let a = work.edge_vertices(e)[0];
+        let r = root(&mut parent, a.0);
+        // A NaN length is pruned too.
+        let len = length[r as usize];
+        if len.is_nan() || len < min_length {
+            feature[e.index()] = false;
+            pruned += 1;
+        }
+    }
+    pruned
+}
+
+fn surface_error(e: SpatialError) -> IsotropicError {
+    match e {
+        SpatialError::NonFiniteVertex { vertex } => {
+            IsotropicError::NonFinitePosition(VertexId(vertex as u32))
+        }
+        _ => IsotropicError::NoFaces,
+    }
+}
+
+/// Runs the whole remeshing (see the module docs).
+pub(crate) fn run(
+    mesh: &Mesh,
+    params: &IsotropicParams,
+) -> Result<IsotropicRemesh, IsotropicError> {
+    check(mesh, params)?;
+    let mut work = mesh.clone();
+    let maps = work.compact();
+    let n_in = work.n_vertices();
+    let f_in = work.n_faces();
+    let vertex_attrs = std::mem::replace(&mut work.vertex_attrs, Attributes::with_len(n_in));
+    let face_attrs = std::mem::replace(&mut work.face_attrs, Attributes::with_len(f_in));
+    let n_he = work.halfedge_capacity();
+    let corner_attrs = std::mem::replace(&mut work.corner_attrs, Attributes::with_len(n_he));
+    let (positions, faces) = work.to_triangles();
+    let bvh = FaceBvh::new(&positions, &faces).map_err(surface_error)?;
+
+    let mut feature = match params.feature_angle_deg {
+        Some(deg) => feature_edges(&work, deg),
+        None => vec![false; work.edge_capacity()],
+    };
+    let shortest = params.adaptive.map_or(params.target_edge, |s| s.min_edge);
+    prune_short_features(&work, &mut feature, MIN_FEATURE_LINE * shortest);
+    let segments: Vec<[u32; 2]> = work
+        .edges()
+        .filter(|&e| feature[e.index()] || work.is_boundary_edge(e))
+        .map(|e| work.edge_vertices(e).map(|v| v.0))
+        .collect();
+    let chains = Chains::new(n_in, segments);
+    let sizing = match params.adaptive {
+        Some(s) => sizing_field(&work, &positions, &faces, s),
+        None => Vec::new(),
+    };
+    let mut vertex_face = vec![0u32; n_in];
+    for (i, f) in faces.iter().enumerate().rev() {
+        for &v in f {
+            vertex_face[v as usize] = i as u32;
+        }
+    }
+    let adjacency = Adjacency::new(&work, &faces);
+    let surf = Surface {
+        adjacency,
+        vertex_face,
+        positions,
+        faces,
+        bvh,
+        chains,
+        sizing,
+    };
+
+    let corner_cos = params
+        .feature_angle_deg
+        .unwrap_or(DEFAULT_CORNER_DEG)
+        .to_radians()
+        .cos();
+    let mut locked = vec![false; n_in];
+    for (old, &l) in params.locked.iter().enumerate() {
+        let v = maps.vertices[old];
+        if l && v.is_valid() {
+            locked[v.index()] = true;
+        }
+    }
+    let kind: Vec<Kind> = (0..n_in)
+        .map(|i| {
+            let v = VertexId(i as u32);
+            if locked[i] || work.is_isolated(v) {
+                return Kind::Fixed;
+            }
+            match surf.chains.degree(v.0) {
+                0 => Kind::Free,
+                2 if !line_corner(&surf, v.0, corner_cos) => {
+                    Kind::Slide(surf.chains.incident(v.0)[0])
+                }
+                _ => Kind::Fixed,
+            }
+        })
+        .collect();
+    let size: Vec<f64> = if surf.sizing.is_empty() {
+        vec![params.target_edge; n_in]
+    } else {
+        surf.sizing.clone()
+    };
+    let max_size = size.iter().copied().fold(params.target_edge, f64::max);
+    let input = if corner_attrs.names().next().is_some() {
+        Some(work.clone())
+    } else {
+        None
+    };
+    let mut r = Remesher {
+        mesh: work,
+        surf: &surf,
+        kind,
+        loc: (0..n_in as u32).map(Location::Vertex).collect(),
+        size,
+        locked,
+        feature,
+        target: params.target_edge,
+        radius: 4.0 * max_size,
+        tolerance: params
+            .surface_tolerance
+            .filter(|t| *t > 0.0)
+            .unwrap_or(f64::INFINITY),
+        splits: 0,
+        collapses: 0,
+        flips: 0,
+        cap_flips: 0,
+    };
+    let feature_count = r.feature.iter().filter(|&&f| f).count();
+    for _ in 0..params.iterations {
+        r.split_long();
+        r.collapse_short();
+        r.flip_valence();
+        r.relax(params.relaxation);
+        if params.project {
+            r.project();
+        }
+    }
+    if params.remove_caps {
+        r.remove_caps();
+        // Sliver collapses may move a vertex to an edge midpoint: put it back on the input.
+        if r.remove_slivers() > 0 && params.project {
+            r.project();
+        }
+    }
+    if !params.project {
+        // Locate the vertices without moving them: P is then the closest point on the input.
+        let moved = r.mesh.positions.clone();
+        r.project();
+        r.mesh.positions = moved;
+    }
+
+    let mut out = r.mesh;
+    let out_maps = out.compact();
+    let n_out = out.n_vertices();
+    let mut loc = vec![Location::Vertex(0); n_out];
+    let mut size = vec![params.target_edge; n_out];
+    for (old, nv) in out_maps.vertices.iter().enumerate() {
+        if nv.is_valid() {
+            loc[nv.index()] = r.loc[old];
+            size[nv.index()] = r.size[old];
+        }
+    }
+    let rows: Vec<Vec<(u32, f64)>> = loc.iter().map(|&l| surf.row(l)).collect();
+    let mut tri = TriMat::with_capacity((n_out, n_in), rows.iter().map(Vec::len).sum());
+    for (i, row) in rows.iter().enumerate() {
+        for &(c, w) in row {
+            tri.add_triplet(i, c as usize, w);
+        }
+    }
+    let provenance = tri.to_csr();
+    // The input face under each output face's centroid: a walk from the first corner's face,
+    // confirmed by the BVH when it ends far from the surface (as in the projection).
+    let face_provenance: Vec<u32> = (0..out.n_faces())
+        .into_par_iter()
+        .with_min_len(256)
+        .map_init(
+            || Vec::with_capacity(64),
+            |stack, i| {
+                let vs = out.face_vertices(crate::handles::FaceId(i as u32));
+                let p = vs.map(|v| out.position(v));
+                let c = [0, 1, 2].map(|k| (p[0][k] + p[1][k] + p[2][k]) / 3.0);
+                let hint = surf.hint_face(loc[vs[0].index()]);
+                let (f, _, d) = surf.closest_local(c, hint);
+                let far = 0.25 * size[vs[0].index()];
+                if d > far * far {
+                    surf.closest_from(c, f, stack).0
+                } else {
+                    f
+                }
+            },
+        )
+        .collect();
+    out.vertex_attrs = transfer::vertex_attributes(vertex_attrs, &rows);
+    out.face_attrs = transfer::face_attributes(face_attrs, &face_provenance);
+    out.corner_attrs = match &input {
+        Some(input) => {
+            transfer::corner_attributes(corner_attrs, input, &surf, &out, &loc, &face_provenance)
+        }
+        None => Attributes::with_len(out.halfedge_capacity()),
+    };
+
+    let mut report = IsotropicReport {
+        vertices_in: n_in,
+        faces_in: f_in,
+        vertices_out: n_out,
+        faces_out: out.n_faces(),
+        splits: r.splits,
+        collapses: r.collapses,
+        flips: r.flips,
+        cap_flips: r.cap_flips,
+        iterations: params.iterations,
+        feature_edges: feature_count,
+        ..Default::default()
+    };
+    quality(&out, &size, &mut report);
+    Ok(IsotropicRemesh {
+        mesh: out,
+        provenance,
+        face_provenance,
+        report,
+    })
+}
+
+/// Edge-length and angle statistics of a compact mesh; `size` is the target per vertex.
+fn quality(m: &Mesh, size: &[f64], report: &mut IsotropicReport) {
+    let (mut lo, mut hi, mut sum, mut band) = (f64::INFINITY, 0.0f64, 0.0, 0usize);
+    for e in m.edges() {
+        let [a, b] = m.edge_vertices(e);
+        let d = sub(m.position(a), m.position(b));
+        let l = dot(d, d).sqrt();
+        let t = 0.5 * (size[a.index()] + size[b.index()]);
+        lo = lo.min(l);
+        hi = hi.max(l);
+        sum += l;
+        if l >= 0.8 * t && l <= 4.0 / 3.0 * t {
+            band += 1;
+        }
+    }
+    let ne = m.n_edges().max(1) as f64;
+    report.edge_min = if m.n_edges() > 0 { lo } else { 0.0 };
+    report.edge_max = hi;
+    report.edge_mean = sum / ne;
+    report.band_fraction = band as f64 / ne;
+    let (mut amin, mut amax) = (f64::INFINITY, 0.0f64);
+    for f in m.faces() {
+        for a in angles(m.face_vertices(f).map(|v| m.position(v))) {
+            amin = amin.min(a);
+            amax = amax.max(a);
+        }
+    }
+    report.min_angle_deg = if m.n_faces() > 0 {
+        amin.to_degrees()
+    } else {
+        0.0
+    };
+    report.max_angle_deg = amax.to_degrees();
+}

@@ -1,0 +1,359 @@
+//! Unit tests of the isotropic remesher; expected values come from the geometry of the inputs.
+
+use super::*;
+use crate::generate;
+
+fn mesh(t: generate::Triangles) -> Mesh {
+    Mesh::from_triangles(t.0, &t.1).unwrap()
+}
+
+fn mean_edge(m: &Mesh) -> f64 {
+    m.edges().map(|e| m.edge_length(e)).sum::<f64>() / m.n_edges() as f64
+}
+
+#[test]
+fn sphere_is_remeshed_into_the_band_and_stays_on_the_sphere() {
+    let m = mesh(generate::icosphere(4));
+    let l = 1.5 * mean_edge(&m);
+    let mut p = IsotropicParams::new(l);
+    p.iterations = 5;
+    let out = isotropic_remesh(&m, &p).unwrap();
+    out.mesh.validate().unwrap();
+    assert_eq!(out.mesh.euler_characteristic(), 2);
+    assert!(out.report.collapses > 0);
+    assert!(out.report.band_fraction > 0.95, "{:?}", out.report);
+    assert!(out.report.min_angle_deg > 25.0, "{:?}", out.report);
+    // Every output vertex lies on a flat input face, so inside the unit sphere by at most the
+    // input's chord error, never outside it.
+    for v in out.mesh.vertices() {
+        let q = out.mesh.position(v);
+        let r = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2]).sqrt();
+        assert!(r <= 1.0 + 1e-12 && r > 0.99, "radius {r}");
+    }
+    assert!(out.mesh.signed_volume() > 0.0);
+}
+
+#[test]
+fn refinement_terminates_and_fills_the_band() {
+    // A coarse icosahedron refined to a tenth of its edge length.
+    let m = mesh(generate::icosphere(0));
+    let l = 0.1 * mean_edge(&m);
+    let mut p = IsotropicParams::new(l);
+    p.iterations = 3;
+    let out = isotropic_remesh(&m, &p).unwrap();
+    out.mesh.validate().unwrap();
+    assert!(out.report.splits > 1000);
+    assert!(out.report.band_fraction > 0.9, "{:?}", out.report);
+    // The area is that of the icosahedron (every vertex is on it; faces are chords of it).
+    assert!(out.mesh.total_area() <= mesh(generate::icosphere(0)).total_area() + 1e-9);
+}
+
+#[test]
+fn grid_boundary_and_corners_are_kept() {
+    let (n, k) = (8usize, 6usize);
+    let m = mesh(generate::grid(n, k));
+    let mut p = IsotropicParams::new(0.7);
+    p.iterations = 5;
+    let out = isotropic_remesh(&m, &p).unwrap();
+    let o = &out.mesh;
+    o.validate().unwrap();
+    assert_eq!(o.euler_characteristic(), 1);
+    assert_eq!(o.boundary_loops().len(), 1);
+    let on_side = |x: f64, side: f64| (x - side).abs() < 1e-12;
+    for v in o.vertices().filter(|&v| o.is_boundary_vertex(v)) {
+        let q = o.position(v);
+        assert!(
+            on_side(q[0], 0.0)
+                || on_side(q[0], n as f64)
+                || on_side(q[1], 0.0)
+                || on_side(q[1], k as f64),
+            "boundary vertex at {q:?}"
+        );
+    }
+    for c in [
+        [0.0, 0.0],
+        [n as f64, 0.0],
+        [0.0, k as f64],
+        [n as f64, k as f64],
+    ] {
+        assert!(o.vertices().any(|v| {
+            let q = o.position(v);
+            q[0] == c[0] && q[1] == c[1]
+        }));
+    }
+    // A flat input: the output is flat and covers the same area.
+    assert!(o.vertices().all(|v| o.position(v)[2] == 0.0));
+    assert!((o.total_area() - (n * k) as f64).abs() < 1e-9);
+}
+
+#[test]
+fn locked_vertices_do_not_move() {
+    let m = mesh(generate::icosphere(3));
+    let mut p = IsotropicParams::new(1.4 * mean_edge(&m));
+    p.iterations = 3;
+    p.locked = (0..m.vertex_capacity()).map(|i| i % 7 == 0).collect();
+    let out = isotropic_remesh(&m, &p).unwrap();
+    out.mesh.validate().unwrap();
+    let mut kept = 0;
+    for (r, row) in out.provenance.outer_iterator().enumerate() {
+        if let [(c, &w)] = row.iter().collect::<Vec<_>>()[..] {
+            if c % 7 == 0 {
+                assert_eq!(w, 1.0);
+                assert_eq!(
+                    out.mesh.position(VertexId(r as u32)),
+                    m.position(VertexId(c as u32))
+                );
+                kept += 1;
+            }
+        }
+    }
+    assert_eq!(kept, p.locked.iter().filter(|&&l| l).count());
+}
+
+#[test]
+fn provenance_reproduces_positions_and_carries_attributes() {
+    use crate::AttributeRule;
+    let mut m = mesh(generate::torus(12, 8));
+    let xs: Vec<f64> = m.positions().iter().map(|p| p[0]).collect();
+    m.vertex_attributes_mut()
+        .insert_values("x", xs, 0.0, AttributeRule::Interpolate)
+        .unwrap();
+    let mut p = IsotropicParams::new(0.8 * mean_edge(&m));
+    p.iterations = 3;
+    let out = isotropic_remesh(&m, &p).unwrap();
+    let x = out.mesh.vertex_attributes().get::<f64>("x").unwrap();
+    let vin = m.positions();
+    for (r, row) in out.provenance.outer_iterator().enumerate() {
+        let sum: f64 = row.iter().map(|(_, w)| *w).sum();
+        assert!((sum - 1.0).abs() < 1e-12);
+        let q = out.mesh.position(VertexId(r as u32));
+        let mut pv = [0.0; 3];
+        for (c, w) in row.iter() {
+            assert!(*w >= 0.0);
+            for k in 0..3 {
+                pv[k] += w * vin[c][k];
+            }
+        }
+        for k in 0..3 {
+            assert!((pv[k] - q[k]).abs() < 1e-12);
+        }
+        // The interpolated attribute is the x coordinate, because P is linear.
+        assert!((x[r] - q[0]).abs() < 1e-12);
+    }
+}
+
+#[test]
+fn result_does_not_depend_on_the_thread_count() {
+    let m = mesh(generate::torus(30, 12));
+    let mut p = IsotropicParams::new(0.9 * mean_edge(&m));
+    p.iterations = 3;
+    let run = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| isotropic_remesh(&m, &p).unwrap())
+    };
+    let (a, b) = (run(1), run(3));
+    assert_eq!(a.mesh.to_triangles(), b.mesh.to_triangles());
+    assert_eq!(a.provenance, b.provenance);
+    assert_eq!(a.face_provenance, b.face_provenance);
+}
+
+#[test]
+fn feature_edges_of_a_cube_are_kept() {
+    // A unit cube, two triangles per side: every side edge has a 90 degree dihedral angle.
+    let v = vec![
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [1.0, 1.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [0.0, 0.0, 1.0],
+        [1.0, 0.0, 1.0],
+        [1.0, 1.0, 1.0],
+        [0.0, 1.0, 1.0],
+    ];
+    let f = [
+        [0, 2, 1],
+        [0, 3, 2],
+        [4, 5, 6],
+        [4, 6, 7],
+        [0, 1, 5],
+        [0, 5, 4],
+        [1, 2, 6],
+        [1, 6, 5],
+        [2, 3, 7],
+        [2, 7, 6],
+        [3, 0, 4],
+        [3, 4, 7],
+    ];
+    let m = Mesh::from_triangles(v, &f).unwrap();
+    let mut p = IsotropicParams::new(0.2);
+    p.iterations = 4;
+    p.feature_angle_deg = Some(45.0);
+    let out = isotropic_remesh(&m, &p).unwrap();
+    let o = &out.mesh;
+    o.validate().unwrap();
+    assert_eq!(out.report.feature_edges, 12);
+    // Every vertex stays on the cube's surface; the 8 corners stay.
+    for v in o.vertices() {
+        let q = o.position(v);
+        assert!(
+            q.iter()
+                .any(|&c| c.abs() < 1e-12 || (c - 1.0).abs() < 1e-12),
+            "{q:?}"
+        );
+    }
+    let corners = o
+        .vertices()
+        .filter(|&v| o.position(v).iter().all(|&c| c == 0.0 || c == 1.0))
+        .count();
+    assert_eq!(corners, 8);
+    assert!((o.total_area() - 6.0).abs() < 1e-9);
+    assert!((o.signed_volume() - 1.0).abs() < 1e-9);
+}
+
+#[test]
+fn adaptive_sizing_makes_shorter_edges_where_curvature_is_high() {
+    // An ellipsoid with semi-axes (2, 1, 1): the largest principal curvature is a / b^2 = 2 at
+    // the tips on the x axis and 1 / b = 1 around the middle, so edges get shorter at the tips.
+    let (v, f) = generate::icosphere(4);
+    let v: Vec<[f64; 3]> = v.iter().map(|p| [2.0 * p[0], p[1], p[2]]).collect();
+    let m = Mesh::from_triangles(v, &f).unwrap();
+    let l = mean_edge(&m);
+    let mut p = IsotropicParams::new(l);
+    p.iterations = 4;
+    p.adaptive = Some(AdaptiveSizing::new(0.2 * l, 5.0 * l, 0.01));
+    let out = isotropic_remesh(&m, &p).unwrap();
+    let o = &out.mesh;
+    o.validate().unwrap();
+    let (mut tips, mut middle) = ((0.0, 0), (0.0, 0));
+    for e in o.edges() {
+        let [a, b] = o.edge_vertices(e);
+        let x = 0.5 * (o.position(a)[0] + o.position(b)[0]).abs();
+        let len = o.edge_length(e);
+        if x > 1.8 {
+            tips = (tips.0 + len, tips.1 + 1);
+        } else if x < 0.3 {
+            middle = (middle.0 + len, middle.1 + 1);
+        }
+    }
+    let (tips, middle) = (tips.0 / tips.1 as f64, middle.0 / middle.1 as f64);
+    assert!(tips < 0.85 * middle, "tips {tips}, middle {middle}");
+}
+
+#[test]
+fn errors_name_the_offending_value() {
+    let m = mesh(generate::icosphere(1));
+    for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+        let e = isotropic_remesh(&m, &IsotropicParams::new(bad)).unwrap_err();
+        assert!(matches!(e, IsotropicError::InvalidTargetEdge(x) if x.to_bits() == bad.to_bits()));
+    }
+    let mut p = IsotropicParams::new(0.3);
+    p.locked = vec![false; 5];
+    assert_eq!(
+        isotropic_remesh(&m, &p).unwrap_err(),
+        IsotropicError::LockedLength {
+            expected: 42,
+            got: 5
+        }
+    );
+    let mut p = IsotropicParams::new(0.3);
+    p.feature_angle_deg = Some(200.0);
+    assert_eq!(
+        isotropic_remesh(&m, &p).unwrap_err(),
+        IsotropicError::InvalidFeatureAngle(200.0)
+    );
+    let mut p = IsotropicParams::new(0.3);
+    p.adaptive = Some(AdaptiveSizing::new(0.5, 0.1, 0.01));
+    assert!(matches!(
+        isotropic_remesh(&m, &p).unwrap_err(),
+        IsotropicError::InvalidSizing { .. }
+    ));
+    let mut nan = m.clone();
+    nan.set_position(VertexId(3), [f64::NAN, 0.0, 0.0]);
+    assert_eq!(
+        isotropic_remesh(&nan, &IsotropicParams::new(0.3)).unwrap_err(),
+        IsotropicError::NonFinitePosition(VertexId(3))
+    );
+    assert!(matches!(
+        isotropic_remesh(&m, &IsotropicParams::new(1e-9)).unwrap_err(),
+        IsotropicError::TooManyFaces { .. }
+    ));
+}
+
+#[test]
+fn corner_uvs_follow_the_surface_inside_a_chart() {
+    use crate::AttributeRule;
+    // A flat grid whose UV is its (x, y) position: one chart, so every output corner's UV must
+    // be its vertex's (x, y), and the face attribute is copied from the source face.
+    let mut m = mesh(generate::grid(6, 5));
+    let uv: Vec<[f64; 2]> = (0..m.halfedge_capacity())
+        .map(|h| {
+            let p = m.position(m.to_vertex(crate::HalfedgeId(h as u32)));
+            [p[0], p[1]]
+        })
+        .collect();
+    m.corner_attributes_mut()
+        .insert_values("uv", uv, [0.0; 2], AttributeRule::Interpolate)
+        .unwrap();
+    let ids: Vec<u32> = (0..m.face_capacity() as u32).collect();
+    m.face_attributes_mut()
+        .insert_values("id", ids, u32::MAX, AttributeRule::Copy)
+        .unwrap();
+    let mut p = IsotropicParams::new(0.6);
+    p.iterations = 3;
+    let out = isotropic_remesh(&m, &p).unwrap();
+    let o = &out.mesh;
+    let uv = o.corner_attributes().get::<[f64; 2]>("uv").unwrap();
+    for f in o.faces() {
+        for h in o.face_corners(f) {
+            let q = o.position(o.to_vertex(h));
+            assert!(
+                (uv[h.index()][0] - q[0]).abs() < 1e-12 && (uv[h.index()][1] - q[1]).abs() < 1e-12
+            );
+        }
+    }
+    let id = o.face_attributes().get::<u32>("id").unwrap();
+    for (i, f) in o.faces().enumerate() {
+        assert_eq!(id[f.index()], out.face_provenance[i]);
+    }
+}
+
+/// An icosphere with deterministic per-vertex noise of `amp` mean edge lengths (a scan-like
+/// surface where single edges exceed a 30 degree dihedral angle).
+fn noisy_sphere(subdiv: u32, amp: f64) -> Mesh {
+    let m = mesh(generate::icosphere(subdiv));
+    let h = amp * mean_edge(&m);
+    let (mut v, f) = m.to_triangles();
+    for (i, p) in v.iter_mut().enumerate() {
+        for (k, x) in p.iter_mut().enumerate() {
+            // A fixed pseudo-random value in [-1, 1] per coordinate.
+            let s = ((i * 3 + k) as f64 * 12.9898).sin() * 43758.5453;
+            *x += h * 2.0 * (s - s.floor() - 0.5);
+        }
+    }
+    Mesh::from_triangles(v, &f).unwrap()
+}
+
+#[test]
+fn features_on_a_noisy_surface_leave_no_slivers() {
+    let m = noisy_sphere(4, 0.15);
+    let l = 1.5 * mean_edge(&m);
+    let mut p = IsotropicParams::new(l);
+    p.iterations = 5;
+    p.feature_angle_deg = Some(30.0);
+    let out = isotropic_remesh(&m, &p).unwrap();
+    out.mesh.validate().unwrap();
+    assert_eq!(out.mesh.euler_characteristic(), 2);
+    // Isolated noise edges are dropped as feature lines and slivers are removed: without
+    // either, this input ends with a smallest angle of about 11 degrees, 93 % in the band and
+    // 80 feature edges (measured), with them about 28 degrees, 99 % and 12 feature edges.
+    assert!(out.report.min_angle_deg > 20.0, "{:?}", out.report);
+    assert!(out.report.band_fraction > 0.97, "{:?}", out.report);
+    assert!(out.report.feature_edges < 40, "{:?}", out.report);
+    let mut none = p.clone();
+    none.feature_angle_deg = None;
+    let plain = isotropic_remesh(&m, &none).unwrap();
+    assert!(plain.report.min_angle_deg > 15.0, "{:?}", plain.report);
+}

@@ -1,0 +1,224 @@
+//! `meshlam remesh IN OUT --target-edge L [--iterations N] [--adaptive] [--feature-angle DEG]
+//! [--provenance P.npz] [--json]`: isotropic remeshing of a mesh file, and
+//! `meshlam bench remesh MESH --target-edge L [--iterations N] [--repeat R]`.
+//!
+//! The input OBJ is imported in repair mode, then [`meshcore::remesh::isotropic_remesh`] runs.
+//! `--adaptive` sizes edges by curvature between `L / 4` and `4 L` with the approximation
+//! tolerance `L / 10` (override with `--min-edge`, `--max-edge`, `--error`). The provenance
+//! matrix `P` (`N_out x N_in` over the vertices of `IN`: the barycentric location of every output
+//! vertex on the input) is written in scipy's `save_npz` CSR layout.
+//!
+//! ```no_run
+//! use std::path::Path;
+//! let report = netbridge::cli::remesh::remesh_file(
+//!     Path::new("in.obj"), Path::new("out.obj"), &netbridge::cli::remesh::RemeshOptions::new(0.01), None,
+//! ).unwrap();
+//! assert!(report["band_fraction"].as_f64().unwrap() > 0.5);
+//! ```
+
+use super::bench::{time_op, BenchReport};
+use super::inspect::{obj_error, read_mesh};
+use super::CliError;
+use meshcore::import::{self, ImportMode, ImportOptions, Repaired};
+use meshcore::remesh::isotropic::{AdaptiveSizing, IsotropicRemesh};
+use meshcore::remesh::{isotropic_remesh, IsotropicParams};
+use serde_json::{json, Value};
+use sprs::TriMat;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Arguments of `meshlam remesh`.
+#[derive(Debug, clap::Args)]
+pub struct RemeshArgs {
+    /// The mesh to remesh (OBJ).
+    input: PathBuf,
+    /// The remeshed mesh to write (OBJ, with UVs when the input has them).
+    output: PathBuf,
+    #[command(flatten)]
+    options: RemeshOptionArgs,
+    /// Where to write the provenance matrix P (scipy CSR .npz).
+    #[arg(long)]
+    provenance: Option<PathBuf>,
+    /// Print one JSON report instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+/// The remeshing options shared by `meshlam remesh` and `meshlam bench remesh`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct RemeshOptionArgs {
+    /// The target edge length L.
+    #[arg(long)]
+    target_edge: f64,
+    /// Iterations of split / collapse / flip / relax / project.
+    #[arg(long, default_value_t = 10)]
+    iterations: usize,
+    /// Curvature-adaptive edge lengths.
+    #[arg(long)]
+    adaptive: bool,
+    /// Adaptive sizing: shortest target edge (default L / 4).
+    #[arg(long)]
+    min_edge: Option<f64>,
+    /// Adaptive sizing: longest target edge (default 4 L).
+    #[arg(long)]
+    max_edge: Option<f64>,
+    /// Adaptive sizing: approximation tolerance (default L / 10).
+    #[arg(long)]
+    error: Option<f64>,
+    /// Keep edges whose dihedral angle is above DEG degrees.
+    #[arg(long)]
+    feature_angle: Option<f64>,
+    /// Surface tolerance as a fraction of the target length (0: no check).
+    #[arg(long, default_value_t = 0.1)]
+    surface_tolerance: f64,
+}
+
+/// Options of [`remesh_file`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct RemeshOptions {
+    /// The parameters passed to the remesher (`locked` is ignored: the file has no lock list).
+    pub params: IsotropicParams,
+}
+
+impl RemeshOptions {
+    /// Defaults for target edge length `l` (see [`IsotropicParams::new`]).
+    pub fn new(l: f64) -> Self {
+        RemeshOptions {
+            params: IsotropicParams::new(l),
+        }
+    }
+}
+
+impl RemeshOptionArgs {
+    fn to_options(&self) -> RemeshOptions {
+        let l = self.target_edge;
+        let mut params = IsotropicParams::new(l);
+        params.iterations = self.iterations;
+        params.feature_angle_deg = self.feature_angle;
+        params.surface_tolerance = Some(self.surface_tolerance);
+        if self.adaptive {
+            params.adaptive = Some(AdaptiveSizing::new(
+                self.min_edge.unwrap_or(0.25 * l),
+                self.max_edge.unwrap_or(4.0 * l),
+                self.error.unwrap_or(0.1 * l),
+            ));
+        }
+        RemeshOptions { params }
+    }
+}
+
+/// Imports `input` in repair mode; returns the mesh and the file's vertex count.
+fn prepare(input: &Path) -> Result<(Repaired, usize), CliError> {
+    let data = read_mesh(input)?;
+    let n_file = data.positions.len();
+    let repaired = import::obj_to_mesh(&data, ImportMode::Repair, &ImportOptions::default())
+        .map_err(|e| CliError::Invalid(format!("{}: {e}", input.display())))?;
+    Ok((repaired, n_file))
+}
+
+/// The provenance over the file's vertices: columns of the repaired mesh mapped back.
+fn provenance_over_file(
+    r: &IsotropicRemesh,
+    vertex_map: &[u32],
+    n_file: usize,
+) -> sprs::CsMat<f64> {
+    let mut tri = TriMat::new((r.provenance.rows(), n_file));
+    for (row, vec) in r.provenance.outer_iterator().enumerate() {
+        for (col, &w) in vec.iter() {
+            tri.add_triplet(row, vertex_map[col] as usize, w);
+        }
+    }
+    tri.to_csr()
+}
+
+fn remesh(mesh: &meshcore::Mesh, options: &RemeshOptions) -> Result<IsotropicRemesh, CliError> {
+    isotropic_remesh(mesh, &options.params).map_err(|e| CliError::Invalid(e.to_string()))
+}
+
+/// Remeshes `input` into `output` and returns the JSON report (see the module docs).
+pub fn remesh_file(
+    input: &Path,
+    output: &Path,
+    options: &RemeshOptions,
+    provenance: Option<&Path>,
+) -> Result<Value, CliError> {
+    let (repaired, n_file) = prepare(input)?;
+    let start = Instant::now();
+    let out = remesh(&repaired.mesh, options)?;
+    let seconds = start.elapsed().as_secs_f64();
+    import::save_obj(&out.mesh, output).map_err(|e| obj_error(output, e))?;
+    if let Some(p) = provenance {
+        let matrix = provenance_over_file(&out, &repaired.vertex_map, n_file);
+        crate::tensor::write_csr_npz(p, &matrix).map_err(CliError::other)?;
+    }
+    let r = &out.report;
+    Ok(json!({
+        "vertices_in": n_file,
+        "faces_in": repaired.report.before.faces,
+        "vertices_out": r.vertices_out,
+        "faces_out": r.faces_out,
+        "target_edge": options.params.target_edge,
+        "iterations": r.iterations,
+        "adaptive": options.params.adaptive.is_some(),
+        "splits": r.splits,
+        "collapses": r.collapses,
+        "flips": r.flips,
+        "cap_flips": r.cap_flips,
+        "feature_edges": r.feature_edges,
+        "edge_min": r.edge_min,
+        "edge_mean": r.edge_mean,
+        "edge_max": r.edge_max,
+        "band_fraction": r.band_fraction,
+        "min_angle_deg": r.min_angle_deg,
+        "max_angle_deg": r.max_angle_deg,
+        "import_dropped_faces": repaired.report.dropped_faces.len(),
+        "seconds": seconds,
+    }))
+}
+
+/// Runs `meshlam remesh`.
+pub fn run(args: RemeshArgs) -> Result<(), CliError> {
+    let v = remesh_file(
+        &args.input,
+        &args.output,
+        &args.options.to_options(),
+        args.provenance.as_deref(),
+    )?;
+    if args.json {
+        println!("{}", serde_json::to_string(&v).map_err(CliError::other)?);
+    } else {
+        println!(
+            "{} -> {}: {} -> {} faces, {} splits, {} collapses, {} flips, edges in band {:.3}, min angle {:.2} deg ({:.3} s)",
+            args.input.display(),
+            args.output.display(),
+            v["faces_in"],
+            v["faces_out"],
+            v["splits"],
+            v["collapses"],
+            v["flips"],
+            v["band_fraction"].as_f64().unwrap_or(f64::NAN),
+            v["min_angle_deg"].as_f64().unwrap_or(f64::NAN),
+            v["seconds"].as_f64().unwrap_or(f64::NAN),
+        );
+    }
+    Ok(())
+}
+
+/// Arguments of `meshlam bench remesh`.
+#[derive(Debug, clap::Args)]
+pub struct BenchRemeshArgs {
+    /// The mesh (OBJ).
+    mesh: PathBuf,
+    #[command(flatten)]
+    options: RemeshOptionArgs,
+    /// Timed repetitions.
+    #[arg(long, default_value_t = 3)]
+    repeat: usize,
+}
+
+/// Runs `meshlam bench remesh`: times `isotropic_remesh` on the imported mesh (import not timed).
+pub fn bench_remesh(args: BenchRemeshArgs) -> Result<BenchReport, CliError> {
+    let (repaired, _) = prepare(&args.mesh)?;
+    let options = args.options.to_options();
+    time_op("remesh", args.repeat, || remesh(&repaired.mesh, &options))
+}
