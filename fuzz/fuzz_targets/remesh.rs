@@ -1,0 +1,358 @@
+//! Both remeshers on arbitrary meshes (generated, or the repair of an arbitrary face soup) with
+//! arbitrary spiky displacements and arbitrary parameters: isotropic remeshing
+//! (`isotropic_remesh`: target length tiny, huge, NaN; iterations; feature angle; adaptive
+//! sizing; locks; projection on or off) and one continuous remeshing step
+//! (`continuous_remesh_step`: uniform or per-vertex reference lengths, some invalid; locks;
+//! flips on or off). Never panics; invalid parameters give a typed error; on `Ok` the mesh
+//! passes `validate()`, keeps the input's Euler characteristic, components and boundary loops,
+//! locked vertices stay where they were, and the provenance rows are non-negative and sum to 1
+//! (continuous, and isotropic with projection: `V_out = P V_in`).
+//!
+//! Work is bounded: the isotropic target length (and the adaptive minimum) is raised, when
+//! needed, so about `FACE_LIMIT` faces at most are made, and iterations are capped; a continuous
+//! step splits every edge at most once.
+#![no_main]
+
+use arbitrary::Arbitrary;
+use libfuzzer_sys::fuzz_target;
+use meshcore::import::{import_repair, ImportOptions};
+use meshcore::remesh::continuous::{
+    continuous_remesh_step, ContinuousError, ContinuousParams, EdgeLength,
+};
+use meshcore::remesh::isotropic::{
+    isotropic_remesh, AdaptiveSizing, IsotropicError, IsotropicParams, Relaxation,
+};
+use meshcore::{generate, Mesh};
+use sprs::CsMat;
+
+const FACE_LIMIT: f64 = 2000.0;
+
+#[derive(Debug, Arbitrary)]
+enum Base {
+    Grid(u8, u8),
+    Icosphere(u8),
+    Torus(u8, u8),
+    Multi(u8),
+    Soup(Vec<[i8; 3]>, Vec<[i8; 3]>),
+}
+
+#[derive(Debug, Arbitrary)]
+enum Length {
+    /// `k / 32` times the mean input edge length (`k = 0`: zero).
+    Relative(u8),
+    /// Any float.
+    Raw(f64),
+}
+
+#[derive(Debug, Arbitrary)]
+enum Remesher {
+    Isotropic {
+        target: Length,
+        iterations: u8,
+        feature_angle: Option<u8>,
+        /// (min, max, error) as multiples of the target, or raw.
+        adaptive: Option<(Length, Length, Length)>,
+        project: bool,
+        uniform_relaxation: bool,
+        remove_caps: bool,
+    },
+    Continuous {
+        uniform: Option<Length>,
+        /// Per-vertex lengths (cycled over the vertices; one too few when `short`).
+        per_vertex: Vec<u8>,
+        short: bool,
+        flip: bool,
+    },
+}
+
+#[derive(Debug, Arbitrary)]
+struct Input {
+    base: Base,
+    stretch: [u8; 3],
+    spikes: Vec<(u16, [i8; 3], u8)>,
+    scale_exponent: i8,
+    locked: Vec<u16>,
+    lock_wrong_length: bool,
+    remesher: Remesher,
+}
+
+fn base_mesh(base: &Base) -> Option<Mesh> {
+    let (v, f) = match base {
+        Base::Grid(a, b) => generate::grid(1 + *a as usize % 6, 1 + *b as usize % 6),
+        Base::Icosphere(l) => generate::icosphere(u32::from(*l % 3)),
+        Base::Torus(a, b) => generate::torus(3 + *a as usize % 6, 3 + *b as usize % 6),
+        Base::Multi(n) => generate::concat(
+            &[
+                generate::grid(1 + *n as usize % 4, 2),
+                generate::icosphere(0),
+            ],
+            5.0,
+        ),
+        Base::Soup(p, f) => {
+            let p: Vec<[f64; 3]> = p.iter().take(48).map(|q| q.map(f64::from)).collect();
+            let f: Vec<[i32; 3]> = f.iter().take(96).map(|t| t.map(i32::from)).collect();
+            let r =
+                import_repair(&p, &f, &ImportOptions::default()).expect("repair accepts any soup");
+            let mut m = r.mesh;
+            m.compact();
+            return (m.n_faces() > 0).then_some(m);
+        }
+    };
+    Some(Mesh::from_triangles(v, &f).expect("generated meshes are valid"))
+}
+
+fn mean_edge(m: &Mesh) -> f64 {
+    let n = m.n_edges().max(1) as f64;
+    m.edges().map(|e| m.edge_length(e)).sum::<f64>() / n
+}
+
+fn length(l: &Length, unit: f64, div: f64) -> f64 {
+    match *l {
+        Length::Relative(k) => f64::from(k) / div * unit,
+        Length::Raw(x) => x,
+    }
+}
+
+fn valid(x: f64) -> bool {
+    x.is_finite() && x > 0.0
+}
+
+fn topology(m: &Mesh) -> [i64; 3] {
+    [
+        m.euler_characteristic(),
+        m.connected_components().count as i64,
+        m.boundary_loops().len() as i64,
+    ]
+}
+
+/// Rows non-negative and summing to 1; with `exact`, `V_out = P V_in` to rounding.
+fn check_provenance(p: &CsMat<f64>, input: &Mesh, out: &Mesh, exact: bool, what: &str) {
+    assert_eq!(
+        (p.rows(), p.cols()),
+        (out.n_vertices(), input.n_vertices()),
+        "{what}: P shape"
+    );
+    let size = input
+        .positions()
+        .iter()
+        .flat_map(|q| q.iter())
+        .fold(0.0f64, |a, c| a.max(c.abs()))
+        .max(f64::MIN_POSITIVE);
+    for (row, v) in p.outer_iterator().zip(out.vertices()) {
+        let sum: f64 = row.iter().map(|(_, w)| *w).sum();
+        assert!(
+            (sum - 1.0).abs() <= 1e-9,
+            "{what}: P row {} sums to {sum}",
+            v.0
+        );
+        assert!(
+            row.iter().all(|(_, w)| *w >= 0.0),
+            "{what}: negative weight in row {}",
+            v.0
+        );
+        if exact {
+            let mut q = [0.0; 3];
+            for (c, w) in row.iter() {
+                let src = input.positions()[c];
+                for k in 0..3 {
+                    q[k] += w * src[k];
+                }
+            }
+            let got = out.position(v);
+            for k in 0..3 {
+                assert!(
+                    (q[k] - got[k]).abs() <= 1e-8 * size,
+                    "{what}: V_out != P V_in at vertex {}: {q:?} vs {got:?}",
+                    v.0
+                );
+            }
+        }
+    }
+}
+
+/// Every locked input vertex is an output vertex with an identity row at the same position.
+fn check_locked(p: &CsMat<f64>, input: &Mesh, out: &Mesh, locked: &[bool], what: &str) {
+    let mut kept = vec![false; input.n_vertices()];
+    for (row, v) in p.outer_iterator().zip(out.vertices()) {
+        let entries: Vec<(usize, f64)> = row.iter().map(|(c, w)| (c, *w)).collect();
+        if let [(c, w)] = entries[..] {
+            if w == 1.0 && out.position(v) == input.positions()[c] {
+                kept[c] = true;
+            }
+        }
+    }
+    for (i, &l) in locked.iter().enumerate() {
+        assert!(!l || kept[i], "{what}: locked vertex {i} moved or vanished");
+    }
+}
+
+fuzz_target!(|input: Input| {
+    let Some(mut mesh) = base_mesh(&input.base) else {
+        return;
+    };
+    let n = mesh.vertex_capacity();
+    let scale = 2f64.powf(f64::from(input.scale_exponent) / 4.0);
+    let stretch = input.stretch.map(|s| 1.0 + f64::from(s) / 32.0);
+    for p in mesh.positions_mut() {
+        for k in 0..3 {
+            p[k] *= scale * stretch[k];
+        }
+    }
+    let h = mean_edge(&mesh);
+    for &(v, dir, len) in input.spikes.iter().take(16) {
+        let d = dir.map(f64::from);
+        let l = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+        if l == 0.0 {
+            continue;
+        }
+        let p = &mut mesh.positions_mut()[v as usize % n];
+        for k in 0..3 {
+            p[k] += d[k] / l * h * f64::from(len) / 8.0;
+        }
+    }
+    let mut locked = Vec::new();
+    if !input.locked.is_empty() {
+        locked = vec![false; n + usize::from(input.lock_wrong_length)];
+        for &v in input.locked.iter().take(32) {
+            locked[v as usize % n] = true;
+        }
+    }
+    let bad_lock = !locked.is_empty() && input.lock_wrong_length;
+    let before = topology(&mesh);
+    match input.remesher {
+        Remesher::Isotropic {
+            target,
+            iterations,
+            feature_angle,
+            adaptive,
+            project,
+            uniform_relaxation,
+            remove_caps,
+        } => {
+            // The shortest target that makes about FACE_LIMIT equilateral faces.
+            let floor = (mesh.total_area() / (FACE_LIMIT * 3f64.sqrt() / 4.0)).sqrt();
+            let mut l = length(&target, h, 32.0);
+            if valid(l) && valid(floor) {
+                l = l.max(floor);
+            }
+            let mut params = IsotropicParams::new(l);
+            params.iterations = usize::from(iterations % 6);
+            params.feature_angle_deg = feature_angle.map(|a| f64::from(a) * 0.75);
+            params.project = project;
+            params.relaxation = if uniform_relaxation {
+                Relaxation::Uniform
+            } else {
+                Relaxation::Area
+            };
+            params.remove_caps = remove_caps;
+            params.locked = locked.clone();
+            let mut bad_sizing = false;
+            if let Some((lo, hi, err)) = adaptive {
+                let unit = if valid(l) { l } else { h };
+                let (mut lo, mut hi, err) = (
+                    length(&lo, unit, 32.0),
+                    length(&hi, unit, 8.0),
+                    length(&err, unit, 64.0),
+                );
+                if valid(lo) && valid(hi) && valid(err) && lo <= hi {
+                    if valid(floor) {
+                        lo = lo.max(floor);
+                        hi = hi.max(lo);
+                    }
+                } else {
+                    bad_sizing = true;
+                }
+                params.adaptive = Some(AdaptiveSizing::new(lo, hi, err));
+            }
+            match isotropic_remesh(&mesh, &params) {
+                Err(IsotropicError::InvalidTargetEdge(_)) => {
+                    assert!(!valid(l), "target {l} refused")
+                }
+                Err(IsotropicError::InvalidSizing { .. }) => assert!(bad_sizing, "sizing refused"),
+                Err(IsotropicError::LockedLength { .. }) => assert!(bad_lock, "lock flags refused"),
+                Err(IsotropicError::InvalidFeatureAngle(a)) => {
+                    assert!(!(0.0..=180.0).contains(&a), "feature angle {a} refused")
+                }
+                Err(IsotropicError::NoFaces) => assert_eq!(mesh.n_faces(), 0),
+                Err(e) => panic!("unexpected error: {e}"),
+                Ok(out) => {
+                    // With adaptive sizing the target is only a fallback.
+                    assert!(valid(l) || params.adaptive.is_some(), "target {l} accepted");
+                    assert!(!bad_sizing && !bad_lock, "invalid sizing or locks accepted");
+                    let angle_ok = params
+                        .feature_angle_deg
+                        .is_none_or(|a| (0.0..=180.0).contains(&a));
+                    assert!(angle_ok, "feature angle outside [0, 180] accepted");
+                    if let Err(e) = out.mesh.validate() {
+                        panic!("isotropic output fails validate(): {e}");
+                    }
+                    assert_eq!(
+                        topology(&out.mesh),
+                        before,
+                        "isotropic changed the topology"
+                    );
+                    check_provenance(&out.provenance, &mesh, &out.mesh, project, "isotropic");
+                    check_locked(&out.provenance, &mesh, &out.mesh, &locked, "isotropic");
+                    assert_eq!(out.face_provenance.len(), out.mesh.n_faces());
+                    assert!(out
+                        .face_provenance
+                        .iter()
+                        .all(|&f| (f as usize) < mesh.n_faces()));
+                }
+            }
+        }
+        Remesher::Continuous {
+            uniform,
+            per_vertex,
+            short,
+            flip,
+        } => {
+            let (edge_length, bad_length) = match uniform {
+                Some(u) => {
+                    let x = length(&u, h, 32.0);
+                    (EdgeLength::Uniform(x), !valid(x))
+                }
+                None if per_vertex.is_empty() => (EdgeLength::Uniform(h), !valid(h)),
+                None => {
+                    let count = if short { n - 1 } else { n };
+                    let v: Vec<f64> = (0..count)
+                        .map(|i| f64::from(per_vertex[i % per_vertex.len()]) / 32.0 * h)
+                        .collect();
+                    let bad = short || v.iter().any(|&x| !valid(x));
+                    (EdgeLength::PerVertex(v), bad)
+                }
+            };
+            let mut params = ContinuousParams::new(edge_length);
+            params.locked = locked.clone();
+            params.flip = flip;
+            match continuous_remesh_step(&mesh, &params) {
+                Err(ContinuousError::InvalidEdgeLength { .. })
+                | Err(ContinuousError::EdgeLengthCount { .. }) => {
+                    assert!(bad_length, "valid reference lengths refused")
+                }
+                Err(ContinuousError::LockedLength { .. }) => {
+                    assert!(bad_lock, "lock flags refused")
+                }
+                Ok(out) => {
+                    assert!(
+                        !bad_length && !bad_lock,
+                        "invalid lengths or locks accepted"
+                    );
+                    if let Err(e) = out.mesh.validate() {
+                        panic!("continuous output fails validate(): {e}");
+                    }
+                    assert_eq!(
+                        topology(&out.mesh),
+                        before,
+                        "continuous step changed the topology"
+                    );
+                    check_provenance(&out.provenance, &mesh, &out.mesh, true, "continuous");
+                    check_locked(&out.provenance, &mesh, &out.mesh, &locked, "continuous");
+                    assert_eq!(out.face_provenance.len(), out.mesh.n_faces());
+                    assert_eq!(out.edge_length.len(), out.mesh.n_vertices());
+                    assert!(out.edge_length.iter().all(|&x| valid(x)));
+                }
+            }
+        }
+    }
+});
