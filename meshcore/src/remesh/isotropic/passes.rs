@@ -496,22 +496,32 @@ impl Remesher<'_> {
             }
             let c = m.to_vertex(m.next(h));
             let d = m.to_vertex(m.next(o));
-            let [pa, pb, pc, pd] = [a, b, c, d].map(|v| self.pos(v));
-            let min_before = angles([pa, pb, pc])
-                .into_iter()
-                .chain(angles([pb, pa, pd]))
-                .fold(f64::INFINITY, f64::min);
-            let min_after = angles([pa, pd, pc])
-                .into_iter()
-                .chain(angles([pb, pc, pd]))
-                .fold(f64::INFINITY, f64::min);
-            if min_after <= min_before || !self.flip_geometry_ok(a, b, c, d) {
+            if !self.flip_raises_min_angle(a, b, c, d) {
                 continue;
             }
             if self.mesh.flip_edge(e).is_ok() {
                 self.cap_flips += 1;
             }
         }
+    }
+
+    /// Whether flipping edge `a b` (faces `a b c` and `b a d`) into `c d` raises the smallest angle
+    /// of the two faces and is geometrically valid.
+    fn flip_raises_min_angle(&self, a: VertexId, b: VertexId, c: VertexId, d: VertexId) -> bool {
+        let [pa, pb, pc, pd] = [a, b, c, d].map(|v| self.pos(v));
+        let min_before = angles([pa, pb, pc])
+            .into_iter()
+            .chain(angles([pb, pa, pd]))
+            .fold(f64::INFINITY, f64::min);
+        let min_after = angles([pa, pd, pc])
+            .into_iter()
+            .chain(angles([pb, pc, pd]))
+            .fold(f64::INFINITY, f64::min);
+        // Written as the refusal so that NaN angles behave as before (not a refusal by themselves).
+        if min_after <= min_before {
+            return false;
+        }
+        self.flip_geometry_ok(a, b, c, d)
     }
 
     /// Flips edge `e` when it is unconstrained, not frozen, the flip is geometrically valid and
@@ -529,16 +539,7 @@ impl Remesher<'_> {
         }
         let c = m.to_vertex(m.next(h));
         let d = m.to_vertex(m.next(o));
-        let [pa, pb, pc, pd] = [a, b, c, d].map(|v| self.pos(v));
-        let min_before = angles([pa, pb, pc])
-            .into_iter()
-            .chain(angles([pb, pa, pd]))
-            .fold(f64::INFINITY, f64::min);
-        let min_after = angles([pa, pd, pc])
-            .into_iter()
-            .chain(angles([pb, pc, pd]))
-            .fold(f64::INFINITY, f64::min);
-        if min_after <= min_before || !self.flip_geometry_ok(a, b, c, d) {
+        if !self.flip_raises_min_angle(a, b, c, d) {
             return false;
         }
         self.mesh.flip_edge(e).is_ok()
