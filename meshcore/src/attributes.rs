@@ -124,6 +124,7 @@ trait Column: Send + Sync {
     fn push_default(&mut self);
     fn assign(&mut self, dst: usize, sources: &[(usize, f64)]);
     fn gather(&mut self, keep: &[u32]);
+    fn relocate(&mut self, moves: &[(u32, u32)], len: usize);
     fn as_any(&self) -> &dyn Any;
     fn as_any_mut(&mut self) -> &mut dyn Any;
     fn clone_box(&self) -> Box<dyn Column>;
@@ -176,6 +177,12 @@ impl<T: AttributeValue> Column for TypedColumn<T> {
     fn gather(&mut self, keep: &[u32]) {
         let old = std::mem::take(&mut self.data);
         self.data = keep.iter().map(|&i| old[i as usize].clone()).collect();
+    }
+    fn relocate(&mut self, moves: &[(u32, u32)], len: usize) {
+        for &(from, to) in moves {
+            self.data.swap(from as usize, to as usize);
+        }
+        self.data.truncate(len);
     }
     fn as_any(&self) -> &dyn Any {
         self
@@ -367,6 +374,15 @@ impl Attributes {
             c.gather(keep);
         }
         self.len = keep.len();
+    }
+
+    /// Moves slot `from` to slot `to` for every `(from, to)` in order, then keeps the first
+    /// `len` slots.
+    pub(crate) fn relocate(&mut self, moves: &[(u32, u32)], len: usize) {
+        for c in self.columns.values_mut() {
+            c.relocate(moves, len);
+        }
+        self.len = len;
     }
 
     /// Checks that every column has one value per slot; returns the first offending column.

@@ -42,7 +42,7 @@ pub mod validate;
 
 pub use attributes::{AttributeError, AttributeRule, AttributeValue, Attributes};
 pub use build::BuildError;
-pub use edit::{CompactionMaps, EditError, NotAllowed};
+pub use edit::{CompactionMaps, EditError, NotAllowed, SlotMoves};
 pub use handles::{EdgeId, FaceId, HalfedgeId, VertexId};
 pub use mesh::Mesh;
 pub use validate::ValidationError;

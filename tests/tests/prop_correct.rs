@@ -320,25 +320,34 @@ fn inward_closed_components_are_rewound_and_corners_follow() {
 }
 
 #[test]
-fn results_are_bit_identical_across_runs() {
-    // A torus with spikes, with and without a reference: two runs give the same mesh, the same
-    // provenance and the same report, bit for bit.
-    let (v, f) = generate::torus(6, 5);
+fn results_are_bit_identical_across_runs_and_thread_counts() {
+    // A torus with spikes, with and without a reference: runs on 1 thread and on 4 threads give
+    // the same mesh, the same provenance and the same report, bit for bit. The torus is big
+    // enough for the parallel passes to split their work (more than 4096 corner rows).
+    let (v, f) = generate::torus(48, 40);
     let d = Deformation {
         stretch: [2.5, 1.0, 0.7],
         spikes: vec![
             (3, [4.0, -2.0, 1.0]),
             (11, [-3.0, 0.5, 5.0]),
             (17, [0.0, 6.0, 0.0]),
+            (900, [0.0, 3.0, 3.0]),
         ],
     };
     let deformed = deform(&v, &d);
     let mesh = Mesh::from_triangles(deformed, &f).unwrap();
+    let pool = |n: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .unwrap()
+    };
     for reference in [None, Some(v.clone())] {
-        let mut params = CorrectionParams::new(0.4);
+        let mut params = CorrectionParams::new(0.1);
         params.reference = reference;
-        let a = correct_topology(&mesh, &params).unwrap();
-        let b = correct_topology(&mesh, &params).unwrap();
+        let a = pool(1).install(|| correct_topology(&mesh, &params).unwrap());
+        let b = pool(4).install(|| correct_topology(&mesh, &params).unwrap());
+        assert!(a.corner_provenance.rows() > 3 * 4096);
         assert_eq!(a.report, b.report);
         assert_eq!(a.mesh.to_triangles().1, b.mesh.to_triangles().1);
         let bits = |m: &Mesh| -> Vec<u64> {

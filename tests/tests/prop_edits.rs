@@ -77,6 +77,7 @@ enum Op {
     Collapse(u32, f64),
     Delete(u32),
     Compact,
+    CompactByMoving,
 }
 
 fn op() -> impl Strategy<Value = Op> {
@@ -86,6 +87,7 @@ fn op() -> impl Strategy<Value = Op> {
         4 => (any::<u32>(), prop_oneof![Just(0.0), Just(0.5), Just(1.0), 0.0f64..=1.0]).prop_map(|(h, t)| Op::Collapse(h, t)),
         1 => any::<u32>().prop_map(Op::Delete),
         1 => Just(Op::Compact),
+        1 => Just(Op::CompactByMoving),
     ]
 }
 
@@ -158,6 +160,22 @@ fn check_attributes(m: &Mesh) -> Result<(), TestCaseError> {
         prop_assert!(src[f.index()] != u32::MAX, "face {f:?} lost its source");
     }
     Ok(())
+}
+
+/// Every live face as (source attribute, corner positions from the smallest), sorted: what
+/// must survive any renumbering.
+fn face_multiset(m: &Mesh) -> Vec<(u32, [[u64; 3]; 3])> {
+    let src = m.face_attributes().get::<u32>("source").unwrap();
+    let mut out: Vec<(u32, [[u64; 3]; 3])> = m
+        .faces()
+        .map(|f| {
+            let p = m.face_vertices(f).map(|v| m.position(v).map(f64::to_bits));
+            let k = (0..3).min_by_key(|&k| p[k]).unwrap();
+            (src[f.index()], [p[k], p[(k + 1) % 3], p[(k + 2) % 3]])
+        })
+        .collect();
+    out.sort_unstable();
+    out
 }
 
 fn apply(m: &mut Mesh, op: &Op) -> Result<(), TestCaseError> {
@@ -245,6 +263,37 @@ fn apply(m: &mut Mesh, op: &Op) -> Result<(), TestCaseError> {
                     (after.v, after.e, after.f),
                     (before.v, before.e - boundary_edges, before.f - 1)
                 );
+            }
+        }
+        Op::CompactByMoving => {
+            let faces = face_multiset(m);
+            let old = m.clone();
+            let moves = m.compact_by_moving();
+            prop_assert_eq!(counts(m), before);
+            prop_assert!(!m.has_garbage());
+            prop_assert_eq!(face_multiset(m), faces);
+            // Only elements from above the live count move, into deleted slots below it.
+            for &(from, to) in &moves.vertices {
+                prop_assert!(to < from && (from as usize) >= m.n_vertices());
+                prop_assert!(!old.is_valid_vertex(meshcore::VertexId(to)));
+                prop_assert_eq!(
+                    m.position(meshcore::VertexId(to)),
+                    old.position(meshcore::VertexId(from))
+                );
+            }
+            for &(from, to) in &moves.faces {
+                prop_assert!(to < from && (from as usize) >= m.n_faces());
+                prop_assert!(!old.is_valid_face(FaceId(to)));
+            }
+            for &(from, to) in &moves.edges {
+                prop_assert!(to < from && (from as usize) >= m.n_edges());
+                prop_assert!(!old.is_valid_edge(EdgeId(to)));
+            }
+            // Elements that did not move keep their slot.
+            for v in m.vertices() {
+                if !moves.vertices.iter().any(|&(_, to)| to == v.0) {
+                    prop_assert_eq!(m.position(v), old.position(v));
+                }
             }
         }
         Op::Compact => {

@@ -11,7 +11,7 @@ mod delete;
 mod flip;
 mod split;
 
-pub use compact::CompactionMaps;
+pub use compact::{CompactionMaps, SlotMoves};
 
 use crate::handles::{EdgeId, FaceId, HalfedgeId, VertexId};
 

@@ -405,10 +405,9 @@ pub fn continuous_remesh_step(
     };
     let v_keep = keep(maps.vertices.iter().map(|v| v.0).collect());
     let f_keep = keep(maps.faces.iter().map(|f| f.0).collect());
-    w.rows.gather(&v_keep);
     let edge_length: Vec<f64> = v_keep.iter().map(|&v| w.len[v as usize]).collect();
     let face_provenance: Vec<u32> = f_keep.iter().map(|&f| w.src_face[f as usize]).collect();
-    let provenance = w.rows.to_csr(&(0..v_keep.len()).collect::<Vec<_>>(), n_in);
+    let provenance = w.rows.to_csr(&v_keep, n_in);
     let mut report = w.report;
     report.vertices_out = w.mesh.n_vertices();
     report.faces_out = w.mesh.n_faces();

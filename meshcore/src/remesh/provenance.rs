@@ -20,6 +20,7 @@
 
 use crate::attributes::{AttributeError, AttributeRule, AttributeValue};
 use crate::mesh::Mesh;
+use rayon::prelude::*;
 use sprs::{CsMat, TriMat};
 
 /// The default name of the provenance vertex attribute.
@@ -149,6 +150,7 @@ impl RowArena {
     }
 
     /// The entries of slot `i`.
+    #[cfg(test)]
     pub(crate) fn row(&self, i: usize) -> (&[u32], &[f64]) {
         let (s, l) = self.span[i];
         let r = s as usize..(s + l) as usize;
@@ -210,38 +212,60 @@ impl RowArena {
         self.mix(dst, a, b, t);
     }
 
+    /// Moves slot `from` to slot `to` for every `(from, to)` in order, then keeps the first
+    /// `len` slots (the entries themselves stay where they are).
+    pub(crate) fn relocate(&mut self, moves: &[(u32, u32)], len: usize) {
+        for &(from, to) in moves {
+            self.span[to as usize] = self.span[from as usize];
+        }
+        self.span.truncate(len);
+    }
+
     /// Keeps the slots listed in `keep`, in that order (the arena itself is not shrunk).
     pub(crate) fn gather(&mut self, keep: &[u32]) {
         self.span = keep.iter().map(|&i| self.span[i as usize]).collect();
     }
 
-    /// The CSR matrix whose row `r` is slot `order[r]`, with `n_cols` columns.
-    pub(crate) fn to_csr(&self, order: &[usize], n_cols: usize) -> CsMat<f64> {
-        self.to_csr_iter(order.iter().copied(), n_cols)
-    }
-
-    /// The CSR matrix whose row `r` is the `r`-th slot of `order` (walked twice: once for the
-    /// exact sizes, once for the entries), with `n_cols` columns.
-    pub(crate) fn to_csr_iter<I>(&self, order: I, n_cols: usize) -> CsMat<f64>
-    where
-        I: Iterator<Item = usize> + Clone,
-    {
-        let (mut rows, mut nnz) = (0usize, 0usize);
-        for i in order.clone() {
-            rows += 1;
-            nnz += self.span[i].1 as usize;
-        }
-        let mut indptr = Vec::with_capacity(rows + 1);
-        let mut indices = Vec::with_capacity(nnz);
-        let mut data = Vec::with_capacity(nnz);
+    /// The CSR matrix whose row `r` is slot `order[r]`, with `n_cols` columns. The entries are
+    /// copied in parallel blocks of rows; the result does not depend on the thread count.
+    pub(crate) fn to_csr(&self, order: &[u32], n_cols: usize) -> CsMat<f64> {
+        /// Rows per parallel block.
+        const BLOCK: usize = 4096;
+        let mut indptr = Vec::with_capacity(order.len() + 1);
+        let mut nnz = 0usize;
         indptr.push(0usize);
-        for i in order {
-            let (c, w) = self.row(i);
-            indices.extend(c.iter().map(|&c| c as usize));
-            data.extend_from_slice(w);
-            indptr.push(indices.len());
+        for &i in order {
+            nnz += self.span[i as usize].1 as usize;
+            indptr.push(nnz);
         }
-        CsMat::new((rows, n_cols), indptr, indices, data)
+        let mut indices = vec![0usize; nnz];
+        let mut data = vec![0.0f64; nnz];
+        let mut blocks = Vec::with_capacity(order.len() / BLOCK + 1);
+        let (mut rest_i, mut rest_d) = (indices.as_mut_slice(), data.as_mut_slice());
+        for (b, rows) in order.chunks(BLOCK).enumerate() {
+            let first = b * BLOCK;
+            let len = indptr[first + rows.len()] - indptr[first];
+            let (bi, ri) = std::mem::take(&mut rest_i).split_at_mut(len);
+            let (bd, rd) = std::mem::take(&mut rest_d).split_at_mut(len);
+            (rest_i, rest_d) = (ri, rd);
+            blocks.push((rows, bi, bd));
+        }
+        blocks.into_par_iter().for_each(|(rows, bi, bd)| {
+            let mut at = 0;
+            for &i in rows {
+                let (s, l) = self.span[i as usize];
+                let r = s as usize..(s + l) as usize;
+                for (dst, &c) in bi[at..at + l as usize]
+                    .iter_mut()
+                    .zip(&self.cols[r.clone()])
+                {
+                    *dst = c as usize;
+                }
+                bd[at..at + l as usize].copy_from_slice(&self.weights[r]);
+                at += l as usize;
+            }
+        });
+        CsMat::new((order.len(), n_cols), indptr, indices, data)
     }
 }
 

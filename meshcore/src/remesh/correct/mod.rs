@@ -42,9 +42,10 @@ use super::hole_fill::{apply_plan, plan_hole};
 use super::orient::inward_faces;
 use super::provenance::RowArena;
 use super::rebuild::{rebuild, NewFace};
-use crate::handles::{FaceId, VertexId};
+use crate::handles::{EdgeId, FaceId, VertexId};
 use crate::mesh::Mesh;
 use crate::ops::geometry::dot;
+use rayon::prelude::*;
 use sprs::CsMat;
 use state::{area_vector, Room, State};
 
@@ -130,7 +131,9 @@ pub struct CorrectionReport {
 /// The corrected mesh and where everything in it came from.
 #[derive(Debug, Clone)]
 pub struct Correction {
-    /// The corrected mesh (compact; input attributes carried by their rules).
+    /// The corrected mesh, input attributes carried by their rules. Compact: when elements
+    /// were removed, the last ones were moved into their slots
+    /// ([`Mesh::compact_by_moving`]); otherwise input vertex `i` is still vertex `i`.
     pub mesh: Mesh,
     /// `N_out x N_in`, non-negative, rows summing to 1: `V_out = P * V_in`.
     pub provenance: CsMat<f64>,
@@ -296,13 +299,17 @@ impl State {
     /// `initial` plus every face an edit touched; in the first round with a reference, a face cut
     /// by the splits from an input face that was not folded is not folded either (midpoint
     /// sub-triangles keep the orientation in both positions), so only its area is checked.
+    /// The first split pass looks at the edges of `refine_seed` only (all edges when `None`),
+    /// later ones at the edges of the faces touched since the pass before. Returns the faces
+    /// touched after the last split pass.
     fn rounds(
         &mut self,
         params: &CorrectionParams,
         min_area: f64,
         report: &mut CorrectionReport,
         initial: Vec<FaceId>,
-    ) {
+        refine_seed: Option<Vec<FaceId>>,
+    ) -> Vec<FaceId> {
         let suspect: Option<Vec<bool>> = self.reference.as_ref().map(|_| {
             let mut s = vec![false; self.src_face.iter().max().map_or(0, |&m| m as usize + 1)];
             for f in &initial {
@@ -313,10 +320,11 @@ impl State {
             s
         });
         let mut carry = initial;
+        let mut seed = refine_seed;
         for round in 0..params.max_rounds.max(1) {
             report.rounds += 1;
             report.locked_long_edges = self.mark_pinned(params.max_edge);
-            let (s, f) = self.refine(params.max_edge, min_area);
+            let (s, f) = self.refine(params.max_edge, min_area, seed.as_deref());
             report.splits += s;
             report.refine_flips += f;
             let mut candidates = self.take_touched();
@@ -336,17 +344,20 @@ impl State {
                 self.touch(f);
             }
             carry = self.take_touched();
+            seed = Some(carry.clone());
             if by_flip + by_collapse + tiny == 0 {
                 break;
             }
         }
+        carry
     }
 
-    /// The faces that are folded or tiny.
+    /// The faces that are folded or tiny, in slot order (checked in parallel).
     fn invalid_faces(&self, min_area: f64) -> Vec<FaceId> {
-        self.mesh
-            .faces()
-            .filter(|&f| self.is_invalid(f, min_area))
+        (0..self.mesh.face_capacity() as u32)
+            .into_par_iter()
+            .map(FaceId)
+            .filter(|&f| self.mesh.is_valid_face(f) && self.is_invalid(f, min_area))
             .collect()
     }
 }
@@ -417,7 +428,7 @@ pub fn correct_topology(
     };
     report.rewound_faces = s.orient_outward();
     let initial = s.invalid_faces(min_area);
-    s.rounds(params, min_area, &mut report, initial);
+    let mut unsplit = s.rounds(params, min_area, &mut report, initial, None);
     // Then, at most twice: a last split pass (collapses may have lengthened edges), and the
     // faces still folded or tiny are removed with their neighbourhood and the holes filled, after
     // which the faces the fill touched are repaired.
@@ -425,7 +436,7 @@ pub fn correct_topology(
     let mut passes = 0;
     loop {
         report.locked_long_edges = s.mark_pinned(params.max_edge);
-        let (splits, flips) = s.refine(params.max_edge, min_area);
+        let (splits, flips) = s.refine(params.max_edge, min_area, Some(&unsplit));
         report.splits += splits;
         report.refine_flips += flips;
         bad = s.invalid_faces(min_area);
@@ -447,7 +458,13 @@ pub fn correct_topology(
         }
         let mut touched = s.take_touched();
         touched.extend(bad.iter().copied().filter(|&f| s.mesh.is_valid_face(f)));
-        s.rounds(params, min_area, &mut report, touched);
+        unsplit = s.rounds(
+            params,
+            min_area,
+            &mut report,
+            touched.clone(),
+            Some(touched),
+        );
     }
     for &f in &bad {
         if s.is_tiny(f, min_area) {
@@ -457,34 +474,44 @@ pub fn correct_topology(
             report.folds_remaining += 1;
         }
     }
-    // The rows are read through the slot lists below instead of being gathered.
-    let keep = s.mesh.has_garbage().then(|| s.compact_except_rows());
+    if s.mesh.has_garbage() {
+        s.compact();
+    }
     report.locked_long_edges = s.mark_pinned(params.max_edge);
 
     let m = &s.mesh;
     report.vertices_out = m.n_vertices();
     report.faces_out = m.n_faces();
-    for e in m.edges() {
-        let l = s.edge_length(e);
-        report.max_edge_out = report.max_edge_out.max(l);
-        if !s.pinned[e.index()] {
-            report.max_unlocked_edge_out = report.max_unlocked_edge_out.max(l);
-        } else if l > params.max_edge {
-            report.pinned_long_edges += 1;
-        }
-    }
-    let (v_slot, h_slot) = match &keep {
-        Some((v, h)) => (Some(v.as_slice()), Some(h.as_slice())),
-        None => (None, None),
-    };
-    let slot = |map: Option<&[u32]>, i: usize| map.map_or(i, |k| k[i] as usize);
-    let provenance = s
-        .vrow
-        .to_csr_iter((0..m.vertex_capacity()).map(|v| slot(v_slot, v)), n_in);
-    // The mesh is compact: its faces are the slots 0..n_faces.
-    let corner_order = (0..m.n_faces() as u32)
-        .flat_map(|f| m.face_corners(FaceId(f)).map(|h| slot(h_slot, h.index())));
-    let corner_provenance = s.crow.to_csr_iter(corner_order, 3 * f_in);
+    // (max, max unpinned, pinned long count) over the edges; max is exact in any order.
+    let (max_all, max_unpinned, pinned_long) = (0..m.edge_capacity() as u32)
+        .into_par_iter()
+        .map(EdgeId)
+        .filter(|&e| m.is_valid_edge(e))
+        .map(|e| {
+            let l = s.edge_length(e);
+            if !s.pinned[e.index()] {
+                (l, l, 0)
+            } else {
+                (l, 0.0, usize::from(l > params.max_edge))
+            }
+        })
+        .reduce(
+            || (0.0f64, 0.0f64, 0usize),
+            |a, b| (a.0.max(b.0), a.1.max(b.1), a.2 + b.2),
+        );
+    report.max_edge_out = max_all;
+    report.max_unlocked_edge_out = max_unpinned;
+    report.pinned_long_edges += pinned_long;
+    // The mesh is compact: its vertices are the slots 0..n_vertices, its faces 0..n_faces.
+    let vertices: Vec<u32> = (0..m.n_vertices() as u32).collect();
+    let corners: Vec<u32> = (0..m.n_faces() as u32)
+        .into_par_iter()
+        .flat_map_iter(|f| m.face_corners(FaceId(f)).map(|h| h.0))
+        .collect();
+    let (provenance, corner_provenance) = rayon::join(
+        || s.vrow.to_csr(&vertices, n_in),
+        || s.crow.to_csr(&corners, 3 * f_in),
+    );
     let face_provenance = s.src_face;
     Ok(Correction {
         mesh: s.mesh,

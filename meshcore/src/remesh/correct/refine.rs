@@ -1,22 +1,90 @@
-//! The split phase: every edge longer than `max_edge` is split at its midpoint, longest first,
-//! from a binary heap fed by the edges each split creates (no rescans). Before an edge is split,
+//! The split phase: every edge longer than `max_edge` is split at its midpoint, longest first
+//! (by length level, see [`LengthQueue`]), from a queue fed by the edges each split creates (no
+//! rescans). Before an edge is split,
 //! it is flipped instead when both its faces were cut from the same input face, the flip
 //! shortens it and both new faces keep their orientation: inside one planar input face that
 //! changes neither the surface nor any provenance, and it turns chains of longest-edge bisections
 //! into regular 1-to-4 splits, so fewer vertices are needed.
 
-use super::state::{area_vector, dist, State};
-use crate::handles::{EdgeId, HalfedgeId};
+use super::state::{area_vector, dist2, State};
+use crate::handles::{EdgeId, FaceId, HalfedgeId};
 use crate::ops::geometry::dot;
-use std::collections::BinaryHeap;
 
-/// Heap entry: longest first, ties by the lower edge index.
-#[derive(PartialEq, Eq, PartialOrd, Ord)]
-struct Entry(u64, std::cmp::Reverse<u32>);
+/// Long edges by length level, longest level first; within a level, in ascending edge order.
+/// A level spans a factor sqrt(2) of length (one binary exponent of the squared length). A
+/// midpoint split halves its edge (two levels down) and its new cross edges are shorter than the
+/// split edge, so the levels are swept top down once. Compared with a strict longest-first heap,
+/// the sweep in edge order stays local in memory (edges made by the same part of the mesh sit
+/// together), and on the hair-like head it ends with fewer vertices (the in-face flips get to
+/// turn more bisection chains into 1-to-4 splits) and the same triangle angles.
+struct LengthQueue {
+    /// The key of `max_edge^2`: levels are keys above it.
+    base: u64,
+    levels: Vec<Vec<u32>>,
+    /// The level being swept, its edges sorted, and the next one to hand out.
+    current: usize,
+    sweep: Vec<u32>,
+    at: usize,
+    len: usize,
+}
 
-fn entry(len: f64, e: EdgeId) -> Entry {
-    // Lengths are non-negative, so their bit patterns order like the values.
-    Entry(len.to_bits(), std::cmp::Reverse(e.0))
+impl LengthQueue {
+    fn key(l2: f64) -> u64 {
+        // Positive floats order like their bits: the exponent is the level.
+        l2.to_bits() >> 52
+    }
+
+    fn new(max2: f64) -> Self {
+        LengthQueue {
+            base: Self::key(max2),
+            levels: Vec::new(),
+            current: usize::MAX,
+            sweep: Vec::new(),
+            at: 0,
+            len: 0,
+        }
+    }
+
+    fn len(&self) -> usize {
+        self.len
+    }
+
+    /// The level of a squared length above `max_edge^2`.
+    fn level(&self, l2: f64) -> usize {
+        (Self::key(l2).saturating_sub(self.base)) as usize
+    }
+
+    fn current(&self) -> usize {
+        self.current
+    }
+
+    fn push(&mut self, l2: f64, e: EdgeId) {
+        let level = self.level(l2);
+        if level >= self.levels.len() {
+            self.levels.resize_with(level + 1, Vec::new);
+        }
+        self.levels[level].push(e.0);
+        self.len += 1;
+    }
+
+    fn pop(&mut self) -> Option<EdgeId> {
+        loop {
+            if let Some(&e) = self.sweep.get(self.at) {
+                self.at += 1;
+                self.len -= 1;
+                return Some(EdgeId(e));
+            }
+            // Splits refill the swept level or the ones below: the highest non-empty is next.
+            let next = (0..self.levels.len())
+                .rev()
+                .find(|&l| !self.levels[l].is_empty())?;
+            self.current = next;
+            self.sweep.clear();
+            self.at = 0;
+            std::mem::swap(&mut self.sweep, &mut self.levels[next]);
+            self.sweep.sort_unstable();
+        }
+    }
 }
 
 impl State {
@@ -62,7 +130,7 @@ impl State {
     /// Flips `e` when both faces come from the same input face, nearly coplanar, no vertex is
     /// locked, the new diagonal is shorter and both new faces keep the old orientation (and the
     /// reference orientation) with an area of at least `min_area`.
-    fn try_refine_flip(&mut self, e: EdgeId, len: f64, min_area: f64) -> bool {
+    fn try_refine_flip(&mut self, e: EdgeId, len2: f64, min_area: f64) -> bool {
         let m = &self.mesh;
         let h = e.halfedge(0);
         let o = h.twin();
@@ -75,7 +143,7 @@ impl State {
         let (a, b) = (m.from_vertex(h), m.to_vertex(h));
         let (c, d) = (m.to_vertex(m.next(h)), m.to_vertex(m.next(o)));
         let p = |v: crate::handles::VertexId| self.position(v);
-        if dist(p(c), p(d)) >= len {
+        if dist2(p(c), p(d)) >= len2 {
             return false;
         }
         if [a, b, c, d].iter().any(|&v| self.is_locked(v)) {
@@ -109,44 +177,70 @@ impl State {
     }
 
     /// Splits (or flips, see the module docs) every unpinned edge longer than `max_edge` until
-    /// none is left. Returns `(splits, flips)`.
-    pub fn refine(&mut self, max_edge: f64, min_area: f64) -> (usize, usize) {
+    /// none is left. With a `seed`, only the edges of those faces (and what their splits create)
+    /// are examined: every other edge is known to be short. Returns `(splits, flips)`.
+    pub fn refine(
+        &mut self,
+        max_edge: f64,
+        min_area: f64,
+        seed: Option<&[FaceId]>,
+    ) -> (usize, usize) {
+        let max2 = max_edge * max_edge;
         let mut long = Vec::new();
-        for e in self.mesh.edges() {
-            if !self.pinned[e.index()] {
-                let l = self.edge_length(e);
+        let consider = |s: &Self, e: EdgeId, long: &mut Vec<(f64, EdgeId)>| {
+            if !s.pinned[e.index()] {
+                let l2 = s.edge_length2(e);
                 // An overflowing length (coordinates beyond 1e154) never shrinks below max_edge
                 // by halving within reach: such edges are left alone.
-                if l > max_edge && l.is_finite() {
-                    long.push(entry(l, e));
+                if l2 > max2 && l2.is_finite() {
+                    long.push((l2, e));
+                }
+            }
+        };
+        match seed {
+            None => {
+                for e in self.mesh.edges() {
+                    consider(self, e, &mut long);
+                }
+            }
+            Some(faces) => {
+                let mut edges: Vec<EdgeId> = faces
+                    .iter()
+                    .filter(|&&f| self.mesh.is_valid_face(f))
+                    .flat_map(|&f| self.mesh.face_corners(f).map(|h| h.edge()))
+                    .collect();
+                edges.sort_unstable();
+                edges.dedup();
+                for e in edges {
+                    consider(self, e, &mut long);
                 }
             }
         }
-        // Entries are distinct or equal, so the pop order does not depend on how the heap was
-        // built; heapifying at once is linear.
-        let mut heap = BinaryHeap::from(long);
+        let mut queue = LengthQueue::new(max2);
+        for (l2, e) in long {
+            queue.push(l2, e);
+        }
         let (mut splits, mut flips) = (0, 0);
         // A flip only ever shortens an edge; the guard bounds flips per split anyway.
-        let mut flip_budget = 4 * heap.len() + 16;
-        while let Some(Entry(bits, std::cmp::Reverse(e))) = heap.pop() {
-            let e = EdgeId(e);
+        let mut flip_budget = 4 * queue.len() + 16;
+        while let Some(e) = queue.pop() {
             if !self.mesh.is_valid_edge(e) || self.pinned[e.index()] {
                 continue;
             }
-            let l = self.edge_length(e);
-            if l <= max_edge {
+            let l2 = self.edge_length2(e);
+            if l2 <= max2 {
                 continue;
             }
-            if l.to_bits() != bits {
-                heap.push(entry(l, e));
+            if queue.level(l2) != queue.current() {
+                queue.push(l2, e);
                 continue;
             }
-            if flip_budget > 0 && self.try_refine_flip(e, l, min_area) {
+            if flip_budget > 0 && self.try_refine_flip(e, l2, min_area) {
                 flips += 1;
                 flip_budget -= 1;
-                let l = self.edge_length(e);
-                if l > max_edge {
-                    heap.push(entry(l, e));
+                let l2 = self.edge_length2(e);
+                if l2 > max2 {
+                    queue.push(l2, e);
                 }
                 continue;
             }
@@ -163,9 +257,9 @@ impl State {
             };
             for k in hs {
                 if k.is_valid() {
-                    let l = self.edge_length(k.edge());
-                    if l > max_edge {
-                        heap.push(entry(l, k.edge()));
+                    let l2 = self.edge_length2(k.edge());
+                    if l2 > max2 {
+                        queue.push(l2, k.edge());
                     }
                 }
             }

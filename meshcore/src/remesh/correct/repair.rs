@@ -47,7 +47,8 @@ impl State {
     pub fn is_invalid(&self, f: FaceId, min_area: f64) -> bool {
         let vs = self.mesh.face_vertices(f);
         let n = area_vector(vs.map(|v| self.position(v)));
-        if 0.5 * dot(n, n).sqrt() < min_area {
+        // 0.5 |n| < min_area without the square root.
+        if dot(n, n) < 4.0 * min_area * min_area {
             return true;
         }
         let expected = match &self.reference {

@@ -15,9 +15,14 @@ pub(super) fn area_vector(p: [[f64; 3]; 3]) -> [f64; 3] {
 }
 
 #[inline]
-pub(super) fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
+pub(super) fn dist2(a: [f64; 3], b: [f64; 3]) -> f64 {
     let d = sub(a, b);
-    (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
+    d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
+}
+
+#[inline]
+pub(super) fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
+    dist2(a, b).sqrt()
 }
 
 #[inline]
@@ -128,17 +133,23 @@ impl State {
     ) -> Self {
         debug_assert!(!mesh.has_garbage());
         debug_assert!(n_corners_in == 3 * mesh.n_faces());
-        let mesh = copy_with_room(mesh, room);
-        let nv = mesh.vertex_capacity();
         let (v, e, f) = (room.vertices, room.edges, room.faces);
-        let mut crow = RowArena::empty(0);
-        crow.reserve(mesh.halfedge_capacity() + 2 * e, n_corners_in + 4 * e);
-        crow.resize(mesh.halfedge_capacity());
-        for f in mesh.faces() {
-            for (k, h) in mesh.face_corners(f).into_iter().enumerate() {
-                crow.set_single(h.index(), 3 * f.0 + k as u32);
-            }
-        }
+        // The copy and the corner rows are independent: built at the same time.
+        let (mesh, crow) = rayon::join(
+            || copy_with_room(mesh, room),
+            || {
+                let mut crow = RowArena::empty(0);
+                crow.reserve(mesh.halfedge_capacity() + 2 * e, n_corners_in + 4 * e);
+                crow.resize(mesh.halfedge_capacity());
+                for f in mesh.faces() {
+                    for (k, h) in mesh.face_corners(f).into_iter().enumerate() {
+                        crow.set_single(h.index(), 3 * f.0 + k as u32);
+                    }
+                }
+                crow
+            },
+        );
+        let nv = mesh.vertex_capacity();
         let mut vrow = RowArena::identity(0);
         vrow.reserve(nv + v, nv + 3 * v);
         vrow.push_identity(nv);
@@ -184,8 +195,13 @@ impl State {
 
     #[inline]
     pub fn edge_length(&self, e: EdgeId) -> f64 {
+        self.edge_length2(e).sqrt()
+    }
+
+    #[inline]
+    pub fn edge_length2(&self, e: EdgeId) -> f64 {
         let h = e.halfedge(0);
-        dist(
+        dist2(
             self.position(self.mesh.to_vertex(h)),
             self.position(self.mesh.to_vertex(h.twin())),
         )
@@ -319,38 +335,32 @@ impl State {
         true
     }
 
-    /// Compacts the mesh and every column with it.
-    #[cfg(test)]
+    /// Compacts the mesh and every column with it by moving the last live elements into the
+    /// deleted slots (see [`Mesh::compact_by_moving`]): work in proportion to what was deleted.
     pub fn compact(&mut self) {
-        let (v_keep, h_keep) = self.compact_except_rows();
-        self.vrow.gather(&v_keep);
-        self.crow.gather(&h_keep);
-    }
-
-    /// Compacts the mesh and every column except the vertex and corner rows; returns the old
-    /// vertex slot of every new vertex and the old halfedge slot of every new halfedge, which
-    /// index those rows (the output matrices read them through these lists, so the rows need no
-    /// gathering first).
-    pub fn compact_except_rows(&mut self) -> (Vec<u32>, Vec<u32>) {
-        let maps = self.mesh.compact();
-        fn keep(live: impl Iterator<Item = bool>) -> Vec<u32> {
-            live.enumerate()
-                .filter(|&(_, l)| l)
-                .map(|(i, _)| i as u32)
-                .collect()
+        let moves = self.mesh.compact_by_moving();
+        let (n_v, n_f, n_h) = (
+            self.mesh.vertex_capacity(),
+            self.mesh.face_capacity(),
+            self.mesh.halfedge_capacity(),
+        );
+        fn relocate<T: Copy>(x: &mut Vec<T>, moves: &[(u32, u32)], len: usize) {
+            for &(from, to) in moves {
+                x[to as usize] = x[from as usize];
+            }
+            x.truncate(len);
         }
-        let v_keep = keep(maps.vertices.iter().map(|v| v.is_valid()));
-        let e_keep = keep(maps.edges.iter().map(|e| e.is_valid()));
-        let f_keep = keep(maps.faces.iter().map(|f| f.is_valid()));
-        let h_keep: Vec<u32> = e_keep.iter().flat_map(|&e| [2 * e, 2 * e + 1]).collect();
-        self.src_face = f_keep.iter().map(|&f| self.src_face[f as usize]).collect();
+        relocate(&mut self.src_face, &moves.faces, n_f);
         if let Some(r) = &mut self.reference {
-            *r = v_keep.iter().map(|&v| r[v as usize]).collect();
+            relocate(r, &moves.vertices, n_v);
         }
-        self.locked = v_keep.iter().map(|&v| self.locked[v as usize]).collect();
-        self.pinned = e_keep.iter().map(|&e| self.pinned[e as usize]).collect();
+        relocate(&mut self.locked, &moves.vertices, n_v);
+        relocate(&mut self.pinned, &moves.edges, self.mesh.edge_capacity());
+        self.vrow.relocate(&moves.vertices, n_v);
+        let corner_moves: Vec<(u32, u32)> = moves.halfedges().collect();
+        self.crow.relocate(&corner_moves, n_h);
         self.touched.clear();
-        self.touched_mark = vec![false; self.mesh.face_capacity()];
-        (v_keep, h_keep)
+        self.touched_mark.clear();
+        self.touched_mark.resize(n_f, false);
     }
 }
