@@ -21,6 +21,8 @@ pub struct FaceBvh {
     pub(crate) tris: Vec<[[f64; 3]; 3]>,
     /// The original face index of each entry of `tris`.
     pub(crate) face_ids: Vec<u32>,
+    /// The inverse of `face_ids`: the entry of `tris` holding each original face.
+    pub(crate) slot_of: Vec<u32>,
 }
 
 impl std::fmt::Debug for FaceBvh {
@@ -144,6 +146,12 @@ impl FaceBvh {
             tris.push(f.map(|v| positions[v as usize]));
             face_ids.push(pi);
         }
+        // obvhs lists every primitive exactly once.
+        debug_assert_eq!(face_ids.len(), faces.len());
+        let mut slot_of = vec![u32::MAX; faces.len()];
+        for (slot, &face) in face_ids.iter().enumerate() {
+            slot_of[face as usize] = slot as u32;
+        }
         let nodes = tree
             .nodes
             .iter()
@@ -162,6 +170,7 @@ impl FaceBvh {
             nodes,
             tris,
             face_ids,
+            slot_of,
         })
     }
 

@@ -169,6 +169,37 @@ fn box_sqr_dist(p: [f64; 3], lo: [f64; 3], hi: [f64; 3]) -> f64 {
 /// Relative slack on the box bound so that rounding never prunes an exact tie.
 const SLACK: f64 = 1.0 + 1e-12;
 
+/// Reusable memory for closest-point queries: the BVH traversal stack. Give one to
+/// [`FaceBvh::closest_point_from`] per thread and reuse it across queries, so a loop of queries
+/// allocates once.
+///
+/// ```
+/// use meshcore::spatial::{ClosestScratch, FaceBvh};
+/// let v = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [1.0, 1.0, 0.0]];
+/// let bvh = FaceBvh::new(&v, &[[0, 1, 2], [2, 1, 3]]).unwrap();
+/// let mut scratch = ClosestScratch::new();
+/// let mut hint = None;
+/// for q in [[0.2, 0.2, 1.0], [0.4, 0.4, 1.0], [0.8, 0.9, 1.0]] {
+///     let c = bvh.closest_point_from(q, hint, &mut scratch).unwrap();
+///     hint = Some(c.face); // the next query starts from this face
+/// }
+/// assert_eq!(hint, Some(1));
+/// ```
+#[derive(Debug, Clone, Default)]
+pub struct ClosestScratch {
+    /// Nodes still to visit, each with the squared distance from the query to its box.
+    stack: Vec<(u32, f64)>,
+}
+
+impl ClosestScratch {
+    /// Empty scratch memory (room for a stack of 64 nodes).
+    pub fn new() -> Self {
+        ClosestScratch {
+            stack: Vec::with_capacity(64),
+        }
+    }
+}
+
 impl FaceBvh {
     /// The closest point of the mesh to `p`. Ties (equal squared distance) go to the lowest
     /// face index.
@@ -182,10 +213,37 @@ impl FaceBvh {
     /// assert!((c.sqr_distance - 1.0).abs() < 1e-15);
     /// ```
     pub fn closest_point(&self, p: [f64; 3]) -> Result<ClosestPoint, SpatialError> {
+        self.closest_point_from(p, None, &mut ClosestScratch::new())
+    }
+
+    /// The closest point of the mesh to `p`, as [`FaceBvh::closest_point`] (the same face and
+    /// point, ties to the lowest face index), with two aids for many queries in a row: `hint`,
+    /// a face likely to be closest or nearly so (for a point that moved a little: the face it
+    /// was on), whose distance bounds the search from the start so fewer nodes are visited;
+    /// and `scratch`, the traversal stack reused between queries. A hint that is not a face of
+    /// the tree is ignored; the result never depends on the hint.
+    ///
+    /// ```
+    /// use meshcore::spatial::{ClosestScratch, FaceBvh};
+    /// let v = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [1.0, 1.0, 0.0]];
+    /// let bvh = FaceBvh::new(&v, &[[0, 1, 2], [2, 1, 3]]).unwrap();
+    /// let mut scratch = ClosestScratch::new();
+    /// let q = [0.9, 0.9, 1.0];
+    /// let hinted = bvh.closest_point_from(q, Some(0), &mut scratch).unwrap();
+    /// assert_eq!(hinted, bvh.closest_point(q).unwrap());
+    /// assert_eq!(hinted.face, 1);
+    /// assert!(bvh.closest_point_from([f64::NAN; 3], Some(1), &mut scratch).is_err());
+    /// ```
+    pub fn closest_point_from(
+        &self,
+        p: [f64; 3],
+        hint: Option<u32>,
+        scratch: &mut ClosestScratch,
+    ) -> Result<ClosestPoint, SpatialError> {
         if !p.iter().all(|c| c.is_finite()) {
             return Err(SpatialError::NonFiniteQuery { query: 0 });
         }
-        Ok(self.closest_unchecked(p))
+        Ok(self.closest_unchecked(p, hint, scratch))
     }
 
     /// Closest points of a batch of queries, in parallel.
@@ -205,19 +263,45 @@ impl FaceBvh {
         Ok(points
             .par_iter()
             .with_min_len(64)
-            .map(|&p| self.closest_unchecked(p))
+            .map_init(ClosestScratch::new, |scratch, &p| {
+                self.closest_unchecked(p, None, scratch)
+            })
             .collect())
     }
 
-    fn closest_unchecked(&self, p: [f64; 3]) -> ClosestPoint {
+    /// The traversal behind every closest-point query. With a hint, the search starts from the
+    /// hint face's distance (and skips that face in the leaves); a node is pruned when its box
+    /// is farther than the best distance so far. Ties go to the lowest face index whatever the
+    /// visiting order, so the hint changes only how many nodes are visited. Without a hint `p`
+    /// must be finite (the public callers check); with one, a non-finite `p` gives the hint.
+    pub(crate) fn closest_unchecked(
+        &self,
+        p: [f64; 3],
+        hint: Option<u32>,
+        scratch: &mut ClosestScratch,
+    ) -> ClosestPoint {
         let mut best = ClosestPoint {
             face: u32::MAX,
             barycentric: [0.0; 3],
             point: [0.0; 3],
             sqr_distance: f64::INFINITY,
         };
-        let mut best_slot = usize::MAX;
-        let mut stack: Vec<(u32, f64)> = Vec::with_capacity(64);
+        // The hint face, already measured (`u32::MAX`, never a face index: none).
+        let mut skip = u32::MAX;
+        if let Some(&slot) = hint.and_then(|f| self.slot_of.get(f as usize)) {
+            if let Some(t) = self.tris.get(slot as usize) {
+                let (b, q) = closest_point_on_triangle(p, t);
+                skip = self.face_ids[slot as usize];
+                best = ClosestPoint {
+                    face: skip,
+                    barycentric: b,
+                    point: q,
+                    sqr_distance: sqr_dist(p, q),
+                };
+            }
+        }
+        let stack = &mut scratch.stack;
+        stack.clear();
         let root = &self.nodes[0];
         stack.push((0, box_sqr_dist(p, root.min, root.max)));
         while let Some((ni, bound)) = stack.pop() {
@@ -228,10 +312,12 @@ impl FaceBvh {
             if node.count > 0 {
                 let start = node.first as usize;
                 for k in start..start + node.count as usize {
-                    let t = &self.tris[k];
-                    let (b, q) = closest_point_on_triangle(p, t);
-                    let d = sqr_dist(p, q);
                     let face = self.face_ids[k];
+                    if face == skip {
+                        continue;
+                    }
+                    let (b, q) = closest_point_on_triangle(p, &self.tris[k]);
+                    let d = sqr_dist(p, q);
                     if d < best.sqr_distance || (d == best.sqr_distance && face < best.face) {
                         best = ClosestPoint {
                             face,
@@ -239,7 +325,6 @@ impl FaceBvh {
                             point: q,
                             sqr_distance: d,
                         };
-                        best_slot = k;
                     }
                 }
             } else {
@@ -258,7 +343,7 @@ impl FaceBvh {
                 }
             }
         }
-        debug_assert!(best_slot != usize::MAX);
+        debug_assert!(best.face != u32::MAX);
         best
     }
 }

@@ -7,7 +7,8 @@
 //! distance, equal ray parameter) go to the lowest face index.
 //!
 //! - [`bvh`]: the tree and its construction.
-//! - [`closest`]: closest point on a triangle and on the mesh.
+//! - [`closest`]: closest point on a triangle and on the mesh (optionally from a hint face,
+//!   with reusable scratch memory: [`FaceBvh::closest_point_from`]).
 //! - [`ray`]: first-hit ray casting.
 //!
 //! ```
@@ -26,7 +27,7 @@ pub mod closest;
 pub mod ray;
 
 pub use bvh::FaceBvh;
-pub use closest::{closest_point_on_triangle, ClosestPoint};
+pub use closest::{closest_point_on_triangle, ClosestPoint, ClosestScratch};
 pub use ray::RayHit;
 
 /// An error of a spatial query; each variant names the offending element.

@@ -56,6 +56,74 @@ fn closest_matches_brute_force() {
     }
 }
 
+/// The hinted query with reusable scratch gives exactly the unhinted result (same face on
+/// ties, same point, bit for bit) whatever the hint: on a noisy torus, and on a grid where
+/// queries above its vertices and edges tie between several faces.
+#[test]
+fn hinted_closest_matches_unhinted() {
+    let mut rng = Lcg(11);
+    let (mut tv, tf) = crate::generate::torus(24, 12);
+    for p in &mut tv {
+        let d = rng.point(0.05);
+        for k in 0..3 {
+            p[k] += d[k];
+        }
+    }
+    let (gv, gf) = crate::generate::grid(8, 8);
+    let mut cases = vec![(tv, tf, 3.0, 0.0)];
+    cases.push((gv, gf, 5.0, 4.0));
+    let mut scratch = ClosestScratch::new();
+    for (v, f, size, centre) in cases {
+        let bvh = FaceBvh::new(&v, &f).unwrap();
+        let n = f.len() as u32;
+        let mut queries: Vec<[f64; 3]> = (0..2000)
+            .map(|_| {
+                let q = rng.point(size);
+                [q[0] + centre, q[1] + centre, q[2]]
+            })
+            .collect();
+        // Exact ties: above the grid's vertices and edge midpoints (and the torus' vertices).
+        queries.extend(v.iter().map(|p| [p[0], p[1], p[2] + 0.5]));
+        queries.extend(f.iter().map(|t| {
+            let [a, b] = [v[t[0] as usize], v[t[1] as usize]];
+            [
+                0.5 * (a[0] + b[0]),
+                0.5 * (a[1] + b[1]),
+                0.5 * (a[2] + b[2]) - 0.25,
+            ]
+        }));
+        let plain = bvh.closest_points(&queries).unwrap();
+        for (i, (q, want)) in queries.iter().zip(&plain).enumerate() {
+            assert_eq!(bvh.closest_point(*q).unwrap(), *want);
+            let near = want.face;
+            let hints = [
+                None,
+                Some(near),
+                Some((near + 1) % n),
+                Some((rng.next() * n as f64) as u32 % n),
+                Some(n + 3),
+            ];
+            for hint in hints {
+                let got = bvh.closest_point_from(*q, hint, &mut scratch).unwrap();
+                assert_eq!(got.face, want.face, "query {i} {q:?}, hint {hint:?}");
+                assert_eq!(got.point.map(f64::to_bits), want.point.map(f64::to_bits));
+                assert_eq!(
+                    got.barycentric.map(f64::to_bits),
+                    want.barycentric.map(f64::to_bits)
+                );
+                assert_eq!(got.sqr_distance.to_bits(), want.sqr_distance.to_bits());
+            }
+        }
+    }
+    assert_eq!(
+        FaceBvh::new(&[[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]], &[[0, 1, 2]])
+            .unwrap()
+            .closest_point_from([f64::INFINITY, 0.0, 0.0], Some(0), &mut scratch)
+            .unwrap_err(),
+        SpatialError::NonFiniteQuery { query: 0 }
+    );
+}
+
 #[test]
 fn closest_point_regions() {
     let t = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];

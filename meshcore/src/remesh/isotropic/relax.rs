@@ -6,6 +6,7 @@ use super::surface::Location;
 use super::Relaxation;
 use crate::handles::VertexId;
 use crate::ops::geometry::dot;
+use crate::spatial::ClosestScratch;
 use rayon::prelude::*;
 
 const MIN_LEN: usize = 256;
@@ -141,7 +142,7 @@ impl Remesher<'_> {
     }
 
     /// Where a vertex lands on the input, or `None` for a fixed (or deleted) vertex.
-    fn locate(&self, i: usize, stack: &mut Vec<u32>) -> Option<(Kind, Location)> {
+    fn locate(&self, i: usize, scratch: &mut ClosestScratch) -> Option<(Kind, Location)> {
         if self.mesh.v_deleted[i] {
             return None;
         }
@@ -156,7 +157,7 @@ impl Remesher<'_> {
                 // confirm with the BVH (bounded by what the walk found).
                 let far = 0.25 * self.size[i];
                 if d > far * far {
-                    (f, b) = self.surf.closest_from(p, f, stack);
+                    (f, b) = self.surf.closest_from(p, f, scratch);
                 }
                 Some((Kind::Free, Location::Face(f, clean_weights(b))))
             }
@@ -176,7 +177,7 @@ impl Remesher<'_> {
         let found: Vec<Option<(Kind, Location)>> = (0..self.mesh.vertex_capacity())
             .into_par_iter()
             .with_min_len(MIN_LEN)
-            .map_init(|| Vec::with_capacity(64), |stack, i| self.locate(i, stack))
+            .map_init(ClosestScratch::new, |scratch, i| self.locate(i, scratch))
             .collect();
         for (i, r) in found.into_iter().enumerate() {
             if let Some((kind, loc)) = r {

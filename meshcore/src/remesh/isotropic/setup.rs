@@ -373,22 +373,19 @@ pub(crate) fn run(
     let face_provenance: Vec<u32> = (0..out.n_faces())
         .into_par_iter()
         .with_min_len(256)
-        .map_init(
-            || Vec::with_capacity(64),
-            |stack, i| {
-                let vs = out.face_vertices(crate::handles::FaceId(i as u32));
-                let p = vs.map(|v| out.position(v));
-                let c = [0, 1, 2].map(|k| (p[0][k] + p[1][k] + p[2][k]) / 3.0);
-                let hint = surf.hint_face(loc[vs[0].index()]);
-                let (f, _, d) = surf.closest_local(c, hint);
-                let far = 0.25 * size[vs[0].index()];
-                if d > far * far {
-                    surf.closest_from(c, f, stack).0
-                } else {
-                    f
-                }
-            },
-        )
+        .map_init(crate::spatial::ClosestScratch::new, |scratch, i| {
+            let vs = out.face_vertices(crate::handles::FaceId(i as u32));
+            let p = vs.map(|v| out.position(v));
+            let c = [0, 1, 2].map(|k| (p[0][k] + p[1][k] + p[2][k]) / 3.0);
+            let hint = surf.hint_face(loc[vs[0].index()]);
+            let (f, _, d) = surf.closest_local(c, hint);
+            let far = 0.25 * size[vs[0].index()];
+            if d > far * far {
+                surf.closest_from(c, f, scratch).0
+            } else {
+                f
+            }
+        })
         .collect();
     out.vertex_attrs = transfer::vertex_attributes(vertex_attrs, &rows);
     out.face_attrs = transfer::face_attributes(face_attrs, &face_provenance);

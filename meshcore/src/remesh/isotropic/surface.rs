@@ -2,7 +2,7 @@
 //! constraint polylines (boundary loops and feature lines) for vertices that slide along them.
 
 use crate::ops::geometry::{dot, sub};
-use crate::spatial::FaceBvh;
+use crate::spatial::{ClosestScratch, FaceBvh};
 
 /// "No segment" / "no neighbour" sentinel.
 pub(crate) const NONE: u32 = u32::MAX;
@@ -220,72 +220,20 @@ impl Surface {
     }
 }
 
-#[inline]
-fn box_sqr_dist(p: [f64; 3], lo: [f64; 3], hi: [f64; 3]) -> f64 {
-    let mut s = 0.0;
-    for d in 0..3 {
-        let e = (lo[d] - p[d]).max(p[d] - hi[d]).max(0.0);
-        s += e * e;
-    }
-    s
-}
-
-/// Relative slack on box bounds so that rounding never prunes an exact tie.
-const SLACK: f64 = 1.0 + 1e-12;
-
 impl Surface {
-    /// The closest point of the input faces to `p`, found by the BVH starting from the bound
-    /// given by face `hint` (the face the vertex was on before it moved, usually still the
-    /// closest or next to it). The result is the global closest point, with ties going to the
-    /// lowest face index as in [`FaceBvh::closest_point`].
+    /// The closest point of the input faces to `p` (face, barycentric), found by the BVH
+    /// starting from the bound given by face `hint` (the face the vertex was on before it moved,
+    /// usually still the closest or next to it): [`FaceBvh::closest_point_from`], so the global
+    /// closest point, with ties going to the lowest face index as in
+    /// [`FaceBvh::closest_point`].
     pub(crate) fn closest_from(
         &self,
         p: [f64; 3],
         hint: u32,
-        stack: &mut Vec<u32>,
+        scratch: &mut ClosestScratch,
     ) -> (u32, [f64; 3]) {
-        let tri = self.faces[hint as usize].map(|v| self.positions[v as usize]);
-        let (b, q) = crate::spatial::closest_point_on_triangle(p, &tri);
-        let d = sub(p, q);
-        let mut best = (dot(d, d), hint, b);
-        let bvh = &self.bvh;
-        stack.clear();
-        stack.push(0);
-        while let Some(ni) = stack.pop() {
-            let node = &bvh.nodes[ni as usize];
-            if box_sqr_dist(p, node.min, node.max) > best.0 * SLACK {
-                continue;
-            }
-            if node.count > 0 {
-                let start = node.first as usize;
-                for k in start..start + node.count as usize {
-                    let face = bvh.face_ids[k];
-                    if face == hint {
-                        continue;
-                    }
-                    let (b, q) = crate::spatial::closest_point_on_triangle(p, &bvh.tris[k]);
-                    let d = sub(p, q);
-                    let d = dot(d, d);
-                    if d < best.0 || (d == best.0 && face < best.1) {
-                        best = (d, face, b);
-                    }
-                }
-            } else {
-                let (l, r) = (node.first, node.first + 1);
-                let nl = &bvh.nodes[l as usize];
-                let nr = &bvh.nodes[r as usize];
-                let dl = box_sqr_dist(p, nl.min, nl.max);
-                let dr = box_sqr_dist(p, nr.min, nr.max);
-                if dl <= dr {
-                    stack.push(r);
-                    stack.push(l);
-                } else {
-                    stack.push(l);
-                    stack.push(r);
-                }
-            }
-        }
-        (best.1, best.2)
+        let c = self.bvh.closest_unchecked(p, Some(hint), scratch);
+        (c.face, c.barycentric)
     }
 
     /// A face of the input at a location (the hint for [`Surface::closest_from`]).
