@@ -20,8 +20,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import statistics
 import subprocess
 import sys
 import tempfile
@@ -30,41 +28,10 @@ from pathlib import Path
 
 import numpy as np
 
-REPO = Path(__file__).resolve().parent.parent.parent
-# (label, tube segments n, ring segments m): 2 n m faces.
-SIZES = {"10k": (100, 50), "100k": (316, 158), "1m": (1000, 500)}
+from _common import SIZES, default_binary, have_binary, parse_sizes, ratio, stats, torus, write_obj
+
+PROG = "build_vs_openmesh"
 DEFAULT_REPEAT = {"10k": 20, "100k": 10, "1m": 5}
-
-
-def torus(n: int, m: int) -> tuple[np.ndarray, np.ndarray]:
-    """A closed torus (R = 1, r = 0.3) with n x m quads split into 2 n m triangles."""
-    u = 2 * np.pi * np.arange(n) / n
-    w = 2 * np.pi * np.arange(m) / m
-    uu, ww = np.meshgrid(u, w, indexing="ij")
-    r = 1 + 0.3 * np.cos(ww)
-    v = np.stack([r * np.cos(uu), r * np.sin(uu), 0.3 * np.sin(ww)], axis=-1).reshape(-1, 3)
-    i, j = np.meshgrid(np.arange(n), np.arange(m), indexing="ij")
-    a = i * m + j
-    b = ((i + 1) % n) * m + j
-    c = ((i + 1) % n) * m + (j + 1) % m
-    d = i * m + (j + 1) % m
-    f = np.concatenate([np.stack([a, b, c], -1).reshape(-1, 3), np.stack([a, c, d], -1).reshape(-1, 3)])
-    return v.astype(np.float64), f.astype(np.int64)
-
-
-def write_obj(path: Path, v: np.ndarray, f: np.ndarray) -> None:
-    with open(path, "w") as out:
-        np.savetxt(out, v, fmt="v %.17g %.17g %.17g")
-        np.savetxt(out, f + 1, fmt="f %d %d %d")
-
-
-def default_binary() -> Path:
-    if os.environ.get("MESHLAM_BIN"):
-        return Path(os.environ["MESHLAM_BIN"])
-    target = Path(os.environ.get("CARGO_TARGET_DIR") or REPO / "target")
-    if not target.is_absolute():
-        target = REPO / target
-    return target / "release" / "meshlam"
 
 
 def time_ours(binary: Path, mesh: Path, repeat: int) -> dict:
@@ -90,7 +57,7 @@ def time_openmesh(v: np.ndarray, f: np.ndarray, repeat: int) -> dict:
         mesh = openmesh.TriMesh(v, f)
         times.append(time.perf_counter() - t)
         del mesh
-    return {"repeat": repeat, "median_seconds": statistics.median(times), "min_seconds": min(times)}
+    return {"repeat": repeat, **stats(times)}
 
 
 def main() -> int:
@@ -101,14 +68,10 @@ def main() -> int:
     ap.add_argument("--json", type=Path, help="also write the results as JSON here")
     args = ap.parse_args()
     binary = args.meshlam or default_binary()
-    if not binary.is_file():
-        print(f"build_vs_openmesh: no binary at {binary}; run `cargo build --release -p netbridge --bin meshlam`",
-              file=sys.stderr)
+    if not have_binary(binary, PROG):
         return 2
-    labels = [s.strip().lower() for s in args.sizes.split(",") if s.strip()]
-    unknown = [s for s in labels if s not in SIZES]
-    if unknown:
-        print(f"build_vs_openmesh: unknown sizes {unknown}; choose from {list(SIZES)}", file=sys.stderr)
+    labels = parse_sizes(args.sizes, PROG)
+    if labels is None:
         return 2
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
@@ -123,9 +86,8 @@ def main() -> int:
             except (RuntimeError, OSError, json.JSONDecodeError) as e:
                 print(f"build_vs_openmesh: {label}: {e}", file=sys.stderr)
                 return 1
-            ratio = theirs["median_seconds"] / ours["median_seconds"] if ours["median_seconds"] > 0 else float("inf")
             rows.append({"size": label, "vertices": len(v), "faces": len(f), "repeat": repeat, "ours": ours,
-                         "openmesh": theirs, "ratio": ratio})
+                         "openmesh": theirs, "ratio": ratio(theirs["median_seconds"], ours["median_seconds"])})
             mesh.unlink()
     print(f"{'size':>5} {'faces':>9} {'repeat':>6} {'ours median s':>14} {'openmesh median s':>18} {'ratio':>7}")
     for r in rows:

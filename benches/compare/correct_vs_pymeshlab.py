@@ -42,7 +42,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import statistics
 import subprocess
 import sys
 import tempfile
@@ -51,31 +50,16 @@ from pathlib import Path
 
 import numpy as np
 
-REPO = Path(__file__).resolve().parent.parent.parent
+from _common import REPO, SIZES, default_binary, have_binary, parse_sizes, ratio, stats, write_obj
+
 sys.path.insert(0, str(REPO / "tests" / "oracles"))
 
 import correct_oracle as co  # noqa: E402
 
-# (label, tube segments n, ring segments m): 2 n m faces.
-SIZES = {"10k": (100, 50), "100k": (316, 158), "1m": (1000, 500)}
+PROG = "correct_vs_pymeshlab"
 HEAD_EPS = 0.01
 FLAME_SCALP_HEIGHT = 0.75
 TORUS_PUSH_EDGES = 10.0
-
-
-def default_binary() -> Path:
-    if os.environ.get("MESHLAM_BIN"):
-        return Path(os.environ["MESHLAM_BIN"])
-    target = Path(os.environ.get("CARGO_TARGET_DIR") or REPO / "target")
-    if not target.is_absolute():
-        target = REPO / target
-    return target / "release" / "meshlam"
-
-
-def write_obj(path: Path, v: np.ndarray, f: np.ndarray) -> None:
-    with open(path, "w") as out:
-        np.savetxt(out, v, fmt="v %.17g %.17g %.17g")
-        np.savetxt(out, f + 1, fmt="f %d %d %d")
 
 
 def smoothstep_push(rest: np.ndarray, faces: np.ndarray, scalp: np.ndarray, amount: float) -> np.ndarray:
@@ -131,8 +115,7 @@ def time_pymeshlab(v: np.ndarray, f: np.ndarray, eps: float, repeat: int, iterat
     longest = float(co.edge_lengths(rv, co.unique_edges(rf)).max())
     if longest > eps:
         raise RuntimeError(f"pymeshlab left an edge of {longest} > {eps} after {iterations} iterations")
-    return {"repeat": repeat, "iterations": iterations, "median_seconds": statistics.median(times),
-            "min_seconds": min(times), "vertices_out": int(result.vertex_number())}
+    return {"repeat": repeat, "iterations": iterations, **stats(times), "vertices_out": int(result.vertex_number())}
 
 
 def smallest_iterations(mesh, eps: float) -> int:
@@ -164,7 +147,7 @@ def compare_one(label: str, binary: Path, tmp: Path, rest: np.ndarray, deformed:
             "long_edges": int((lengths > eps).sum()), "long_fraction": float((lengths > eps).mean()),
             "ours": ours, "pymeshlab": theirs, "ours_vertices_out": int(report["vertices_out"]),
             "ours_max_edge_out": float(report["max_edge_out"]),
-            "ratio": theirs["median_seconds"] / med if med > 0 else float("inf")}
+            "ratio": ratio(theirs["median_seconds"], med)}
 
 
 def builtin_head(binary: Path):
@@ -213,14 +196,10 @@ def main() -> int:
     ap.add_argument("--json", type=Path, help="also write the results as JSON here")
     args = ap.parse_args()
     binary = args.meshlam or default_binary()
-    if not binary.is_file():
-        print(f"correct_vs_pymeshlab: no binary at {binary}; run `cargo build --release -p netbridge --bin meshlam`",
-              file=sys.stderr)
+    if not have_binary(binary, PROG):
         return 2
-    labels = [s.strip().lower() for s in args.sizes.split(",") if s.strip()]
-    unknown = [s for s in labels if s not in SIZES]
-    if unknown:
-        print(f"correct_vs_pymeshlab: unknown sizes {unknown}; choose from {list(SIZES)}", file=sys.stderr)
+    labels = parse_sizes(args.sizes, PROG)
+    if labels is None:
         return 2
     rows, scaling = [], []
     try:

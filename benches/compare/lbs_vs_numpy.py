@@ -39,23 +39,14 @@ import statistics
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parent.parent.parent
+from _common import default_binary, timed
+
 N_VERTICES, N_SHAPE, N_EXPRESSION, N_JOINTS = 5023, 300, 100, 5
 BATCH = 64
 GAMMA = 0x9E3779B97F4A7C15
 ROOT_PARENT = 4294967295
-
-
-def default_binary() -> Path:
-    if os.environ.get("MESHLAM_BIN"):
-        return Path(os.environ["MESHLAM_BIN"])
-    target = Path(os.environ.get("CARGO_TARGET_DIR") or REPO / "target")
-    if not target.is_absolute():
-        target = REPO / target
-    return target / "release" / "meshlam"
 
 
 class SplitMix64:
@@ -215,16 +206,6 @@ class Reference:
         out += t[:, :, 1::4] * v[:, :, 1:2]
         out += t[:, :, 2::4] * v[:, :, 2:3]
         return out
-
-
-def timed(fn, repeat: int) -> dict:
-    fn()
-    times = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return {"median_seconds": statistics.median(times), "min_seconds": min(times)}
 
 
 def run_meshlam(binary: Path, args: list[str]) -> list[dict]:

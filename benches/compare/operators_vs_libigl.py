@@ -27,16 +27,14 @@ import argparse
 import json
 import math
 import os
-import statistics
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
 
-REPO = Path(__file__).resolve().parent.parent.parent
+from _common import default_binary, timed, write_obj
 
 
 def bumpy_torus(faces: int) -> tuple[np.ndarray, np.ndarray]:
@@ -58,21 +56,6 @@ def bumpy_torus(faces: int) -> tuple[np.ndarray, np.ndarray]:
     return v, f.astype(np.int64)
 
 
-def write_obj(path: Path, v: np.ndarray, f: np.ndarray) -> None:
-    with open(path, "w") as fh:
-        fh.write("".join(f"v {x!r} {y!r} {z!r}\n" for x, y, z in v.tolist()))
-        fh.write("".join(f"f {a + 1} {b + 1} {c + 1}\n" for a, b, c in f.tolist()))
-
-
-def find_meshlam(arg: str | None) -> Path:
-    if arg:
-        return Path(arg)
-    if os.environ.get("MESHLAM_BIN"):
-        return Path(os.environ["MESHLAM_BIN"])
-    target = Path(os.environ.get("CARGO_TARGET_DIR", REPO / "target"))
-    return target / "release" / "meshlam"
-
-
 def ours(meshlam: Path, args: list[str], threads: int) -> float:
     env = dict(os.environ, RAYON_NUM_THREADS=str(threads))
     out = subprocess.run([str(meshlam), "bench", *args], env=env, check=True, capture_output=True, text=True)
@@ -92,13 +75,7 @@ def igl_worker(data: Path, repeat: int) -> None:
     }
     res = {}
     for name, fn in ops.items():
-        fn()
-        times = []
-        for _ in range(repeat):
-            t0 = time.perf_counter()
-            fn()
-            times.append(time.perf_counter() - t0)
-        res[name] = statistics.median(times)
+        res[name] = timed(fn, repeat)["median_seconds"]
     print(json.dumps(res))
 
 
@@ -115,7 +92,7 @@ def main() -> int:
     if a.igl_worker:
         igl_worker(a.igl_worker, a.repeat)
         return 0
-    meshlam = find_meshlam(a.meshlam)
+    meshlam = Path(a.meshlam) if a.meshlam else default_binary()
     if not meshlam.is_file():
         print(f"operators_vs_libigl: no meshlam binary at {meshlam}", file=sys.stderr)
         return 2

@@ -46,7 +46,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import statistics
 import subprocess
 import sys
 import tempfile
@@ -55,30 +54,14 @@ from pathlib import Path
 
 import numpy as np
 
-REPO = Path(__file__).resolve().parent.parent.parent
-# (label, tube segments n, ring segments m): 2 n m faces.
-SIZES = {"10k": (100, 50), "100k": (316, 158), "1m": (1000, 500)}
+from _common import SIZES, default_binary, have_binary, parse_sizes, ratio, stats, torus, write_obj
+
+PROG = "remesh_vs_pymeshlab"
 DEFAULT_REPEAT = {"10k": 5, "100k": 3, "1m": 1}
 # The noisy blob: per-vertex Gaussian noise of NOISE mean edge lengths, remeshed at NOISY_L times
 # its mean edge length (a scan is usually remeshed coarser than it was captured).
 NOISE = float(os.environ.get("REMESH_NOISE", "0.1"))
 NOISY_L = float(os.environ.get("REMESH_NOISY_L", "1.5"))
-
-
-def torus(n: int, m: int) -> tuple[np.ndarray, np.ndarray]:
-    """A closed torus (R = 1, r = 0.3) with n x m quads split into 2 n m triangles."""
-    u = 2 * np.pi * np.arange(n) / n
-    w = 2 * np.pi * np.arange(m) / m
-    uu, ww = np.meshgrid(u, w, indexing="ij")
-    r = 1 + 0.3 * np.cos(ww)
-    v = np.stack([r * np.cos(uu), r * np.sin(uu), 0.3 * np.sin(ww)], axis=-1).reshape(-1, 3)
-    i, j = np.meshgrid(np.arange(n), np.arange(m), indexing="ij")
-    a = i * m + j
-    b = ((i + 1) % n) * m + j
-    c = ((i + 1) % n) * m + (j + 1) % m
-    d = i * m + (j + 1) % m
-    f = np.concatenate([np.stack([a, b, c], -1).reshape(-1, 3), np.stack([a, c, d], -1).reshape(-1, 3)])
-    return v.astype(np.float64), f.astype(np.int64)
 
 
 def sphere() -> tuple[np.ndarray, np.ndarray]:
@@ -111,12 +94,6 @@ def mean_edge(v: np.ndarray, f: np.ndarray) -> float:
     return float(np.linalg.norm(v[e[:, 0]] - v[e[:, 1]], axis=1).mean())
 
 
-def write_obj(path: Path, v: np.ndarray, f: np.ndarray) -> None:
-    with open(path, "w") as out:
-        np.savetxt(out, v, fmt="v %.17g %.17g %.17g")
-        np.savetxt(out, f + 1, fmt="f %d %d %d")
-
-
 def read_obj(path: Path) -> tuple[np.ndarray, np.ndarray]:
     verts, faces = [], []
     with open(path) as src:
@@ -126,15 +103,6 @@ def read_obj(path: Path) -> tuple[np.ndarray, np.ndarray]:
             elif line.startswith("f "):
                 faces.append([int(t.split("/")[0]) - 1 for t in line.split()[1:4]])
     return np.array(verts, dtype=np.float64), np.array(faces, dtype=np.int64)
-
-
-def default_binary() -> Path:
-    if os.environ.get("MESHLAM_BIN"):
-        return Path(os.environ["MESHLAM_BIN"])
-    target = Path(os.environ.get("CARGO_TARGET_DIR") or REPO / "target")
-    if not target.is_absolute():
-        target = REPO / target
-    return target / "release" / "meshlam"
 
 
 def run_json(cmd: list[str]) -> dict:
@@ -215,10 +183,9 @@ def timing(binary: Path, labels: list[str], iterations: int, repeat_override: in
                          "--feature-angle", repr(PYMESHLAB_FEATURE_DEG)])
         pymeshlab_remesh(v, f, L, iterations)  # warm-up, as ours
         times = [pymeshlab_remesh(v, f, L, iterations)[0] for _ in range(repeat)]
-        theirs = {"repeat": repeat, "median_seconds": statistics.median(times), "min_seconds": min(times)}
-        ratio = theirs["median_seconds"] / ours["median_seconds"] if ours["median_seconds"] > 0 else float("inf")
+        theirs = {"repeat": repeat, **stats(times)}
         rows.append({"size": label, "faces": int(len(f)), "target_edge": L, "iterations": iterations,
-                     "ours": ours, "pymeshlab": theirs, "ratio": ratio})
+                     "ours": ours, "pymeshlab": theirs, "ratio": ratio(theirs["median_seconds"], ours["median_seconds"])})
         mesh.unlink()
     return rows
 
@@ -278,14 +245,10 @@ def main() -> int:
     ap.add_argument("--json", type=Path, help="also write the results as JSON here")
     args = ap.parse_args()
     binary = args.meshlam or default_binary()
-    if not binary.is_file():
-        print(f"remesh_vs_pymeshlab: no binary at {binary}; run `cargo build --release -p netbridge --bin meshlam`",
-              file=sys.stderr)
+    if not have_binary(binary, PROG):
         return 2
-    labels = [s.strip().lower() for s in args.sizes.split(",") if s.strip()]
-    unknown = [s for s in labels if s not in SIZES]
-    if unknown:
-        print(f"remesh_vs_pymeshlab: unknown sizes {unknown}; choose from {list(SIZES)}", file=sys.stderr)
+    labels = parse_sizes(args.sizes, PROG)
+    if labels is None:
         return 2
     result = {"timing": [], "quality": []}
     with tempfile.TemporaryDirectory() as tmpdir:
