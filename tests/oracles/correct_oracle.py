@@ -62,6 +62,11 @@ from pathlib import Path
 import numpy as np
 
 HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+
+import _fixtures  # noqa: E402
+from _fixtures import compare, pymeshlab_measures, read_obj  # noqa: E402
+
 REPO = HERE.parent.parent
 DEFAULT_OUT = REPO / "tests" / "fixtures" / "correct"
 SCHEMA = 1
@@ -301,16 +306,6 @@ def head_case(binary: str | None) -> Case:
 # Measures
 
 
-def pymeshlab_measures(v: np.ndarray, f: np.ndarray) -> dict:
-    import pymeshlab
-
-    ms = pymeshlab.MeshSet()
-    ms.add_mesh(pymeshlab.Mesh(vertex_matrix=np.ascontiguousarray(v, np.float64),
-                               face_matrix=np.ascontiguousarray(f, np.int32)))
-    m = ms.get_topological_measures()
-    return {k: (bool(x) if isinstance(x, bool) else int(x)) for k, x in sorted(m.items())}
-
-
 def euler(v: np.ndarray, f: np.ndarray) -> int:
     return int(len(v) - len(unique_edges(f)) + len(f))
 
@@ -441,31 +436,6 @@ def generate(out: Path, binary: str | None, quiet: bool = False) -> list[str]:
 # Drift check
 
 
-def compare(a, b, path="") -> list[str]:
-    """Differences between two JSON trees; numbers within 1e-12 relative."""
-    if isinstance(a, dict) and isinstance(b, dict):
-        out = []
-        for k in sorted(set(a) | set(b)):
-            if k not in a or k not in b:
-                out.append(f"{path}/{k}: only in {'new' if k in a else 'committed'}")
-            else:
-                out += compare(a[k], b[k], f"{path}/{k}")
-        return out
-    if isinstance(a, list) and isinstance(b, list):
-        if len(a) != len(b):
-            return [f"{path}: length {len(a)} != {len(b)}"]
-        out = []
-        for k, (x, y) in enumerate(zip(a, b)):
-            out += compare(x, y, f"{path}[{k}]")
-        return out
-    num = (int, float)
-    if isinstance(a, num) and isinstance(b, num) and not isinstance(a, bool) and not isinstance(b, bool):
-        if a == b or abs(a - b) <= 1e-12 * max(abs(a), abs(b)):
-            return []
-        return [f"{path}: {a} != {b}"]
-    return [] if a == b else [f"{path}: {a!r} != {b!r}"]
-
-
 def check(committed: Path, binary: str | None) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         names = generate(Path(tmp), binary, quiet=True)
@@ -492,28 +462,7 @@ def check(committed: Path, binary: str | None) -> int:
 
 
 def write_obj(path: Path, v: np.ndarray, f: np.ndarray) -> None:
-    with open(path, "w") as out:
-        out.write("# written by tests/oracles/correct_oracle.py\n")
-        for p in v:
-            out.write("v " + " ".join(repr(float(c)) for c in p) + "\n")
-        for t in f:
-            out.write(f"f {t[0] + 1} {t[1] + 1} {t[2] + 1}\n")
-
-
-def read_obj(path: Path) -> tuple[np.ndarray, np.ndarray]:
-    """Positions and triangles of an OBJ (file numbering kept; `f a/b/c` tokens allowed)."""
-    v, f = [], []
-    for line in path.read_text().splitlines():
-        tok = line.split("#")[0].split()
-        if not tok:
-            continue
-        if tok[0] == "v":
-            v.append([float(x) for x in tok[1:4]])
-        elif tok[0] == "f":
-            idx = [int(t.split("/")[0]) for t in tok[1:]]
-            idx = [i - 1 if i > 0 else len(v) + i for i in idx]
-            f += [[idx[0], idx[k], idx[k + 1]] for k in range(1, len(idx) - 1)]
-    return np.array(v, np.float64).reshape(-1, 3), np.array(f, np.int64).reshape(-1, 3)
+    _fixtures.write_obj(path, v, f, ["written by tests/oracles/correct_oracle.py"])
 
 
 def face_components(nv: int, f: np.ndarray) -> np.ndarray:

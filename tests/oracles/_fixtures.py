@@ -1,0 +1,85 @@
+"""Helpers shared by the oracle scripts (not a script itself): OBJ writing and reading that keep
+every float exact and the file's vertex numbering, pymeshlab's topological measures, and the
+drift comparison of a regenerated fixture with the committed one.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+
+def fmt_float(x: float) -> str:
+    """Python's shortest round-trip repr; "nan", "inf", "-inf" for non-finite values."""
+    if math.isnan(x):
+        return "nan"
+    if math.isinf(x):
+        return "inf" if x > 0 else "-inf"
+    return repr(float(x))
+
+
+def write_obj(path: Path, positions: np.ndarray, faces: np.ndarray, header: list[str]) -> None:
+    """OBJ with the `header` lines as comments, then the positions (`fmt_float`, exact) and the
+    faces with 1-based indices. A raw index r < 0 is written as the relative index r - V, which
+    an OBJ reader resolves (all vertices come first) to the same invalid 0-based index r."""
+    n = len(positions)
+    lines = [f"# {h}" for h in header]
+    lines += ["v " + " ".join(fmt_float(c) for c in p) for p in positions]
+    for f in faces:
+        lines.append("f " + " ".join(str(int(r) + 1 if r >= 0 else int(r) - n) for r in f))
+    path.write_text("\n".join(lines) + "\n")
+
+
+def read_obj(path: Path, face_dtype=np.int64) -> tuple[np.ndarray, np.ndarray]:
+    """Positions and fan-triangulated faces of an OBJ (file numbering kept, unlike loaders that
+    merge or renumber vertices; `f a/b/c` tokens and relative indices allowed)."""
+    v, f = [], []
+    for line in path.read_text().splitlines():
+        tok = line.split("#")[0].split()
+        if not tok:
+            continue
+        if tok[0] == "v":
+            v.append([float(x) for x in tok[1:4]])
+        elif tok[0] == "f":
+            idx = [int(t.split("/")[0]) for t in tok[1:]]
+            idx = [i - 1 if i > 0 else len(v) + i for i in idx]
+            f += [[idx[0], idx[k], idx[k + 1]] for k in range(1, len(idx) - 1)]
+    return np.array(v, dtype=np.float64).reshape(-1, 3), np.array(f, dtype=face_dtype).reshape(-1, 3)
+
+
+def pymeshlab_measures(v: np.ndarray, f: np.ndarray) -> dict:
+    """pymeshlab's `get_topological_measures` of the mesh, with plain bools and ints."""
+    import pymeshlab
+
+    ms = pymeshlab.MeshSet()
+    ms.add_mesh(pymeshlab.Mesh(vertex_matrix=np.ascontiguousarray(v, np.float64),
+                               face_matrix=np.ascontiguousarray(f, np.int32)))
+    m = ms.get_topological_measures()
+    return {k: (bool(x) if isinstance(x, bool) else int(x)) for k, x in sorted(m.items())}
+
+
+def compare(a, b, path="") -> list[str]:
+    """Differences between two JSON trees; numbers within 1e-12 relative."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        out = []
+        for k in sorted(set(a) | set(b)):
+            if k not in a or k not in b:
+                out.append(f"{path}/{k}: only in {'new' if k in a else 'committed'}")
+            else:
+                out += compare(a[k], b[k], f"{path}/{k}")
+        return out
+    if isinstance(a, list) and isinstance(b, list):
+        if len(a) != len(b):
+            return [f"{path}: length {len(a)} != {len(b)}"]
+        out = []
+        for k, (x, y) in enumerate(zip(a, b)):
+            out += compare(x, y, f"{path}[{k}]")
+        return out
+    num = (int, float)
+    if isinstance(a, num) and isinstance(b, num) and not isinstance(a, bool) and not isinstance(b, bool):
+        if a == b or abs(a - b) <= 1e-12 * max(abs(a), abs(b)):
+            return []
+        return [f"{path}: {a} != {b}"]
+    return [] if a == b else [f"{path}: {a!r} != {b!r}"]
