@@ -13,28 +13,21 @@
 //! step splits every edge at most once.
 #![no_main]
 
+mod common;
+
 use arbitrary::Arbitrary;
+use common::{add_spikes, base_mesh, mean_edge, scale_and_stretch, Base};
 use libfuzzer_sys::fuzz_target;
-use meshcore::import::{import_repair, ImportOptions};
 use meshcore::remesh::continuous::{
     continuous_remesh_step, ContinuousError, ContinuousParams, EdgeLength,
 };
 use meshcore::remesh::isotropic::{
     isotropic_remesh, AdaptiveSizing, IsotropicError, IsotropicParams, Relaxation,
 };
-use meshcore::{generate, Mesh};
+use meshcore::Mesh;
 use sprs::CsMat;
 
 const FACE_LIMIT: f64 = 2000.0;
-
-#[derive(Debug, Arbitrary)]
-enum Base {
-    Grid(u8, u8),
-    Icosphere(u8),
-    Torus(u8, u8),
-    Multi(u8),
-    Soup(Vec<[i8; 3]>, Vec<[i8; 3]>),
-}
 
 #[derive(Debug, Arbitrary)]
 enum Length {
@@ -74,36 +67,6 @@ struct Input {
     locked: Vec<u16>,
     lock_wrong_length: bool,
     remesher: Remesher,
-}
-
-fn base_mesh(base: &Base) -> Option<Mesh> {
-    let (v, f) = match base {
-        Base::Grid(a, b) => generate::grid(1 + *a as usize % 6, 1 + *b as usize % 6),
-        Base::Icosphere(l) => generate::icosphere(u32::from(*l % 3)),
-        Base::Torus(a, b) => generate::torus(3 + *a as usize % 6, 3 + *b as usize % 6),
-        Base::Multi(n) => generate::concat(
-            &[
-                generate::grid(1 + *n as usize % 4, 2),
-                generate::icosphere(0),
-            ],
-            5.0,
-        ),
-        Base::Soup(p, f) => {
-            let p: Vec<[f64; 3]> = p.iter().take(48).map(|q| q.map(f64::from)).collect();
-            let f: Vec<[i32; 3]> = f.iter().take(96).map(|t| t.map(i32::from)).collect();
-            let r =
-                import_repair(&p, &f, &ImportOptions::default()).expect("repair accepts any soup");
-            let mut m = r.mesh;
-            m.compact();
-            return (m.n_faces() > 0).then_some(m);
-        }
-    };
-    Some(Mesh::from_triangles(v, &f).expect("generated meshes are valid"))
-}
-
-fn mean_edge(m: &Mesh) -> f64 {
-    let n = m.n_edges().max(1) as f64;
-    m.edges().map(|e| m.edge_length(e)).sum::<f64>() / n
 }
 
 fn length(l: &Length, unit: f64, div: f64) -> f64 {
@@ -191,25 +154,9 @@ fuzz_target!(|input: Input| {
         return;
     };
     let n = mesh.vertex_capacity();
-    let scale = 2f64.powf(f64::from(input.scale_exponent) / 4.0);
-    let stretch = input.stretch.map(|s| 1.0 + f64::from(s) / 32.0);
-    for p in mesh.positions_mut() {
-        for k in 0..3 {
-            p[k] *= scale * stretch[k];
-        }
-    }
+    scale_and_stretch(&mut mesh, input.scale_exponent, input.stretch);
     let h = mean_edge(&mesh);
-    for &(v, dir, len) in input.spikes.iter().take(16) {
-        let d = dir.map(f64::from);
-        let l = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
-        if l == 0.0 {
-            continue;
-        }
-        let p = &mut mesh.positions_mut()[v as usize % n];
-        for k in 0..3 {
-            p[k] += d[k] / l * h * f64::from(len) / 8.0;
-        }
-    }
+    add_spikes(&mut mesh, &input.spikes, h);
     let mut locked = Vec::new();
     if !input.locked.is_empty() {
         locked = vec![false; n + usize::from(input.lock_wrong_length)];
