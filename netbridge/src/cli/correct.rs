@@ -19,12 +19,12 @@
 //! ```
 
 use super::bench::{time_op, BenchReport};
-use super::inspect::{obj_error, read_mesh};
+use super::inspect::obj_error;
+use super::shared::{import_repaired, print_report, provenance_over_file};
 use super::CliError;
-use meshcore::import::{self, ImportMode, ImportOptions, Repaired};
-use meshcore::remesh::{correct_topology, Correction, CorrectionParams};
+use meshcore::import::{self, Repaired};
+use meshcore::remesh::{correct_topology, CorrectionParams};
 use serde_json::{json, Value};
-use sprs::TriMat;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -120,10 +120,7 @@ fn prepare(
     reference: Option<&Path>,
     lock: Option<&Path>,
 ) -> Result<(Repaired, CorrectionParams, usize), CliError> {
-    let data = read_mesh(input)?;
-    let n_file = data.positions.len();
-    let repaired = import::obj_to_mesh(&data, ImportMode::Repair, &ImportOptions::default())
-        .map_err(|e| CliError::Invalid(format!("{}: {e}", input.display())))?;
+    let (repaired, n_file) = import_repaired(input)?;
     let mut params = CorrectionParams::new(max_edge);
     let map = &repaired.vertex_map;
     if let Some(r) = reference {
@@ -154,17 +151,6 @@ fn prepare(
     Ok((repaired, params, n_file))
 }
 
-/// The provenance over the file's vertices: columns of the repaired mesh mapped back.
-fn provenance_over_file(c: &Correction, vertex_map: &[u32], n_file: usize) -> sprs::CsMat<f64> {
-    let mut tri = TriMat::new((c.provenance.rows(), n_file));
-    for (r, row) in c.provenance.outer_iterator().enumerate() {
-        for (col, &w) in row.iter() {
-            tri.add_triplet(r, vertex_map[col] as usize, w);
-        }
-    }
-    tri.to_csr()
-}
-
 /// Runs the correction on files and returns the JSON report (see the module docs).
 pub fn correct_file(
     input: &Path,
@@ -181,7 +167,7 @@ pub fn correct_file(
     let seconds = start.elapsed().as_secs_f64();
     import::save_obj(&c.mesh, output).map_err(|e| obj_error(output, e))?;
     if let Some(p) = provenance {
-        let matrix = provenance_over_file(&c, &repaired.vertex_map, n_file);
+        let matrix = provenance_over_file(&c.provenance, &repaired.vertex_map, n_file);
         crate::tensor::write_csr_npz(p, &matrix).map_err(CliError::other)?;
     }
     let r = &c.report;
@@ -224,24 +210,17 @@ pub fn run(args: CorrectArgs) -> Result<(), CliError> {
         args.lock.as_deref(),
         args.provenance.as_deref(),
     )?;
-    if args.json {
-        println!("{}", serde_json::to_string(&v).map_err(CliError::other)?);
-    } else {
-        println!(
-            "{} -> {}: {} -> {} vertices, {} splits, {} folds fixed ({} remaining), {} tiny faces removed, max edge {:.6} ({:.3} s)",
-            args.input.display(),
-            args.output.display(),
-            v["vertices_in"],
-            v["vertices_out"],
-            v["splits"],
-            v["folds_fixed"],
-            v["folds_remaining"],
-            v["removed_faces"],
-            v["max_edge_out"].as_f64().unwrap_or(f64::NAN),
-            v["seconds"].as_f64().unwrap_or(f64::NAN),
-        );
-    }
-    Ok(())
+    let summary = format!(
+        "{} -> {} vertices, {} splits, {} folds fixed ({} remaining), {} tiny faces removed, max edge {:.6}",
+        v["vertices_in"],
+        v["vertices_out"],
+        v["splits"],
+        v["folds_fixed"],
+        v["folds_remaining"],
+        v["removed_faces"],
+        v["max_edge_out"].as_f64().unwrap_or(f64::NAN),
+    );
+    print_report(args.json, &v, &args.input, &args.output, &summary)
 }
 
 /// Runs `meshlam bench correct`: times `correct_topology` on the imported mesh; reading and

@@ -17,13 +17,13 @@
 //! ```
 
 use super::bench::{time_op, BenchReport};
-use super::inspect::{obj_error, read_mesh};
+use super::inspect::obj_error;
+use super::shared::{import_repaired, print_report, provenance_over_file};
 use super::CliError;
-use meshcore::import::{self, ImportMode, ImportOptions, Repaired};
+use meshcore::import;
 use meshcore::remesh::isotropic::{AdaptiveSizing, IsotropicRemesh};
 use meshcore::remesh::{isotropic_remesh, IsotropicParams};
 use serde_json::{json, Value};
-use sprs::TriMat;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -107,30 +107,6 @@ impl RemeshOptionArgs {
     }
 }
 
-/// Imports `input` in repair mode; returns the mesh and the file's vertex count.
-fn prepare(input: &Path) -> Result<(Repaired, usize), CliError> {
-    let data = read_mesh(input)?;
-    let n_file = data.positions.len();
-    let repaired = import::obj_to_mesh(&data, ImportMode::Repair, &ImportOptions::default())
-        .map_err(|e| CliError::Invalid(format!("{}: {e}", input.display())))?;
-    Ok((repaired, n_file))
-}
-
-/// The provenance over the file's vertices: columns of the repaired mesh mapped back.
-fn provenance_over_file(
-    r: &IsotropicRemesh,
-    vertex_map: &[u32],
-    n_file: usize,
-) -> sprs::CsMat<f64> {
-    let mut tri = TriMat::new((r.provenance.rows(), n_file));
-    for (row, vec) in r.provenance.outer_iterator().enumerate() {
-        for (col, &w) in vec.iter() {
-            tri.add_triplet(row, vertex_map[col] as usize, w);
-        }
-    }
-    tri.to_csr()
-}
-
 fn remesh(mesh: &meshcore::Mesh, options: &RemeshOptions) -> Result<IsotropicRemesh, CliError> {
     isotropic_remesh(mesh, &options.params).map_err(|e| CliError::Invalid(e.to_string()))
 }
@@ -142,13 +118,13 @@ pub fn remesh_file(
     options: &RemeshOptions,
     provenance: Option<&Path>,
 ) -> Result<Value, CliError> {
-    let (repaired, n_file) = prepare(input)?;
+    let (repaired, n_file) = import_repaired(input)?;
     let start = Instant::now();
     let out = remesh(&repaired.mesh, options)?;
     let seconds = start.elapsed().as_secs_f64();
     import::save_obj(&out.mesh, output).map_err(|e| obj_error(output, e))?;
     if let Some(p) = provenance {
-        let matrix = provenance_over_file(&out, &repaired.vertex_map, n_file);
+        let matrix = provenance_over_file(&out.provenance, &repaired.vertex_map, n_file);
         crate::tensor::write_csr_npz(p, &matrix).map_err(CliError::other)?;
     }
     let r = &out.report;
@@ -184,24 +160,17 @@ pub fn run(args: RemeshArgs) -> Result<(), CliError> {
         &args.options.to_options(),
         args.provenance.as_deref(),
     )?;
-    if args.json {
-        println!("{}", serde_json::to_string(&v).map_err(CliError::other)?);
-    } else {
-        println!(
-            "{} -> {}: {} -> {} faces, {} splits, {} collapses, {} flips, edges in band {:.3}, min angle {:.2} deg ({:.3} s)",
-            args.input.display(),
-            args.output.display(),
-            v["faces_in"],
-            v["faces_out"],
-            v["splits"],
-            v["collapses"],
-            v["flips"],
-            v["band_fraction"].as_f64().unwrap_or(f64::NAN),
-            v["min_angle_deg"].as_f64().unwrap_or(f64::NAN),
-            v["seconds"].as_f64().unwrap_or(f64::NAN),
-        );
-    }
-    Ok(())
+    let summary = format!(
+        "{} -> {} faces, {} splits, {} collapses, {} flips, edges in band {:.3}, min angle {:.2} deg",
+        v["faces_in"],
+        v["faces_out"],
+        v["splits"],
+        v["collapses"],
+        v["flips"],
+        v["band_fraction"].as_f64().unwrap_or(f64::NAN),
+        v["min_angle_deg"].as_f64().unwrap_or(f64::NAN),
+    );
+    print_report(args.json, &v, &args.input, &args.output, &summary)
 }
 
 /// Arguments of `meshlam bench remesh`.
@@ -218,7 +187,7 @@ pub struct BenchRemeshArgs {
 
 /// Runs `meshlam bench remesh`: times `isotropic_remesh` on the imported mesh (import not timed).
 pub fn bench_remesh(args: BenchRemeshArgs) -> Result<BenchReport, CliError> {
-    let (repaired, _) = prepare(&args.mesh)?;
+    let (repaired, _) = import_repaired(&args.mesh)?;
     let options = args.options.to_options();
     time_op("remesh", args.repeat, || remesh(&repaired.mesh, &options))
 }
