@@ -345,6 +345,7 @@ impl Attributes {
     }
 
     /// Appends one slot holding each column's default; returns its index.
+    #[inline]
     pub(crate) fn push_default(&mut self) -> usize {
         for c in self.columns.values_mut() {
             c.push_default();
@@ -362,7 +363,11 @@ impl Attributes {
 
     /// Overwrites slot `dst` with the combination of `sources` by each column's rule. The
     /// sources are read before `dst` is written, so `dst` may be among them.
+    #[inline]
     pub(crate) fn assign(&mut self, dst: usize, sources: &[(usize, f64)]) {
+        if self.columns.is_empty() {
+            return;
+        }
         for c in self.columns.values_mut() {
             c.assign(dst, sources);
         }

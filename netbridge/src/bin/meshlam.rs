@@ -5,6 +5,13 @@ use clap::{Parser, Subcommand};
 use netbridge::cli::{self, CliError};
 use std::process::ExitCode;
 
+/// Every subcommand allocates and frees arrays of megabytes per call (a corrected mesh, its
+/// provenance matrices, a batch of posed frames). With the system allocator those pages go
+/// back to the kernel on free and fault in again, zeroed, on the next call, which cost more
+/// than the geometry in `bench correct`; mimalloc keeps them for reuse.
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 /// Geometry engine for feed-forward animatable mesh head avatars.
 #[derive(Parser)]
 #[command(name = "meshlam", version, about)]

@@ -21,11 +21,6 @@ pub(super) fn dist2(a: [f64; 3], b: [f64; 3]) -> f64 {
 }
 
 #[inline]
-pub(super) fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
-    dist2(a, b).sqrt()
-}
-
-#[inline]
 fn lerp(a: [f64; 3], b: [f64; 3], t: f64) -> [f64; 3] {
     [0, 1, 2].map(|k| (1.0 - t) * a[k] + t * b[k])
 }
@@ -44,14 +39,17 @@ impl Room {
     /// A wrong guess costs only a reallocation (reserved memory that is never touched is free).
     pub fn for_splits(mesh: &Mesh, max_edge: f64) -> Self {
         let mut splits = 0usize;
+        let max2 = max_edge * max_edge;
         for e in mesh.edges() {
             let h = e.halfedge(0);
-            let l = dist(
+            let l2 = dist2(
                 mesh.positions[mesh.to_vertex(h).index()],
                 mesh.positions[mesh.to_vertex(h.twin()).index()],
             );
-            if l > max_edge && l.is_finite() {
-                let k = (l / max_edge).log2().ceil().clamp(1.0, 12.0) as u32;
+            if l2 > max2 && l2.is_finite() {
+                // 2^k >= l / max_edge, from the binary exponent of (l / max_edge)^2 (a guess).
+                let e2 = ((l2 / max2).to_bits() >> 52) as i64 - 1023;
+                let k = (e2 / 2 + 1).clamp(1, 12) as u32;
                 splits += (1usize << k) - 1;
             }
         }
