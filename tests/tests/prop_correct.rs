@@ -363,3 +363,101 @@ fn results_are_bit_identical_across_runs_and_thread_counts() {
         assert!(a.report.splits > 0);
     }
 }
+
+#[test]
+fn dragged_vertices_fold_and_are_fixed_or_reported() {
+    // A flat 9 x 9 grid (unit cells) with one interior vertex dragged in the plane across its
+    // ring by 1.2 to 3.4 cells in 8 directions: against the flat reference its faces fold.
+    // Without locks, the correction resolves every fold. With the dragged vertex's ring locked,
+    // no flip, collapse or removal may touch the fold: it must stay and be reported (as folds
+    // remaining and holes left unfilled), never silently. Every output keeps the invariants and
+    // the provenance, and the faces folded against the reference carried through P are exactly
+    // the reported ones.
+    let (v, f) = generate::grid(9, 9);
+    let (mut cases, mut fixed_cases) = (0, 0);
+    // Interior vertices (row-major, 10 per row).
+    for (vertex, step) in [
+        (33usize, 1.2f64),
+        (44, 1.6),
+        (45, 1.9),
+        (54, 2.6),
+        (55, 3.4),
+    ] {
+        for dir in 0..8 {
+            let a = dir as f64 * std::f64::consts::TAU / 8.0;
+            let mut moved = v.clone();
+            moved[vertex][0] += step * a.cos();
+            moved[vertex][1] += step * a.sin();
+            let mesh = Mesh::from_triangles(moved.clone(), &f).unwrap();
+            let ring: Vec<usize> = mesh
+                .vertex_neighbors(meshcore::VertexId(vertex as u32))
+                .map(|w| w.index())
+                .collect();
+            for (max_edge, lock_ring) in [(0.9, false), (4.0, false), (0.9, true), (4.0, true)] {
+                let mut params = CorrectionParams::new(max_edge);
+                params.reference = Some(v.clone());
+                if lock_ring {
+                    params.locked = vec![false; v.len()];
+                    for &w in &ring {
+                        params.locked[w] = true;
+                    }
+                }
+                let out = correct_topology(&mesh, &params).unwrap();
+                let case = format!(
+                    "vertex {vertex} step {step} dir {dir} eps {max_edge} locked {lock_ring}: {:?}",
+                    out.report
+                );
+                check_output_invariants(&mesh, &out, &params).unwrap();
+                check_provenance(&moved, &out).unwrap();
+                // The reference positions of the output vertices: P times the input reference.
+                let reference: Vec<[f64; 3]> = out
+                    .provenance
+                    .outer_iterator()
+                    .map(|row| {
+                        let mut q = [0.0; 3];
+                        for (c, w) in row.iter() {
+                            for k in 0..3 {
+                                q[k] += w * v[c][k];
+                            }
+                        }
+                        q
+                    })
+                    .collect();
+                let normal_z = |p: [[f64; 3]; 3]| {
+                    (p[1][0] - p[0][0]) * (p[2][1] - p[0][1])
+                        - (p[1][1] - p[0][1]) * (p[2][0] - p[0][0])
+                };
+                let folded = out
+                    .mesh
+                    .faces()
+                    .filter(|&g| {
+                        let vs = out.mesh.face_vertices(g);
+                        let now = normal_z(vs.map(|x| out.mesh.position(x)));
+                        let then = normal_z(vs.map(|x| reference[x.index()]));
+                        now * then < 0.0
+                    })
+                    .count();
+                assert_eq!(folded, out.report.folds_remaining, "{case}");
+                let input_folds = f
+                    .iter()
+                    .filter(|t| {
+                        normal_z(t.map(|i| moved[i as usize])) * normal_z(t.map(|i| v[i as usize]))
+                            < 0.0
+                    })
+                    .count();
+                if lock_ring && input_folds > 0 {
+                    assert!(folded > 0 && out.report.holes_unfilled > 0, "{case}");
+                } else {
+                    assert_eq!(folded, 0, "{case}");
+                }
+                if !lock_ring && input_folds > 0 {
+                    fixed_cases += 1;
+                }
+                cases += 1;
+            }
+        }
+    }
+    assert_eq!(cases, 160);
+    // Most drags fold something (all but the short diagonal ones).
+    assert!(fixed_cases >= 60, "{fixed_cases}");
+}

@@ -461,6 +461,29 @@ impl Remesher<'_> {
         }
     }
 
+    /// Removes the slots of deleted elements from the mesh and every per-element column, in
+    /// order (so the output does not change), and the next passes walk dense arrays: collapses
+    /// leave holes all over them.
+    pub(crate) fn compact(&mut self) {
+        if !self.mesh.has_garbage() {
+            return;
+        }
+        let maps = self.mesh.compact();
+        fn keep<T: Copy, H: Copy>(x: &[T], map: &[H], live: impl Fn(H) -> bool) -> Vec<T> {
+            x.iter()
+                .zip(map)
+                .filter(|&(_, &m)| live(m))
+                .map(|(&v, _)| v)
+                .collect()
+        }
+        let live_v = |v: VertexId| v.is_valid();
+        self.kind = keep(&self.kind, &maps.vertices, live_v);
+        self.loc = keep(&self.loc, &maps.vertices, live_v);
+        self.size = keep(&self.size, &maps.vertices, live_v);
+        self.locked = keep(&self.locked, &maps.vertices, live_v);
+        self.feature = keep(&self.feature, &maps.edges, |e: EdgeId| e.is_valid());
+    }
+
     /// Flips the edge opposite every angle above 170 degrees when the flip is allowed and raises
     /// the smallest angle of the two faces.
     pub(crate) fn remove_caps(&mut self) {

@@ -334,6 +334,7 @@ pub(crate) fn run(
         if params.project {
             r.project();
         }
+        r.compact();
     }
     if params.remove_caps {
         r.remove_caps();
