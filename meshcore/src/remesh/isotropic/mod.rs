@@ -31,7 +31,11 @@
 //! Feature lines (connected sets of feature edges) shorter in total than two target lengths
 //! (the shortest one with adaptive sizing) are dropped: the target length cannot represent
 //! them, and their fixed ends would force slivers (on a noisy scan, most edges above the
-//! feature angle are such isolated edges).
+//! feature angle are such isolated edges). A line that ends less than half a target length
+//! from a vertex of another line is joined to it by the mesh edge between them: left apart, the
+//! end is a fixed corner next to the other line, and the faces between them become caps that no
+//! flip may remove (on the FLAME template's eye corners this raised the smallest angle from 1.6
+//! to 3.2 degrees).
 //!
 //! Constraints: boundary vertices stay on the input boundary polylines, feature edges (dihedral
 //! angle above `feature_angle_deg`) are never flipped or collapsed across and their vertices

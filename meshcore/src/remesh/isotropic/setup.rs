@@ -209,6 +209,49 @@ fn prune_short_features(work: &Mesh, feature: &mut [bool], min_length: f64) -> u
     pruned
 }
 
+/// Line ends closer than this many target lengths to a vertex of another feature line are joined
+/// to it (see [`join_line_ends`]).
+const JOIN_GAP: f64 = 0.5;
+
+/// Joins feature lines that nearly meet: a line end (a vertex with one feature edge, off the
+/// boundary) with a mesh neighbour on another feature line closer than `max_gap` gets the edge
+/// to the nearest such neighbour marked as a feature. Without the join, the end stays a fixed
+/// corner right next to the other line, and the remeshed faces between them become caps that
+/// no flip may remove (the other line's edge is a feature). Returns how many edges were marked.
+pub(super) fn join_line_ends(work: &Mesh, feature: &mut [bool], max_gap: f64) -> usize {
+    let degree = |feature: &[bool], v: VertexId| {
+        work.outgoing_halfedges(v)
+            .filter(|h| feature[h.edge().index()])
+            .count()
+    };
+    let ends: Vec<VertexId> = work
+        .vertices()
+        .filter(|&v| !work.is_boundary_vertex(v) && degree(feature, v) == 1)
+        .collect();
+    let mut joined = 0;
+    for p in ends {
+        if degree(feature, p) != 1 {
+            continue; // joined from the other side already
+        }
+        let pp = work.position(p);
+        let best = work
+            .outgoing_halfedges(p)
+            .filter(|h| !feature[h.edge().index()])
+            .filter_map(|h| {
+                let w = work.to_vertex(h);
+                let d = sub(work.position(w), pp);
+                let d = dot(d, d).sqrt();
+                (degree(feature, w) >= 1 && d < max_gap).then_some((d, h.edge()))
+            })
+            .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        if let Some((_, e)) = best {
+            feature[e.index()] = true;
+            joined += 1;
+        }
+    }
+    joined
+}
+
 fn surface_error(e: SpatialError) -> IsotropicError {
     match e {
         SpatialError::NonFiniteVertex { vertex } => {
@@ -241,6 +284,7 @@ pub(crate) fn run(
     };
     let shortest = params.adaptive.map_or(params.target_edge, |s| s.min_edge);
     prune_short_features(&work, &mut feature, MIN_FEATURE_LINE * shortest);
+    join_line_ends(&work, &mut feature, JOIN_GAP * shortest);
     let segments: Vec<[u32; 2]> = work
         .edges()
         .filter(|&e| feature[e.index()] || work.is_boundary_edge(e))

@@ -357,3 +357,31 @@ fn features_on_a_noisy_surface_leave_no_slivers() {
     let plain = isotropic_remesh(&m, &none).unwrap();
     assert!(plain.report.min_angle_deg > 15.0, "{:?}", plain.report);
 }
+
+#[test]
+fn a_line_ending_next_to_another_line_is_joined_to_it() {
+    // A 8 x 6 grid of unit cells: a feature line along row 3, and a second one up column 4
+    // from row 0 to row 2, ending one cell below the first line. The join marks the edge from
+    // the end (4, 2) to its nearest neighbour on the first line, (4, 3), when the gap allowed is
+    // above one cell, and nothing when it is below.
+    let (v, f) = generate::grid(8, 6);
+    let mesh = Mesh::from_triangles(v, &f).unwrap();
+    let id = |i: u32, j: u32| VertexId(j * 9 + i);
+    let edge = |a: VertexId, b: VertexId| mesh.find_halfedge(a, b).unwrap().edge();
+    let mut lines = vec![false; mesh.edge_capacity()];
+    for i in 0..8 {
+        lines[edge(id(i, 3), id(i + 1, 3)).index()] = true;
+    }
+    for j in 0..2 {
+        lines[edge(id(4, j), id(4, j + 1)).index()] = true;
+    }
+    let mut narrow = lines.clone();
+    assert_eq!(setup::join_line_ends(&mesh, &mut narrow, 0.9), 0);
+    assert_eq!(narrow, lines);
+    let mut wide = lines.clone();
+    // (4, 0) is on the boundary and (0, 3), (8, 3) too: only (4, 2) is a line end to join.
+    assert_eq!(setup::join_line_ends(&mesh, &mut wide, 1.1), 1);
+    let joined = edge(id(4, 2), id(4, 3));
+    assert!(wide[joined.index()] && !lines[joined.index()]);
+    assert_eq!(wide.iter().filter(|&&x| x).count(), 11);
+}
