@@ -461,29 +461,6 @@ impl Remesher<'_> {
         }
     }
 
-    /// Removes the slots of deleted elements from the mesh and every per-element column, in
-    /// order (so the output does not change), and the next passes walk dense arrays: collapses
-    /// leave holes all over them.
-    pub(crate) fn compact(&mut self) {
-        if !self.mesh.has_garbage() {
-            return;
-        }
-        let maps = self.mesh.compact();
-        fn keep<T: Copy, H: Copy>(x: &[T], map: &[H], live: impl Fn(H) -> bool) -> Vec<T> {
-            x.iter()
-                .zip(map)
-                .filter(|&(_, &m)| live(m))
-                .map(|(&v, _)| v)
-                .collect()
-        }
-        let live_v = |v: VertexId| v.is_valid();
-        self.kind = keep(&self.kind, &maps.vertices, live_v);
-        self.loc = keep(&self.loc, &maps.vertices, live_v);
-        self.size = keep(&self.size, &maps.vertices, live_v);
-        self.locked = keep(&self.locked, &maps.vertices, live_v);
-        self.feature = keep(&self.feature, &maps.edges, |e: EdgeId| e.is_valid());
-    }
-
     /// Flips the edge opposite every angle above 170 degrees when the flip is allowed and raises
     /// the smallest angle of the two faces.
     pub(crate) fn remove_caps(&mut self) {
@@ -526,6 +503,48 @@ impl Remesher<'_> {
                 self.cap_flips += 1;
             }
         }
+    }
+
+    /// Two corners joined by a feature edge shorter than a tenth of the target length (where
+    /// input lines nearly meet) make needles that no other edit removes: a corner where a line
+    /// only turns (two feature edges) is merged into the other, which does not move; the line
+    /// then turns there. Two junctions, locked vertices and boundary edges are left alone.
+    /// Returns whether the edge collapsed.
+    fn merge_close_corners(&mut self, e: EdgeId) -> bool {
+        if !self.mesh.is_valid_edge(e) || !self.feature[e.index()] || self.mesh.is_boundary_edge(e)
+        {
+            return false;
+        }
+        let h = e.halfedge(0);
+        let (a, b) = (self.mesh.from_vertex(h), self.mesh.to_vertex(h));
+        if self.kind[a.index()] != Kind::Fixed
+            || self.kind[b.index()] != Kind::Fixed
+            || self.locked[a.index()]
+            || self.locked[b.index()]
+            || self.mesh.is_boundary_vertex(a)
+            || self.mesh.is_boundary_vertex(b)
+        {
+            return false;
+        }
+        let lo = 0.1 * self.edge_target(a, b);
+        if dist2(self.pos(a), self.pos(b)) >= lo * lo {
+            return false;
+        }
+        let lines = |v: VertexId| {
+            self.mesh
+                .outgoing_halfedges(v)
+                .filter(|g| self.feature[g.edge().index()])
+                .count()
+        };
+        // Only a corner where one line turns sharply (two feature edges) goes, into its
+        // neighbour: two junctions stay (on a thin plate they are the plate's thickness).
+        // Collapse the start of the halfedge into its end: the end is the corner kept.
+        let h = match (lines(a), lines(b)) {
+            (2, n) if n != 2 || a > b => h,
+            (_, 2) => h.twin(),
+            _ => return false,
+        };
+        self.try_collapse(h, 1.0)
     }
 
     /// Whether flipping edge `a b` (faces `a b c` and `b a d`) into `c d` raises the smallest angle
@@ -614,6 +633,15 @@ impl Remesher<'_> {
                             done = true;
                             break;
                         }
+                    }
+                }
+                if !done {
+                    let shortest = (0..3)
+                        .min_by(|&x, &y| ang[x].total_cmp(&ang[y]))
+                        .unwrap_or(0);
+                    if self.merge_close_corners(corners[(shortest + 2) % 3].edge()) {
+                        collapsed += 1;
+                        done = true;
                     }
                 }
                 changed |= done;

@@ -385,3 +385,58 @@ fn a_line_ending_next_to_another_line_is_joined_to_it() {
     assert!(wide[joined.index()] && !lines[joined.index()]);
     assert_eq!(wide.iter().filter(|&&x| x).count(), 11);
 }
+
+#[test]
+fn a_thin_plate_keeps_its_corners() {
+    // A 1 x 1 x 0.015 box with target 0.2: its 4 vertical edges are shorter than a tenth of the
+    // target and join corners, but each corner is a junction of three feature lines, so
+    // none is merged away (merging only removes corners where a single line turns): the plate
+    // keeps its 8 corners, its thickness and its volume.
+    let h = 0.015;
+    let v = vec![
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [1.0, 1.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [0.0, 0.0, h],
+        [1.0, 0.0, h],
+        [1.0, 1.0, h],
+        [0.0, 1.0, h],
+    ];
+    let f = [
+        [0, 2, 1],
+        [0, 3, 2],
+        [4, 5, 6],
+        [4, 6, 7],
+        [0, 1, 5],
+        [0, 5, 4],
+        [1, 2, 6],
+        [1, 6, 5],
+        [2, 3, 7],
+        [2, 7, 6],
+        [3, 0, 4],
+        [3, 4, 7],
+    ];
+    let m = Mesh::from_triangles(v, &f).unwrap();
+    let mut p = IsotropicParams::new(0.2);
+    p.iterations = 4;
+    p.feature_angle_deg = Some(45.0);
+    let out = isotropic_remesh(&m, &p).unwrap();
+    let o = &out.mesh;
+    o.validate().unwrap();
+    let corners = o
+        .vertices()
+        .filter(|&v| {
+            let q = o.position(v);
+            (q[0] == 0.0 || q[0] == 1.0)
+                && (q[1] == 0.0 || q[1] == 1.0)
+                && (q[2] == 0.0 || q[2] == h)
+        })
+        .count();
+    assert_eq!(corners, 8);
+    assert!(
+        (o.signed_volume() - h).abs() < 1e-9 * h.max(1.0),
+        "{}",
+        o.signed_volume()
+    );
+}
