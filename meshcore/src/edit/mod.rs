@@ -1,5 +1,7 @@
-//! Local edits: [`Mesh::split_edge`], [`Mesh::flip_edge`], [`Mesh::collapse_edge`],
-//! [`Mesh::delete_face`], and [`Mesh::compact`].
+//! Local edits: [`Mesh::split_edge`](crate::Mesh::split_edge),
+//! [`Mesh::flip_edge`](crate::Mesh::flip_edge), [`Mesh::collapse_edge`](crate::Mesh::collapse_edge),
+//! [`Mesh::delete_face`](crate::Mesh::delete_face), and [`Mesh::compact`](crate::Mesh::compact)
+//! (or [`Mesh::compact_by_moving`](crate::Mesh::compact_by_moving)).
 //!
 //! Every edit checks its preconditions first and returns an [`EditError`] without touching the
 //! mesh when they fail, so a mesh that passed `validate()` still passes it after any sequence of

@@ -2,7 +2,7 @@
 //! the input vertices.
 //!
 //! A [`ProvenanceRow`] is stored as an ordinary vertex attribute with
-//! [`AttributeRule::Interpolate`](crate::AttributeRule::Interpolate): splits and collapses combine
+//! [`AttributeRule::Interpolate`]: splits and collapses combine
 //! it with exactly the weights they use for the positions, so `V_out = P * V_in` holds by
 //! construction. [`provenance_matrix`] gathers the rows into a CSR matrix.
 //!

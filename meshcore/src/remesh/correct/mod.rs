@@ -13,7 +13,7 @@
 //!    by the previous edits are examined again.
 //! 3. Faces still folded or tiny are removed with their neighbourhood (a disk) and the hole is
 //!    filled by a constrained Delaunay triangulation of its boundary projected on the best-fit
-//!    plane (see [`hole_fill`](super::hole_fill)); no vertex is added. A fill face takes the
+//!    plane (see `remesh::hole_fill`); no vertex is added. A fill face takes the
 //!    face provenance of the invalid face it replaces, and its corner at vertex `v` the corner
 //!    provenance of the removed face whose boundary edge ends at `v`. When no fill is possible the
 //!    face is left and counted in `holes_unfilled`.
