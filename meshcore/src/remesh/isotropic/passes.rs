@@ -117,14 +117,18 @@ impl Remesher<'_> {
                 return Some(s);
             }
         }
-        // Both ends fixed: they are input vertices; pick the segment at `a` pointing to `b`.
+        // Both ends fixed: they are input vertices (their location says which, their slot need
+        // not); pick the segment at `a` pointing to `b`.
+        let Location::Vertex(input_a) = self.loc[a.index()] else {
+            return None;
+        };
         let chains = &self.surf.chains;
         let pa = self.pos(a);
         let dir = unit(sub(self.pos(b), pa));
         let mut best: Option<(f64, u32)> = None;
-        for &s in chains.incident(a.0) {
+        for &s in chains.incident(input_a) {
             let [x, y] = chains.seg[s as usize];
-            let other = if x == a.0 { y } else { x };
+            let other = if x == input_a { y } else { x };
             let d = dot(unit(sub(self.surf.positions[other as usize], pa)), dir);
             if best.is_none_or(|(bd, _)| d > bd) {
                 best = Some((d, s));
@@ -459,6 +463,29 @@ impl Remesher<'_> {
                 self.flips += 1;
             }
         }
+    }
+
+    /// Removes the slots of deleted elements from the mesh and every per-element column, in
+    /// order (so the output does not change), and the next passes walk dense arrays: collapses
+    /// leave holes all over them.
+    pub(crate) fn compact(&mut self) {
+        if !self.mesh.has_garbage() {
+            return;
+        }
+        let maps = self.mesh.compact();
+        fn keep<T: Copy, H: Copy>(x: &[T], map: &[H], live: impl Fn(H) -> bool) -> Vec<T> {
+            x.iter()
+                .zip(map)
+                .filter(|&(_, &m)| live(m))
+                .map(|(&v, _)| v)
+                .collect()
+        }
+        let live_v = |v: VertexId| v.is_valid();
+        self.kind = keep(&self.kind, &maps.vertices, live_v);
+        self.loc = keep(&self.loc, &maps.vertices, live_v);
+        self.size = keep(&self.size, &maps.vertices, live_v);
+        self.locked = keep(&self.locked, &maps.vertices, live_v);
+        self.feature = keep(&self.feature, &maps.edges, |e: EdgeId| e.is_valid());
     }
 
     /// Flips the edge opposite every angle above 170 degrees when the flip is allowed and raises

@@ -378,6 +378,7 @@ pub(crate) fn run(
         if params.project {
             r.project();
         }
+        r.compact();
     }
     if params.remove_caps {
         r.remove_caps();
