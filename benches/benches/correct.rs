@@ -15,42 +15,6 @@ use meshcore::remesh::{correct_topology, CorrectionParams};
 use meshcore::Mesh;
 use std::hint::black_box;
 
-/// The hair-like deformation of the shared benchmark definition.
-fn hair(rest: &[[f64; 3]], faces: &[[u32; 3]], scalp: &[u32]) -> Vec<[f64; 3]> {
-    let mut n = vec![[0.0f64; 3]; rest.len()];
-    for t in faces {
-        let [a, b, c] = t.map(|i| rest[i as usize]);
-        let (u, v) = (
-            [b[0] - a[0], b[1] - a[1], b[2] - a[2]],
-            [c[0] - a[0], c[1] - a[1], c[2] - a[2]],
-        );
-        let x = [
-            u[1] * v[2] - u[2] * v[1],
-            u[2] * v[0] - u[0] * v[2],
-            u[0] * v[1] - u[1] * v[0],
-        ];
-        for &i in t {
-            for k in 0..3 {
-                n[i as usize][k] += x[k];
-            }
-        }
-    }
-    let ys = scalp.iter().map(|&i| rest[i as usize][1]);
-    let y_min = ys.clone().fold(f64::INFINITY, f64::min);
-    let y_max = ys.fold(f64::NEG_INFINITY, f64::max);
-    let mut out = rest.to_vec();
-    for &i in scalp {
-        let i = i as usize;
-        let l = (n[i][0] * n[i][0] + n[i][1] * n[i][1] + n[i][2] * n[i][2]).sqrt();
-        let t = ((rest[i][1] - y_min) / (0.3 * (y_max - y_min))).clamp(0.0, 1.0);
-        let w = t * t * (3.0 - 2.0 * t);
-        for k in 0..3 {
-            out[i][k] += 0.05 * w * n[i][k] / l;
-        }
-    }
-    out
-}
-
 fn correct(c: &mut Criterion) {
     let head = rig::procedural::builtin_head();
     let rest = head.template().to_vec();
@@ -58,7 +22,7 @@ fn correct(c: &mut Criterion) {
     let scalp = head
         .region("scalp")
         .expect("the built-in head has a scalp region");
-    let deformed = hair(&rest, &faces, scalp);
+    let deformed = meshlam_tests::hair_like_deformation(&rest, &faces, scalp);
     let hair_mesh = Mesh::from_triangles(deformed, &faces).unwrap();
     let mut hair_params = CorrectionParams::new(0.01);
     hair_params.reference = Some(rest.clone());

@@ -49,6 +49,18 @@ def parse_sizes(text: str, prog: str) -> list[str] | None:
     return labels
 
 
+def binary_and_sizes(meshlam: Path | None, sizes: str, prog: str) -> tuple[Path, list[str]] | None:
+    """Our binary (`--meshlam`, else `default_binary()`) and the size labels of `--sizes`, or None
+    (after saying why on stderr) when the binary is missing or a size is unknown."""
+    binary = meshlam or default_binary()
+    if not have_binary(binary, prog):
+        return None
+    labels = parse_sizes(sizes, prog)
+    if labels is None:
+        return None
+    return binary, labels
+
+
 def torus(n: int, m: int):
     """A closed torus (R = 1, r = 0.3) with n x m quads split into 2 n m triangles."""
     import numpy as np

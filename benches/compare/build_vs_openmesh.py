@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from _common import SIZES, default_binary, have_binary, parse_sizes, ratio, stats, torus, write_obj
+from _common import SIZES, binary_and_sizes, ratio, stats, torus, write_obj
 
 PROG = "build_vs_openmesh"
 DEFAULT_REPEAT = {"10k": 20, "100k": 10, "1m": 5}
@@ -67,12 +67,10 @@ def main() -> int:
     ap.add_argument("--meshlam", type=Path, default=None, help="our binary (default: see above)")
     ap.add_argument("--json", type=Path, help="also write the results as JSON here")
     args = ap.parse_args()
-    binary = args.meshlam or default_binary()
-    if not have_binary(binary, PROG):
+    resolved = binary_and_sizes(args.meshlam, args.sizes, PROG)
+    if resolved is None:
         return 2
-    labels = parse_sizes(args.sizes, PROG)
-    if labels is None:
-        return 2
+    binary, labels = resolved
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for label in labels:

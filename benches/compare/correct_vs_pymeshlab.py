@@ -50,7 +50,7 @@ from pathlib import Path
 
 import numpy as np
 
-from _common import REPO, SIZES, default_binary, have_binary, parse_sizes, ratio, stats, write_obj
+from _common import REPO, SIZES, binary_and_sizes, ratio, stats, write_obj
 
 sys.path.insert(0, str(REPO / "tests" / "oracles"))
 
@@ -195,12 +195,10 @@ def main() -> int:
     ap.add_argument("--scaling-repeat", type=int, default=3, help="timed runs per torus size (default 3)")
     ap.add_argument("--json", type=Path, help="also write the results as JSON here")
     args = ap.parse_args()
-    binary = args.meshlam or default_binary()
-    if not have_binary(binary, PROG):
+    resolved = binary_and_sizes(args.meshlam, args.sizes, PROG)
+    if resolved is None:
         return 2
-    labels = parse_sizes(args.sizes, PROG)
-    if labels is None:
-        return 2
+    binary, labels = resolved
     rows, scaling = [], []
     try:
         with tempfile.TemporaryDirectory() as tmp:

@@ -54,7 +54,7 @@ from pathlib import Path
 
 import numpy as np
 
-from _common import SIZES, default_binary, have_binary, parse_sizes, ratio, stats, torus, write_obj
+from _common import SIZES, binary_and_sizes, ratio, stats, torus, write_obj
 
 PROG = "remesh_vs_pymeshlab"
 DEFAULT_REPEAT = {"10k": 5, "100k": 3, "1m": 1}
@@ -244,12 +244,10 @@ def main() -> int:
     ap.add_argument("--check-quality", action="store_true", help="exit 1 when ours is worse on any quality measure")
     ap.add_argument("--json", type=Path, help="also write the results as JSON here")
     args = ap.parse_args()
-    binary = args.meshlam or default_binary()
-    if not have_binary(binary, PROG):
+    resolved = binary_and_sizes(args.meshlam, args.sizes, PROG)
+    if resolved is None:
         return 2
-    labels = parse_sizes(args.sizes, PROG)
-    if labels is None:
-        return 2
+    binary, labels = resolved
     result = {"timing": [], "quality": []}
     with tempfile.TemporaryDirectory() as tmpdir:
         tmp = Path(tmpdir)

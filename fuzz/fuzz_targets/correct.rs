@@ -12,7 +12,7 @@
 mod common;
 
 use arbitrary::Arbitrary;
-use common::{add_spikes, base_mesh, mean_edge, scale_and_stretch, Base};
+use common::{add_spikes, base_mesh, check_provenance_rows, mean_edge, scale_and_stretch, Base};
 use libfuzzer_sys::fuzz_target;
 use meshcore::remesh::{correct_topology, CorrectionError, CorrectionParams};
 use meshcore::Mesh;
@@ -167,30 +167,8 @@ fuzz_target!(|input: Input| {
         .chain(mesh.positions())
         .flat_map(|q| q.iter())
         .fold(0.0f64, |a, c| a.max(c.abs()));
-    for (row, v) in p.outer_iterator().zip(m.vertices()) {
-        let sum: f64 = row.iter().map(|(_, w)| *w).sum();
-        assert!((sum - 1.0).abs() <= 1e-9, "P row {} sums to {sum}", v.0);
-        assert!(
-            row.iter().all(|(_, w)| *w >= 0.0),
-            "negative weight in row {}",
-            v.0
-        );
-        let mut q = [0.0; 3];
-        for (c, w) in row.iter() {
-            let src = mesh.positions()[c];
-            for k in 0..3 {
-                q[k] += w * src[k];
-            }
-        }
-        let got = m.position(v);
-        for k in 0..3 {
-            assert!(
-                (q[k] - got[k]).abs() <= 1e-9 * size.max(f64::MIN_POSITIVE),
-                "V_out != P V_in at vertex {}: {q:?} vs {got:?}",
-                v.0
-            );
-        }
-    }
+    let tolerance = 1e-9 * size.max(f64::MIN_POSITIVE);
+    check_provenance_rows(p, mesh.positions(), m, Some(tolerance), "correct");
     assert_eq!(out.face_provenance.len(), m.n_faces());
     let faces_in = mesh.n_faces();
     assert!(out.face_provenance.iter().all(|&f| (f as usize) < faces_in));

@@ -16,7 +16,7 @@
 mod common;
 
 use arbitrary::Arbitrary;
-use common::{add_spikes, base_mesh, mean_edge, scale_and_stretch, Base};
+use common::{add_spikes, base_mesh, check_provenance_rows, mean_edge, scale_and_stretch, Base};
 use libfuzzer_sys::fuzz_target;
 use meshcore::remesh::continuous::{
     continuous_remesh_step, ContinuousError, ContinuousParams, EdgeLength,
@@ -101,36 +101,8 @@ fn check_provenance(p: &CsMat<f64>, input: &Mesh, out: &Mesh, exact: bool, what:
         .flat_map(|q| q.iter())
         .fold(0.0f64, |a, c| a.max(c.abs()))
         .max(f64::MIN_POSITIVE);
-    for (row, v) in p.outer_iterator().zip(out.vertices()) {
-        let sum: f64 = row.iter().map(|(_, w)| *w).sum();
-        assert!(
-            (sum - 1.0).abs() <= 1e-9,
-            "{what}: P row {} sums to {sum}",
-            v.0
-        );
-        assert!(
-            row.iter().all(|(_, w)| *w >= 0.0),
-            "{what}: negative weight in row {}",
-            v.0
-        );
-        if exact {
-            let mut q = [0.0; 3];
-            for (c, w) in row.iter() {
-                let src = input.positions()[c];
-                for k in 0..3 {
-                    q[k] += w * src[k];
-                }
-            }
-            let got = out.position(v);
-            for k in 0..3 {
-                assert!(
-                    (q[k] - got[k]).abs() <= 1e-8 * size,
-                    "{what}: V_out != P V_in at vertex {}: {q:?} vs {got:?}",
-                    v.0
-                );
-            }
-        }
-    }
+    let tolerance = exact.then_some(1e-8 * size);
+    check_provenance_rows(p, input.positions(), out, tolerance, what);
 }
 
 /// Every locked input vertex is an output vertex with an identity row at the same position.

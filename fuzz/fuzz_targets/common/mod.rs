@@ -5,6 +5,7 @@
 use arbitrary::Arbitrary;
 use meshcore::import::{import_repair, ImportOptions};
 use meshcore::{generate, Mesh};
+use sprs::CsMat;
 
 /// The mesh before any deformation.
 #[derive(Debug, Arbitrary)]
@@ -75,6 +76,47 @@ pub fn add_spikes(mesh: &mut Mesh, spikes: &[(u16, [i8; 3], u8)], h: f64) {
         let p = &mut mesh.positions_mut()[v as usize % n];
         for k in 0..3 {
             p[k] += d[k] / l * h * f64::from(len) / 8.0;
+        }
+    }
+}
+
+/// The rows of a provenance matrix `p` (over the vertices of `out`, columns indexing `input`):
+/// non-negative and summing to 1; with a `tolerance`, also `V_out = P V_in` to within it in
+/// every coordinate. `what` prefixes the messages.
+pub fn check_provenance_rows(
+    p: &CsMat<f64>,
+    input: &[[f64; 3]],
+    out: &Mesh,
+    tolerance: Option<f64>,
+    what: &str,
+) {
+    for (row, v) in p.outer_iterator().zip(out.vertices()) {
+        let sum: f64 = row.iter().map(|(_, w)| *w).sum();
+        assert!(
+            (sum - 1.0).abs() <= 1e-9,
+            "{what}: P row {} sums to {sum}",
+            v.0
+        );
+        assert!(
+            row.iter().all(|(_, w)| *w >= 0.0),
+            "{what}: negative weight in row {}",
+            v.0
+        );
+        if let Some(tol) = tolerance {
+            let mut q = [0.0; 3];
+            for (c, w) in row.iter() {
+                for k in 0..3 {
+                    q[k] += w * input[c][k];
+                }
+            }
+            let got = out.position(v);
+            for k in 0..3 {
+                assert!(
+                    (q[k] - got[k]).abs() <= tol,
+                    "{what}: V_out != P V_in at vertex {}: {q:?} vs {got:?}",
+                    v.0
+                );
+            }
         }
     }
 }

@@ -88,6 +88,19 @@ pub(crate) fn angles(p: [[f64; 3]; 3]) -> [f64; 3] {
 }
 
 impl Remesher<'_> {
+    /// The corners of face `f` (halfedges into its vertices) and the angles at them, or `None`
+    /// for a deleted slot.
+    fn face_angles(&self, f: FaceId) -> Option<([HalfedgeId; 3], [f64; 3])> {
+        if !self.mesh.is_valid_face(f) {
+            return None;
+        }
+        let corners = self.mesh.face_corners(f);
+        Some((
+            corners,
+            angles(corners.map(|h| self.pos(self.mesh.to_vertex(h)))),
+        ))
+    }
+
     #[inline]
     pub(crate) fn pos(&self, v: VertexId) -> [f64; 3] {
         self.mesh.positions[v.index()]
@@ -494,12 +507,9 @@ impl Remesher<'_> {
         let limit = 170f64.to_radians();
         for i in 0..self.mesh.face_capacity() {
             let f = FaceId(i as u32);
-            if !self.mesh.is_valid_face(f) {
+            let Some((corners, ang)) = self.face_angles(f) else {
                 continue;
-            }
-            let corners = self.mesh.face_corners(f);
-            let p = corners.map(|h| self.pos(self.mesh.to_vertex(h)));
-            let ang = angles(p);
+            };
             let Some(k) = (0..3).find(|&k| ang[k] > limit) else {
                 continue;
             };
@@ -629,13 +639,9 @@ impl Remesher<'_> {
         for _round in 0..3 {
             let mut changed = false;
             for i in 0..self.mesh.face_capacity() {
-                let f = FaceId(i as u32);
-                if !self.mesh.is_valid_face(f) {
+                let Some((corners, ang)) = self.face_angles(FaceId(i as u32)) else {
                     continue;
-                }
-                let corners = self.mesh.face_corners(f);
-                let p = corners.map(|h| self.pos(self.mesh.to_vertex(h)));
-                let ang = angles(p);
+                };
                 if ang.iter().all(|&a| a >= limit) {
                     continue;
                 }

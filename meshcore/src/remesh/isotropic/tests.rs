@@ -160,18 +160,18 @@ fn result_does_not_depend_on_the_thread_count() {
     assert_eq!(a.face_provenance, b.face_provenance);
 }
 
-#[test]
-fn feature_edges_of_a_cube_are_kept() {
-    // A unit cube, two triangles per side: every side edge has a 90 degree dihedral angle.
+/// An axis-aligned box from the origin to `size`, two triangles per side, wound outward.
+fn box_mesh(size: [f64; 3]) -> Mesh {
+    let [x, y, z] = size;
     let v = vec![
         [0.0, 0.0, 0.0],
-        [1.0, 0.0, 0.0],
-        [1.0, 1.0, 0.0],
-        [0.0, 1.0, 0.0],
-        [0.0, 0.0, 1.0],
-        [1.0, 0.0, 1.0],
-        [1.0, 1.0, 1.0],
-        [0.0, 1.0, 1.0],
+        [x, 0.0, 0.0],
+        [x, y, 0.0],
+        [0.0, y, 0.0],
+        [0.0, 0.0, z],
+        [x, 0.0, z],
+        [x, y, z],
+        [0.0, y, z],
     ];
     let f = [
         [0, 2, 1],
@@ -187,7 +187,13 @@ fn feature_edges_of_a_cube_are_kept() {
         [3, 0, 4],
         [3, 4, 7],
     ];
-    let m = Mesh::from_triangles(v, &f).unwrap();
+    Mesh::from_triangles(v, &f).unwrap()
+}
+
+#[test]
+fn feature_edges_of_a_cube_are_kept() {
+    // A unit cube, two triangles per side: every side edge has a 90 degree dihedral angle.
+    let m = box_mesh([1.0; 3]);
     let mut p = IsotropicParams::new(0.2);
     p.iterations = 4;
     p.feature_angle_deg = Some(45.0);
@@ -393,31 +399,7 @@ fn a_thin_plate_keeps_its_corners() {
     // none is merged away (merging only removes corners where a single line turns): the plate
     // keeps its 8 corners, its thickness and its volume.
     let h = 0.015;
-    let v = vec![
-        [0.0, 0.0, 0.0],
-        [1.0, 0.0, 0.0],
-        [1.0, 1.0, 0.0],
-        [0.0, 1.0, 0.0],
-        [0.0, 0.0, h],
-        [1.0, 0.0, h],
-        [1.0, 1.0, h],
-        [0.0, 1.0, h],
-    ];
-    let f = [
-        [0, 2, 1],
-        [0, 3, 2],
-        [4, 5, 6],
-        [4, 6, 7],
-        [0, 1, 5],
-        [0, 5, 4],
-        [1, 2, 6],
-        [1, 6, 5],
-        [2, 3, 7],
-        [2, 7, 6],
-        [3, 0, 4],
-        [3, 4, 7],
-    ];
-    let m = Mesh::from_triangles(v, &f).unwrap();
+    let m = box_mesh([1.0, 1.0, h]);
     let mut p = IsotropicParams::new(0.2);
     p.iterations = 4;
     p.feature_angle_deg = Some(45.0);
