@@ -35,24 +35,36 @@ impl Mesh {
 
     /// Connected components through edges.
     pub fn connected_components(&self) -> Components {
-        let mut labels = vec![u32::MAX; self.vertex_capacity()];
+        // Union-find over the edges (a sequential pass, no walks around vertices), roots
+        // linked towards the lower index; labels are then handed out in vertex order.
+        let n = self.vertex_capacity();
+        let mut parent: Vec<u32> = (0..n as u32).collect();
+        fn find(parent: &mut [u32], mut v: u32) -> u32 {
+            while parent[v as usize] != v {
+                let up = parent[parent[v as usize] as usize];
+                parent[v as usize] = up;
+                v = up;
+            }
+            v
+        }
+        for e in self.edges() {
+            let [a, b] = self.edge_vertices(e);
+            let (ra, rb) = (find(&mut parent, a.0), find(&mut parent, b.0));
+            if ra != rb {
+                parent[ra.max(rb) as usize] = ra.min(rb);
+            }
+        }
+        let mut labels = vec![u32::MAX; n];
         let mut count = 0u32;
-        let mut stack = Vec::new();
-        for seed in self.vertices() {
-            if labels[seed.index()] != u32::MAX {
-                continue;
-            }
-            labels[seed.index()] = count;
-            stack.push(seed);
-            while let Some(v) = stack.pop() {
-                for w in self.vertex_neighbors(v) {
-                    if labels[w.index()] == u32::MAX {
-                        labels[w.index()] = count;
-                        stack.push(w);
-                    }
-                }
-            }
-            count += 1;
+        for v in self.vertices() {
+            let r = find(&mut parent, v.0);
+            // A root is its component's lowest vertex, so it is labelled before the others.
+            labels[v.index()] = if r == v.0 {
+                count += 1;
+                count - 1
+            } else {
+                labels[r as usize]
+            };
         }
         Components {
             count: count as usize,
@@ -152,5 +164,60 @@ impl Mesh {
             .filter(|&h| self.is_boundary_halfedge(h))
             .count()
             <= 1
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::{generate, FaceId, Mesh};
+
+    /// Components by walking vertex neighbourhoods, seeds in vertex order.
+    fn walked_labels(m: &Mesh) -> (usize, Vec<u32>) {
+        let mut labels = vec![u32::MAX; m.vertex_capacity()];
+        let mut count = 0;
+        for seed in m.vertices() {
+            if labels[seed.index()] != u32::MAX {
+                continue;
+            }
+            let mut stack = vec![seed];
+            labels[seed.index()] = count;
+            while let Some(v) = stack.pop() {
+                for w in m.vertex_neighbors(v) {
+                    if labels[w.index()] == u32::MAX {
+                        labels[w.index()] = count;
+                        stack.push(w);
+                    }
+                }
+            }
+            count += 1;
+        }
+        (count as usize, labels)
+    }
+
+    #[test]
+    fn components_match_a_neighbourhood_walk() {
+        // A grid, a sphere and an isolated vertex, numbered so the sphere comes first in places.
+        let (gv, gf) = generate::grid(7, 5);
+        let (sv, sf) = generate::icosphere(1);
+        let mut v = sv.clone();
+        v.extend(gv.iter().map(|p| [p[0] + 3.0, p[1], p[2]]));
+        v.push([9.0; 3]);
+        let off = sv.len() as u32;
+        let mut f = sf.clone();
+        f.extend(gf.iter().map(|t| t.map(|i| i + off)));
+        let mut m = Mesh::from_triangles(v, &f).unwrap();
+        let check = |m: &Mesh| {
+            let c = m.connected_components();
+            assert_eq!((c.count, c.vertex_labels), walked_labels(m));
+        };
+        check(&m);
+        // Cutting the grid into pieces (and deleting vertices) changes the components.
+        let grid_faces: Vec<FaceId> = m.faces().filter(|f| f.index() >= sf.len()).collect();
+        for (k, &g) in grid_faces.iter().enumerate() {
+            if k % 7 < 3 && m.delete_face(g).is_ok() {
+                check(&m);
+            }
+        }
+        assert!(m.connected_components().count > 3);
     }
 }

@@ -226,11 +226,17 @@ impl RowArena {
         self.span = keep.iter().map(|&i| self.span[i as usize]).collect();
     }
 
-    /// The CSR matrix whose row `r` is slot `order[r]`, with `n_cols` columns. The entries are
-    /// copied in parallel blocks of rows; the result does not depend on the thread count.
+    /// The CSR matrix whose row `r` is slot `order[r]`, with `n_cols` columns. Large matrices
+    /// are copied in parallel blocks of rows; the result does not depend on the thread count.
     pub(crate) fn to_csr(&self, order: &[u32], n_cols: usize) -> CsMat<f64> {
         /// Rows per parallel block.
         const BLOCK: usize = 4096;
+        /// Below this many rows one pass that appends each row is faster than the blocks
+        /// (which first size and zero the arrays, then fill them).
+        const PARALLEL_ROWS: usize = 1 << 17;
+        if order.len() < PARALLEL_ROWS {
+            return self.to_csr_sequential(order, n_cols);
+        }
         let mut indptr = Vec::with_capacity(order.len() + 1);
         let mut nnz = 0usize;
         indptr.push(0usize);
@@ -265,6 +271,27 @@ impl RowArena {
                 at += l as usize;
             }
         });
+        CsMat::new((order.len(), n_cols), indptr, indices, data)
+    }
+
+    /// [`RowArena::to_csr`] on the calling thread: the row pointers, then one pass that
+    /// appends each row (exactly sized, so no memory is reserved that the matrix does not use).
+    fn to_csr_sequential(&self, order: &[u32], n_cols: usize) -> CsMat<f64> {
+        let mut indptr = Vec::with_capacity(order.len() + 1);
+        let mut nnz = 0usize;
+        indptr.push(0usize);
+        for &i in order {
+            nnz += self.span[i as usize].1 as usize;
+            indptr.push(nnz);
+        }
+        let mut indices: Vec<usize> = Vec::with_capacity(nnz);
+        let mut data: Vec<f64> = Vec::with_capacity(nnz);
+        for &i in order {
+            let (s, l) = self.span[i as usize];
+            let r = s as usize..(s + l) as usize;
+            indices.extend(self.cols[r.clone()].iter().map(|&c| c as usize));
+            data.extend_from_slice(&self.weights[r]);
+        }
         CsMat::new((order.len(), n_cols), indptr, indices, data)
     }
 }

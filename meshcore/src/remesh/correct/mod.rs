@@ -42,7 +42,7 @@ use super::hole_fill::{apply_plan, plan_hole};
 use super::orient::inward_faces;
 use super::provenance::RowArena;
 use super::rebuild::{rebuild, NewFace};
-use crate::handles::{EdgeId, FaceId, VertexId};
+use crate::handles::{FaceId, VertexId};
 use crate::mesh::Mesh;
 use crate::ops::geometry::dot;
 use rayon::prelude::*;
@@ -218,11 +218,10 @@ impl State {
 
     /// Re-winds closed components with a negative signed volume; returns the faces re-wound.
     fn orient_outward(&mut self) -> usize {
-        let inward = inward_faces(&self.mesh);
-        let count = inward.iter().filter(|&&x| x).count();
-        if count == 0 {
+        let Some(inward) = inward_faces(&self.mesh) else {
             return 0;
-        }
+        };
+        let count = inward.iter().filter(|&&x| x).count();
         let faces: Vec<NewFace> = self
             .current_faces()
             .into_iter()
@@ -478,40 +477,33 @@ pub fn correct_topology(
         s.compact();
     }
     report.locked_long_edges = s.mark_pinned(params.max_edge);
-
     let m = &s.mesh;
     report.vertices_out = m.n_vertices();
     report.faces_out = m.n_faces();
     // (max, max unpinned, pinned long count) over the edges; max is exact in any order.
-    let (max_all, max_unpinned, pinned_long) = (0..m.edge_capacity() as u32)
-        .into_par_iter()
-        .map(EdgeId)
-        .filter(|&e| m.is_valid_edge(e))
-        .map(|e| {
-            let l = s.edge_length(e);
-            if !s.pinned[e.index()] {
-                (l, l, 0)
-            } else {
-                (l, 0.0, usize::from(l > params.max_edge))
-            }
-        })
-        .reduce(
-            || (0.0f64, 0.0f64, 0usize),
-            |a, b| (a.0.max(b.0), a.1.max(b.1), a.2 + b.2),
-        );
+    let max2 = params.max_edge * params.max_edge;
+    let (mut max_all, mut max_unpinned, mut pinned_long) = (0.0f64, 0.0f64, 0usize);
+    for e in m.edges() {
+        let l2 = s.edge_length2(e);
+        max_all = max_all.max(l2);
+        if !s.pinned[e.index()] {
+            max_unpinned = max_unpinned.max(l2);
+        } else {
+            pinned_long += usize::from(l2 > max2);
+        }
+    }
+    let (max_all, max_unpinned) = (max_all.sqrt(), max_unpinned.sqrt());
     report.max_edge_out = max_all;
     report.max_unlocked_edge_out = max_unpinned;
     report.pinned_long_edges += pinned_long;
     // The mesh is compact: its vertices are the slots 0..n_vertices, its faces 0..n_faces.
     let vertices: Vec<u32> = (0..m.n_vertices() as u32).collect();
-    let corners: Vec<u32> = (0..m.n_faces() as u32)
-        .into_par_iter()
-        .flat_map_iter(|f| m.face_corners(FaceId(f)).map(|h| h.0))
-        .collect();
-    let (provenance, corner_provenance) = rayon::join(
-        || s.vrow.to_csr(&vertices, n_in),
-        || s.crow.to_csr(&corners, 3 * f_in),
-    );
+    let mut corners: Vec<u32> = Vec::with_capacity(3 * m.n_faces());
+    for f in 0..m.n_faces() as u32 {
+        corners.extend(m.face_corners(FaceId(f)).map(|h| h.0));
+    }
+    let provenance = s.vrow.to_csr(&vertices, n_in);
+    let corner_provenance = s.crow.to_csr(&corners, 3 * f_in);
     let face_provenance = s.src_face;
     Ok(Correction {
         mesh: s.mesh,
