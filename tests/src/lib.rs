@@ -126,3 +126,64 @@ pub fn hair_like_deformation(
     }
     out
 }
+
+/// Checks a provenance matrix `p` (output vertices x input vertices): its shape, every row
+/// non-negative and summing to 1 within 1e-12, and, when `output` is given, `P V_in = V_out`
+/// within `tol` times the input's largest coordinate (at least 1). The error names the first
+/// row that fails.
+///
+/// ```
+/// let p = sprs::CsMat::new((2, 2), vec![0, 1, 3], vec![0, 0, 1], vec![1.0, 0.5, 0.5]);
+/// let input = [[0.0; 3], [2.0, 0.0, 0.0]];
+/// let output = [[0.0; 3], [1.0, 0.0, 0.0]];
+/// assert!(meshlam_tests::check_provenance_rows(&p, &input, Some(&output), 1e-12).is_ok());
+/// let moved = [[0.0; 3], [1.5, 0.0, 0.0]];
+/// assert!(meshlam_tests::check_provenance_rows(&p, &input, Some(&moved), 1e-12).is_err());
+/// ```
+pub fn check_provenance_rows(
+    p: &sprs::CsMat<f64>,
+    input: &[[f64; 3]],
+    output: Option<&[[f64; 3]]>,
+    tol: f64,
+) -> Result<(), String> {
+    if p.cols() != input.len() {
+        return Err(format!(
+            "{} columns for {} input vertices",
+            p.cols(),
+            input.len()
+        ));
+    }
+    if let Some(out) = output {
+        if p.rows() != out.len() {
+            return Err(format!(
+                "{} rows for {} output vertices",
+                p.rows(),
+                out.len()
+            ));
+        }
+    }
+    let scale = input
+        .iter()
+        .flat_map(|q| q.iter())
+        .fold(1.0f64, |m, c| m.max(c.abs()));
+    for (r, row) in p.outer_iterator().enumerate() {
+        let sum: f64 = row.iter().map(|(_, w)| *w).sum();
+        if (sum - 1.0).abs() >= 1e-12 {
+            return Err(format!("row {r} sums to {sum}"));
+        }
+        if let Some((c, w)) = row.iter().find(|(_, w)| **w < 0.0) {
+            return Err(format!("row {r} has the negative weight {w} at column {c}"));
+        }
+        let Some(out) = output else { continue };
+        let mut q = [0.0; 3];
+        for (c, w) in row.iter() {
+            for k in 0..3 {
+                q[k] += w * input[c][k];
+            }
+        }
+        if (0..3).any(|k| (q[k] - out[r][k]).abs() > tol * scale) {
+            return Err(format!("V_out != P V_in at row {r}: {q:?} vs {:?}", out[r]));
+        }
+    }
+    Ok(())
+}

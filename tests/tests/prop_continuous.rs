@@ -6,6 +6,7 @@
 use meshcore::generate::{self, Triangles};
 use meshcore::remesh::continuous::{continuous_remesh_step, ContinuousParams, EdgeLength};
 use meshcore::{AttributeRule, Mesh};
+use meshlam_tests::check_provenance_rows;
 use proptest::prelude::*;
 
 fn closed_base() -> impl Strategy<Value = Triangles> {
@@ -31,33 +32,14 @@ fn check_provenance(
     input: &[[f64; 3]],
     step: &meshcore::remesh::continuous::ContinuousStep,
 ) -> Result<(), TestCaseError> {
-    let p = &step.provenance;
-    prop_assert_eq!(p.rows(), step.mesh.n_vertices());
-    prop_assert_eq!(p.cols(), input.len());
-    let scale = input
-        .iter()
-        .flat_map(|q| q.iter())
-        .fold(1.0f64, |m, c| m.max(c.abs()));
-    for (r, row) in p.outer_iterator().enumerate() {
-        let sum: f64 = row.iter().map(|(_, w)| *w).sum();
-        prop_assert!((sum - 1.0).abs() < 1e-12, "row {} sums to {}", r, sum);
-        prop_assert!(row.iter().all(|(_, w)| *w >= 0.0));
-        let mut q = [0.0; 3];
-        for (c, w) in row.iter() {
-            for k in 0..3 {
-                q[k] += w * input[c][k];
-            }
-        }
-        let actual = step.mesh.positions()[r];
-        for k in 0..3 {
-            prop_assert!(
-                (q[k] - actual[k]).abs() <= 1e-12 * scale,
-                "V_out != P V_in at row {}",
-                r
-            );
-        }
-    }
-    Ok(())
+    prop_assert_eq!(step.provenance.rows(), step.mesh.n_vertices());
+    check_provenance_rows(
+        &step.provenance,
+        input,
+        Some(&step.mesh.positions()[..step.mesh.n_vertices()]),
+        1e-12,
+    )
+    .map_err(TestCaseError::fail)
 }
 
 proptest! {

@@ -5,6 +5,7 @@
 use meshcore::generate::{self, Triangles};
 use meshcore::remesh::{correct_topology, CorrectionParams};
 use meshcore::Mesh;
+use meshlam_tests::check_provenance_rows;
 use proptest::prelude::*;
 
 fn base() -> impl Strategy<Value = Triangles> {
@@ -50,45 +51,18 @@ fn deform(v: &[[f64; 3]], d: &Deformation) -> Vec<[f64; 3]> {
     out
 }
 
-fn scale_of(v: &[[f64; 3]]) -> f64 {
-    v.iter()
-        .flat_map(|p| p.iter())
-        .fold(0.0f64, |m, c| m.max(c.abs()))
-        .max(1.0)
-}
-
 fn check_provenance(
     input: &[[f64; 3]],
     out: &meshcore::remesh::Correction,
 ) -> Result<(), TestCaseError> {
-    let p = &out.provenance;
-    prop_assert_eq!(p.rows(), out.mesh.n_vertices());
-    prop_assert_eq!(p.cols(), input.len());
-    let scale = scale_of(input);
-    for (r, row) in p.outer_iterator().enumerate() {
-        let sum: f64 = row.iter().map(|(_, w)| *w).sum();
-        prop_assert!((sum - 1.0).abs() < 1e-12, "row {} sums to {}", r, sum);
-        prop_assert!(
-            row.iter().all(|(_, w)| *w >= 0.0),
-            "negative weight in row {}",
-            r
-        );
-        let mut q = [0.0; 3];
-        for (c, w) in row.iter() {
-            for k in 0..3 {
-                q[k] += w * input[c][k];
-            }
-        }
-        let actual = out.mesh.positions()[r];
-        for k in 0..3 {
-            prop_assert!(
-                (q[k] - actual[k]).abs() <= 1e-12 * scale,
-                "V_out != P V_in at row {}",
-                r
-            );
-        }
-    }
-    Ok(())
+    prop_assert_eq!(out.provenance.rows(), out.mesh.n_vertices());
+    check_provenance_rows(
+        &out.provenance,
+        input,
+        Some(&out.mesh.positions()[..out.mesh.n_vertices()]),
+        1e-12,
+    )
+    .map_err(TestCaseError::fail)
 }
 
 /// The output invariants of every correction: valid, two-manifold, no face below the area

@@ -10,6 +10,7 @@ use meshcore::remesh::isotropic::{
     isotropic_remesh, AdaptiveSizing, IsotropicParams, IsotropicRemesh, Relaxation,
 };
 use meshcore::{FaceId, Mesh};
+use meshlam_tests::check_provenance_rows;
 use proptest::prelude::*;
 use std::collections::HashSet;
 
@@ -141,12 +142,12 @@ fn check(
         .all(|&f| (f as usize) < m.n_faces()));
 
     let vin = m.positions();
-    let scale = vin
-        .iter()
-        .flat_map(|p| p.iter())
-        .fold(1.0f64, |a, x| a.max(x.abs()));
     let p = &out.provenance;
     prop_assert_eq!((p.rows(), p.cols()), (o.n_vertices(), m.n_vertices()));
+    // Rows sum to 1 and are non-negative; with projection on, P V_in is the output (P holds
+    // the barycentric location on the input surface).
+    let projected = params.project.then(|| &o.positions()[..o.n_vertices()]);
+    check_provenance_rows(p, vin, projected, 1e-9).map_err(TestCaseError::fail)?;
     let boundary_in: HashSet<(u32, u32)> = m
         .edges()
         .filter(|&e| m.is_boundary_edge(e))
@@ -158,32 +159,8 @@ fn check(
     let boundary_vertices: HashSet<u32> = boundary_in.iter().flat_map(|&(a, b)| [a, b]).collect();
     let mut locked_seen = 0;
     for (r, row) in p.outer_iterator().enumerate() {
-        let sum: f64 = row.iter().map(|(_, w)| *w).sum();
-        prop_assert!((sum - 1.0).abs() < 1e-12, "row {} sums to {}", r, sum);
-        prop_assert!(
-            row.iter().all(|(_, w)| *w >= 0.0),
-            "negative weight in row {}",
-            r
-        );
         prop_assert!(row.nnz() >= 1 && row.nnz() <= 3);
         let q = o.position(meshcore::VertexId(r as u32));
-        if params.project {
-            let mut pv = [0.0; 3];
-            for (col, w) in row.iter() {
-                for k in 0..3 {
-                    pv[k] += w * vin[col][k];
-                }
-            }
-            for k in 0..3 {
-                prop_assert!(
-                    (pv[k] - q[k]).abs() <= 1e-9 * scale,
-                    "vertex {} off P V_in: {:?} vs {:?}",
-                    r,
-                    pv,
-                    q
-                );
-            }
-        }
         if row.nnz() == 1 {
             let (col, _) = row.iter().next().unwrap();
             if params.locked.get(col).copied().unwrap_or(false) {

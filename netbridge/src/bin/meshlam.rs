@@ -12,6 +12,24 @@ use std::process::ExitCode;
 #[global_allocator]
 static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
+/// Tells mimalloc to keep freed memory for the life of the process instead of handing it back
+/// to the kernel a second after it was freed (its default). A run of `bench remesh` on a
+/// million faces frees and reallocates arrays of tens of megabytes every iteration; each
+/// hand-back made the next allocation fault in and zero fresh (huge) pages, about a fifth of
+/// the run. The cost is that the process keeps its peak memory until it exits.
+fn keep_freed_memory() {
+    /// `mi_option_purge_delay` in mimalloc's `mi_option_e` (the same in its v2 and v3; the
+    /// Rust bindings do not name it).
+    const PURGE_DELAY: libmimalloc_sys::mi_option_t = 15;
+    // SAFETY: `mi_option_set` only stores an integer in mimalloc's option table (an atomic
+    // store); the option and the value are valid by mimalloc's documentation (`purge_delay`,
+    // milliseconds, -1 = never purge). No pointer crosses the boundary.
+    #[allow(unsafe_code)]
+    unsafe {
+        libmimalloc_sys::mi_option_set(PURGE_DELAY, -1);
+    }
+}
+
 /// Geometry engine for feed-forward animatable mesh head avatars.
 #[derive(Parser)]
 #[command(name = "meshlam", version, about)]
@@ -59,6 +77,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
 }
 
 fn main() -> ExitCode {
+    keep_freed_memory();
     let cli = Cli::parse();
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
