@@ -208,7 +208,22 @@ impl Remesher<'_> {
             .edge_vertices(EdgeId(continuation as u32))
             .contains(&m));
         self.kind.push(kind);
-        self.loc.push(self.loc[a.index()]);
+        // Until the next projection, a line vertex is located at the point of its line nearest
+        // the midpoint: the projection falls back to this location when the projected point
+        // would meet a line neighbour. (A free vertex's location is only a walk start.)
+        let loc = match kind {
+            Kind::Slide(s) => {
+                let (s, t, _, _) = self.surf.chains.closest_along(
+                    &self.surf.positions,
+                    s,
+                    self.pos(m),
+                    self.radius,
+                );
+                Location::Segment(s, t)
+            }
+            _ => self.loc[a.index()],
+        };
+        self.loc.push(loc);
         self.size
             .push(0.5 * (self.size[a.index()] + self.size[b.index()]));
         self.locked.push(false);

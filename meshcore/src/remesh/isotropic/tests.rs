@@ -394,31 +394,46 @@ fn a_line_ending_next_to_another_line_is_joined_to_it() {
 
 #[test]
 fn a_thin_plate_keeps_its_corners() {
-    // A 1 x 1 x 0.015 box with target 0.2: its 4 vertical edges are shorter than a tenth of the
-    // target and join corners, but each corner is a junction of three feature lines, so
-    // none is merged away (merging only removes corners where a single line turns): the plate
-    // keeps its 8 corners, its thickness and its volume.
-    let h = 0.015;
-    let m = box_mesh([1.0, 1.0, h]);
-    let mut p = IsotropicParams::new(0.2);
-    p.iterations = 4;
-    p.feature_angle_deg = Some(45.0);
-    let out = isotropic_remesh(&m, &p).unwrap();
-    let o = &out.mesh;
-    o.validate().unwrap();
-    let corners = o
-        .vertices()
-        .filter(|&v| {
-            let q = o.position(v);
-            (q[0] == 0.0 || q[0] == 1.0)
-                && (q[1] == 0.0 || q[1] == 1.0)
-                && (q[2] == 0.0 || q[2] == h)
-        })
-        .count();
-    assert_eq!(corners, 8);
-    assert!(
-        (o.signed_volume() - h).abs() < 1e-9 * h.max(1.0),
-        "{}",
-        o.signed_volume()
-    );
+    // Boxes 1 x 1 x h with target 0.2, h from L/13 down to L/400: the 4 vertical edges are
+    // shorter than a tenth of the target and join corners, but each corner is a junction of
+    // three feature lines, so none is merged away (merging only removes corners where a single
+    // line turns): every plate keeps its 8 corners, its thickness and its volume. No two
+    // vertices meet. (They once did from h = L/20 down: a new rim vertex whose projection came
+    // within L/20 of the vertex across the rim kept its previous location, which was still its
+    // parent's, so it landed on the parent.)
+    for h in [0.015, 0.01, 0.005, 0.002, 0.0005] {
+        let m = box_mesh([1.0, 1.0, h]);
+        let mut p = IsotropicParams::new(0.2);
+        p.iterations = 4;
+        p.feature_angle_deg = Some(45.0);
+        let out = isotropic_remesh(&m, &p).unwrap();
+        let o = &out.mesh;
+        o.validate().unwrap();
+        let corners = o
+            .vertices()
+            .filter(|&v| {
+                let q = o.position(v);
+                (q[0] == 0.0 || q[0] == 1.0)
+                    && (q[1] == 0.0 || q[1] == 1.0)
+                    && (q[2] == 0.0 || q[2] == h)
+            })
+            .count();
+        assert_eq!(corners, 8, "h = {h}");
+        assert!(
+            (o.signed_volume() - h).abs() < 1e-9 * h.max(1.0),
+            "h = {h}: volume {}",
+            o.signed_volume()
+        );
+        let vs: Vec<VertexId> = o.vertices().collect();
+        for (i, &v) in vs.iter().enumerate() {
+            for &w in &vs[i + 1..] {
+                let d = crate::ops::geometry::sub(o.position(v), o.position(w));
+                let d = crate::ops::geometry::dot(d, d).sqrt();
+                assert!(
+                    d >= h * (1.0 - 1e-9),
+                    "h = {h}: {v:?} and {w:?} are {d} apart"
+                );
+            }
+        }
+    }
 }
