@@ -43,8 +43,9 @@ enum Remesher {
         target: Length,
         iterations: u8,
         feature_angle: Option<u8>,
-        /// (min, max, error) as multiples of the target, or raw.
-        adaptive: Option<(Length, Length, Length)>,
+        /// (min, max, error) as multiples of the target, or raw; the gradation byte is
+        /// `b / 64`, except 255 (no grading) and 254 (an invalid, negative gradation).
+        adaptive: Option<(Length, Length, Length, u8)>,
         project: bool,
         uniform_relaxation: bool,
         remove_caps: bool,
@@ -166,7 +167,8 @@ fuzz_target!(|input: Input| {
             params.remove_caps = remove_caps;
             params.locked = locked.clone();
             let mut bad_sizing = false;
-            if let Some((lo, hi, err)) = adaptive {
+            let mut bad_gradation = false;
+            if let Some((lo, hi, err, grading)) = adaptive {
                 let unit = if valid(l) { l } else { h };
                 let (mut lo, mut hi, err) = (
                     length(&lo, unit, 32.0),
@@ -181,13 +183,22 @@ fuzz_target!(|input: Input| {
                 } else {
                     bad_sizing = true;
                 }
-                params.adaptive = Some(AdaptiveSizing::new(lo, hi, err));
+                let gradation = match grading {
+                    255 => f64::INFINITY,
+                    254 => -1.0,
+                    b => f64::from(b) / 64.0,
+                };
+                bad_gradation = gradation < 0.0;
+                params.adaptive = Some(AdaptiveSizing::new(lo, hi, err).with_gradation(gradation));
             }
             match isotropic_remesh(&mesh, &params) {
                 Err(IsotropicError::InvalidTargetEdge(_)) => {
                     assert!(!valid(l), "target {l} refused")
                 }
                 Err(IsotropicError::InvalidSizing { .. }) => assert!(bad_sizing, "sizing refused"),
+                Err(IsotropicError::InvalidGradation(g)) => {
+                    assert!(bad_gradation && !bad_sizing, "gradation {g} refused")
+                }
                 Err(IsotropicError::LockedLength { .. }) => assert!(bad_lock, "lock flags refused"),
                 Err(IsotropicError::InvalidFeatureAngle(a)) => {
                     assert!(!(0.0..=180.0).contains(&a), "feature angle {a} refused")
@@ -197,7 +208,10 @@ fuzz_target!(|input: Input| {
                 Ok(out) => {
                     // With adaptive sizing the target is only a fallback.
                     assert!(valid(l) || params.adaptive.is_some(), "target {l} accepted");
-                    assert!(!bad_sizing && !bad_lock, "invalid sizing or locks accepted");
+                    assert!(
+                        !bad_sizing && !bad_gradation && !bad_lock,
+                        "invalid sizing, gradation or locks accepted"
+                    );
                     let angle_ok = params
                         .feature_angle_deg
                         .is_none_or(|a| (0.0..=180.0).contains(&a));

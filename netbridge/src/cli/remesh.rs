@@ -4,7 +4,8 @@
 //!
 //! The input OBJ is imported in repair mode, then [`meshcore::remesh::isotropic_remesh`] runs.
 //! `--adaptive` sizes edges by curvature between `L / 4` and `4 L` with the approximation
-//! tolerance `L / 10` (override with `--min-edge`, `--max-edge`, `--error`). The provenance
+//! tolerance `L / 10`, graded by 0.3 (override with `--min-edge`, `--max-edge`, `--error`,
+//! `--gradation`). The provenance
 //! matrix `P` (`N_out x N_in` over the vertices of `IN`: the barycentric location of every output
 //! vertex on the input) is written in scipy's `save_npz` CSR layout.
 //!
@@ -65,6 +66,10 @@ pub struct RemeshOptionArgs {
     /// Adaptive sizing: approximation tolerance (default L / 10).
     #[arg(long)]
     error: Option<f64>,
+    /// Adaptive sizing: how fast the target may grow per unit length (default 0.3; "inf":
+    /// no grading).
+    #[arg(long)]
+    gradation: Option<f64>,
     /// Keep edges whose dihedral angle is above DEG degrees.
     #[arg(long)]
     feature_angle: Option<f64>,
@@ -97,11 +102,14 @@ impl RemeshOptionArgs {
         params.feature_angle_deg = self.feature_angle;
         params.surface_tolerance = Some(self.surface_tolerance);
         if self.adaptive {
-            params.adaptive = Some(AdaptiveSizing::new(
-                self.min_edge.unwrap_or(0.25 * l),
-                self.max_edge.unwrap_or(4.0 * l),
-                self.error.unwrap_or(0.1 * l),
-            ));
+            params.adaptive = Some(
+                AdaptiveSizing::new(
+                    self.min_edge.unwrap_or(0.25 * l),
+                    self.max_edge.unwrap_or(4.0 * l),
+                    self.error.unwrap_or(0.1 * l),
+                )
+                .with_gradation(self.gradation.unwrap_or(AdaptiveSizing::DEFAULT_GRADATION)),
+            );
         }
         RemeshOptions { params }
     }

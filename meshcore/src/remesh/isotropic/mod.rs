@@ -86,11 +86,16 @@ use sprs::CsMat;
 
 /// Curvature-adaptive sizing: the target edge length at a vertex is
 /// `h = sqrt(6 e r - 3 e^2)` for the radius of curvature `r = 1 / kappa_max` and the
-/// approximation tolerance `e`, clamped to `[min_edge, max_edge]` (PMP's formula).
+/// approximation tolerance `e`, clamped to `[min_edge, max_edge]` (PMP's formula), then graded:
+/// lowered to the largest field with `h(v) <= h(w) + gradation * |v - w|` along every input
+/// edge, so the size grows by at most a factor `1 + gradation` over one edge instead of jumping
+/// where the curvature does. `gradation = f64::INFINITY` turns grading off.
 ///
 /// ```
 /// let s = meshcore::remesh::isotropic::AdaptiveSizing::new(0.01, 0.1, 0.001);
-/// assert_eq!(s.min_edge, 0.01);
+/// assert_eq!((s.min_edge, s.gradation), (0.01, 0.3));
+/// let ungraded = s.with_gradation(f64::INFINITY);
+/// assert!(ungraded.gradation.is_infinite());
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AdaptiveSizing {
@@ -100,16 +105,28 @@ pub struct AdaptiveSizing {
     pub max_edge: f64,
     /// The approximation tolerance `e` (distance between the surface and an edge's chord).
     pub error: f64,
+    /// How fast the target may grow with distance (see above; `>= 0`, infinite: no grading).
+    pub gradation: f64,
 }
 
 impl AdaptiveSizing {
-    /// Sizing clamped to `[min_edge, max_edge]` with tolerance `error`.
+    /// The default [`AdaptiveSizing::gradation`].
+    pub const DEFAULT_GRADATION: f64 = 0.3;
+
+    /// Sizing clamped to `[min_edge, max_edge]` with tolerance `error` and the default
+    /// gradation.
     pub fn new(min_edge: f64, max_edge: f64, error: f64) -> Self {
         AdaptiveSizing {
             min_edge,
             max_edge,
             error,
+            gradation: Self::DEFAULT_GRADATION,
         }
+    }
+
+    /// The same sizing with another gradation.
+    pub fn with_gradation(self, gradation: f64) -> Self {
+        AdaptiveSizing { gradation, ..self }
     }
 }
 
@@ -269,6 +286,9 @@ pub enum IsotropicError {
         /// The given tolerance.
         error: f64,
     },
+    /// The adaptive sizing's gradation is negative or NaN.
+    #[error("adaptive sizing needs a gradation >= 0 (infinite: no grading), got {0}")]
+    InvalidGradation(f64),
     /// The lock flags have another length than the input's vertex slots.
     #[error("the lock flags have {got} entries, the mesh has {expected} vertex slots")]
     LockedLength {

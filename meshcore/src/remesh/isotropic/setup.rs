@@ -37,6 +37,9 @@ fn check(mesh: &Mesh, params: &IsotropicParams) -> Result<(), IsotropicError> {
                 error: s.error,
             });
         }
+        if s.gradation.is_nan() || s.gradation < 0.0 {
+            return Err(IsotropicError::InvalidGradation(s.gradation));
+        }
     }
     if !params.locked.is_empty() && params.locked.len() != mesh.vertex_capacity() {
         return Err(IsotropicError::LockedLength {
@@ -137,7 +140,40 @@ fn sizing_field(
     for (i, x) in fixed {
         h[i] = x;
     }
+    if s.gradation.is_finite() {
+        grade(work, positions, &mut h, s.gradation);
+    }
     h
+}
+
+/// Lowers `h` to the largest field with `h[v] <= h[w] + g |p_v - p_w|` along every edge: a
+/// Dijkstra sweep from the smallest values (ties by vertex index, so the result is the same
+/// for any run), each vertex settled once.
+pub(super) fn grade(work: &Mesh, positions: &[[f64; 3]], h: &mut [f64], g: f64) {
+    use std::cmp::Reverse;
+    use std::collections::BinaryHeap;
+    // Non-negative floats order like their bits.
+    let mut heap: BinaryHeap<Reverse<(u64, u32)>> = work
+        .vertices()
+        .map(|v| Reverse((h[v.index()].to_bits(), v.0)))
+        .collect();
+    let mut done = vec![false; h.len()];
+    while let Some(Reverse((bits, v))) = heap.pop() {
+        let (i, hv) = (v as usize, f64::from_bits(bits));
+        if done[i] || hv != h[i] {
+            continue;
+        }
+        done[i] = true;
+        for w in work.vertex_neighbors(VertexId(v)) {
+            let j = w.index();
+            let d = sub(positions[i], positions[j]);
+            let candidate = hv + g * dot(d, d).sqrt();
+            if candidate < h[j] {
+                h[j] = candidate;
+                heap.push(Reverse((candidate.to_bits(), w.0)));
+            }
+        }
+    }
 }
 
 /// Marks the input's feature edges (dihedral angle above `deg`).

@@ -276,6 +276,14 @@ fn errors_name_the_offending_value() {
         isotropic_remesh(&m, &p).unwrap_err(),
         IsotropicError::InvalidSizing { .. }
     ));
+    for bad in [-0.1, f64::NAN] {
+        let mut p = IsotropicParams::new(0.3);
+        p.adaptive = Some(AdaptiveSizing::new(0.1, 0.5, 0.01).with_gradation(bad));
+        assert!(matches!(
+            isotropic_remesh(&m, &p).unwrap_err(),
+            IsotropicError::InvalidGradation(x) if x.to_bits() == bad.to_bits()
+        ));
+    }
     let mut nan = m.clone();
     nan.set_position(VertexId(3), [f64::NAN, 0.0, 0.0]);
     assert_eq!(
@@ -436,4 +444,83 @@ fn a_thin_plate_keeps_its_corners() {
             }
         }
     }
+}
+
+#[test]
+fn grading_gives_the_largest_field_that_grows_at_most_g_per_unit_length() {
+    // A 12 x 12 grid of unit cells with a rough field: a few small values among large ones.
+    let (v, f) = generate::grid(12, 12);
+    let m = Mesh::from_triangles(v.clone(), &f).unwrap();
+    let raw: Vec<f64> = (0..v.len())
+        .map(|i| {
+            if i % 37 == 5 {
+                0.1
+            } else {
+                2.0 + 0.1 * (i % 7) as f64
+            }
+        })
+        .collect();
+    let g = 0.3;
+    let mut h = raw.clone();
+    super::setup::grade(&m, &v, &mut h, g);
+    let dist = |a: usize, b: usize| {
+        let d = crate::ops::geometry::sub(v[a], v[b]);
+        crate::ops::geometry::dot(d, d).sqrt()
+    };
+    let mut lowered = 0;
+    for w in m.vertices() {
+        let i = w.index();
+        assert!(h[i] <= raw[i]);
+        // Graded along every edge ...
+        for u in m.vertex_neighbors(w) {
+            assert!(h[i] <= h[u.index()] + g * dist(i, u.index()) + 1e-15);
+        }
+        // ... and no lower than it must be: a value below the raw one is pinned by a
+        // neighbour exactly `g d` below it.
+        if h[i] < raw[i] {
+            lowered += 1;
+            assert!(m
+                .vertex_neighbors(w)
+                .any(|u| h[i] == h[u.index()] + g * dist(i, u.index())));
+        }
+    }
+    assert!(lowered > 10, "{lowered}");
+    // A field graded already is left alone.
+    let mut again = h.clone();
+    super::setup::grade(&m, &v, &mut again, g);
+    assert_eq!(again, h);
+}
+
+#[test]
+fn graded_adaptive_sizing_makes_better_triangles_on_a_rough_surface() {
+    // A sphere with every vertex pushed in or out by up to 4 %: the curvature, and with it
+    // the raw target, jumps from vertex to vertex. Graded, the smallest angle and the share of
+    // edges within their band both improve (14.4 -> 19.7 degrees when this was written).
+    let (v, f) = generate::icosphere(4);
+    let v: Vec<[f64; 3]> = v
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let s = 1.0 + 0.08 * (((i * 7919) % 13) as f64 / 13.0 - 0.5);
+            p.map(|x| s * x)
+        })
+        .collect();
+    let m = Mesh::from_triangles(v, &f).unwrap();
+    let l = mean_edge(&m);
+    let run = |g: f64| {
+        let mut p = IsotropicParams::new(l);
+        p.iterations = 5;
+        p.adaptive = Some(AdaptiveSizing::new(0.2 * l, 5.0 * l, 0.01).with_gradation(g));
+        let out = isotropic_remesh(&m, &p).unwrap();
+        out.mesh.validate().unwrap();
+        out.report
+    };
+    let (raw, graded) = (run(f64::INFINITY), run(AdaptiveSizing::DEFAULT_GRADATION));
+    assert!(
+        graded.min_angle_deg > raw.min_angle_deg + 2.0,
+        "{} vs {}",
+        graded.min_angle_deg,
+        raw.min_angle_deg
+    );
+    assert!(graded.band_fraction >= raw.band_fraction);
 }
