@@ -171,6 +171,16 @@ pub enum CorrectionError {
     /// A reference coordinate is not finite.
     #[error("reference vertex {0} has a non-finite coordinate")]
     NonFiniteReference(usize),
+    /// The splits went past a bound far above what the input's long edges can need (64 times
+    /// the sum over edges of `(length / max_edge)^2`, plus 64 per face): a safeguard that
+    /// stops a runaway instead of exhausting memory. Nothing is returned; please report it.
+    #[error(
+        "topology correction stopped after {limit} splits (far more than the long edges need)"
+    )]
+    TooManySplits {
+        /// The bound that was reached.
+        limit: usize,
+    },
 }
 
 impl State {
@@ -465,6 +475,11 @@ pub fn correct_topology(
             Some(touched),
         );
     }
+    if s.split_limit_reached() {
+        return Err(CorrectionError::TooManySplits {
+            limit: room.split_cap,
+        });
+    }
     for &f in &bad {
         if s.is_tiny(f, min_area) {
             report.tiny_faces_remaining += 1;
@@ -553,5 +568,111 @@ mod tests {
         s.compact();
         s.mesh.validate().unwrap();
         assert_eq!(s.mesh.euler_characteristic(), 1);
+    }
+
+    #[test]
+    fn a_long_edge_released_from_its_pin_is_split_not_surrounded() {
+        // Found by the fuzzer (it ran out of memory): after a fold fix took away the face that
+        // pinned a long edge to a locked pair, the next refinement treated that edge as short
+        // and kept splitting its neighbours, each split adding another long edge next to it.
+        let positions: Vec<[f64; 3]> = vec![
+            [0.0, 0.0, 0.0],
+            [922746880.0, 0.0, 0.0],
+            [0.0, 922746880.0, 0.0],
+            [922746880.0, 922746880.0, 0.0],
+            [0.0, 1845493760.0, 0.0],
+            [922746880.0, 1845493760.0, 0.0],
+            [4128617656.573139, 784935379.3763229, 0.0],
+            [18238686058.810646, 13924770294.76011, 13139834915.383787],
+            [4128617656.573139, -784935379.3763229, 0.0],
+            [11443762039.445107, 3758334151.10588, 6109914196.16572],
+            [4613734400.0, -485116743.4268607, 784935379.3763229],
+            [4613734400.0, 485116743.4268607, 784935379.3763229],
+            [10147921048.044613, 5595656240.2270975, 4749251268.668291],
+            [4613734400.0, 485116743.4268607, -784935379.3763229],
+            [5398669779.376323, 0.0, -485116743.4268607],
+            [5773479767.0919075, -29984799017.246796, 9105746460.885315],
+            [3828799020.623677, 0.0, -485116743.4268607],
+            [3828799020.623677, 0.0, 485116743.4268607],
+        ];
+        let faces: Vec<[u32; 3]> = vec![
+            [0, 1, 3],
+            [0, 3, 2],
+            [2, 3, 5],
+            [2, 5, 4],
+            [6, 17, 11],
+            [6, 11, 7],
+            [6, 7, 13],
+            [6, 13, 16],
+            [6, 16, 17],
+            [7, 11, 15],
+            [11, 17, 10],
+            [17, 16, 8],
+            [16, 13, 12],
+            [13, 7, 14],
+            [9, 15, 10],
+            [9, 10, 8],
+            [9, 8, 12],
+            [9, 12, 14],
+            [9, 14, 15],
+            [10, 15, 11],
+            [8, 10, 17],
+            [12, 8, 16],
+            [14, 12, 13],
+            [15, 14, 7],
+        ];
+        let rest: Vec<[f64; 3]> = vec![
+            [0.0, 0.0, 0.0],
+            [922746880.0, 0.0, 0.0],
+            [0.0, 922746880.0, 0.0],
+            [922746880.0, 922746880.0, 0.0],
+            [0.0, 1845493760.0, 0.0],
+            [922746880.0, 1845493760.0, 0.0],
+            [4128617656.573139, 784935379.3763229, 0.0],
+            [5098851143.426861, 784935379.3763229, 0.0],
+            [4128617656.573139, -784935379.3763229, 0.0],
+            [5098851143.426861, -784935379.3763229, 0.0],
+            [4613734400.0, -485116743.4268607, 784935379.3763229],
+            [4613734400.0, 485116743.4268607, 784935379.3763229],
+            [4613734400.0, -485116743.4268607, -784935379.3763229],
+            [4613734400.0, 485116743.4268607, -784935379.3763229],
+            [5398669779.376323, 0.0, -485116743.4268607],
+            [5398669779.376323, 0.0, 485116743.4268607],
+            [3828799020.623677, 0.0, -485116743.4268607],
+            [3828799020.623677, 0.0, 485116743.4268607],
+        ];
+        let mesh = Mesh::from_triangles(positions, &faces).unwrap();
+        let mut params = CorrectionParams::new(1828973331.8147147);
+        params.area_tolerance = 7.84313725490196e-06;
+        params.max_rounds = 15;
+        params.reference = Some(rest);
+        params.locked = vec![false; mesh.vertex_capacity()];
+        for v in [3, 8, 9] {
+            params.locked[v] = true;
+        }
+        let out = correct_topology(&mesh, &params).unwrap();
+        out.mesh.validate().unwrap();
+        assert!(out.report.splits < 1000, "{} splits", out.report.splits);
+        assert!(out.report.max_unlocked_edge_out <= params.max_edge);
+    }
+
+    #[test]
+    fn the_split_bound_stops_the_refinement() {
+        // A grid stretched 40 times needs hundreds of splits; with a bound of 7 the
+        // refinement stops at 7 and says so.
+        let (v, f) = generate::grid(4, 4);
+        let v: Vec<[f64; 3]> = v.iter().map(|p| [40.0 * p[0], 40.0 * p[1], 0.0]).collect();
+        let mesh = Mesh::from_triangles(v, &f).unwrap();
+        let room = Room {
+            split_cap: 7,
+            ..Room::for_splits(&mesh, 1.0)
+        };
+        assert!(Room::for_splits(&mesh, 1.0).split_cap > 100_000);
+        let mut s = State::new(&mesh, None, Vec::new(), 3 * mesh.n_faces(), room);
+        s.mark_pinned(1.0);
+        let (splits, _) = s.refine(1.0, 0.0, None);
+        assert_eq!(splits, 7);
+        assert!(s.split_limit_reached());
+        s.mesh.validate().unwrap();
     }
 }

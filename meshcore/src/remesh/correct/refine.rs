@@ -91,9 +91,12 @@ impl State {
     /// Marks the pinned edges: those whose ends are both locked, and, transitively, the other
     /// edges of every face that has a pinned edge longer than `max_edge` (such a face can never
     /// have all its edges short, so splitting its other edges would never end). Returns the
-    /// number of locked edges longer than `max_edge`.
+    /// number of locked edges longer than `max_edge`. Long edges that were pinned before and
+    /// are not any more are kept in `released` for the next seeded [`State::refine`], which
+    /// would otherwise take them for short (a long edge left unsplit next to faces that are
+    /// split makes every split of those faces add another long edge, without end).
     pub fn mark_pinned(&mut self, max_edge: f64) -> usize {
-        self.pinned.clear();
+        let before = std::mem::take(&mut self.pinned);
         self.pinned.resize(self.mesh.edge_capacity(), false);
         if !self.any_locked {
             return 0;
@@ -124,6 +127,15 @@ impl State {
                 }
             }
         }
+        let max2 = max_edge * max_edge;
+        let released: Vec<EdgeId> = before
+            .iter()
+            .enumerate()
+            .filter(|&(i, &was)| was && !self.pinned.get(i).copied().unwrap_or(true))
+            .map(|(i, _)| EdgeId(i as u32))
+            .filter(|&e| self.mesh.is_valid_edge(e) && self.edge_length2(e) > max2)
+            .collect();
+        self.released.extend(released);
         locked_long
     }
 
@@ -199,6 +211,7 @@ impl State {
         };
         match seed {
             None => {
+                self.released.clear();
                 for e in self.mesh.edges() {
                     consider(self, e, &mut long);
                 }
@@ -209,6 +222,11 @@ impl State {
                     .filter(|&&f| self.mesh.is_valid_face(f))
                     .flat_map(|&f| self.mesh.face_corners(f).map(|h| h.edge()))
                     .collect();
+                edges.extend(
+                    std::mem::take(&mut self.released)
+                        .into_iter()
+                        .filter(|&e| self.mesh.is_valid_edge(e)),
+                );
                 edges.sort_unstable();
                 edges.dedup();
                 for e in edges {
@@ -244,8 +262,12 @@ impl State {
                 }
                 continue;
             }
+            if self.split_limit_reached() {
+                break;
+            }
             let Some(v) = self.split(e) else { continue };
             splits += 1;
+            self.splits_done += 1;
             flip_budget += 4;
             let hs: [HalfedgeId; 4] = {
                 let m = &self.mesh;

@@ -26,11 +26,27 @@ fn lerp(a: [f64; 3], b: [f64; 3], t: f64) -> [f64; 3] {
 }
 
 /// How many elements the correction will probably add, reserved once up front.
-#[derive(Debug, Clone, Copy, Default)]
+#[derive(Debug, Clone, Copy)]
 pub(super) struct Room {
     pub vertices: usize,
     pub edges: usize,
     pub faces: usize,
+    /// The most splits the correction may make (see [`CorrectionError::TooManySplits`]).
+    ///
+    /// [`CorrectionError::TooManySplits`]: super::CorrectionError::TooManySplits
+    pub split_cap: usize,
+}
+
+impl Default for Room {
+    /// No room reserved, no bound on the splits.
+    fn default() -> Self {
+        Room {
+            vertices: 0,
+            edges: 0,
+            faces: 0,
+            split_cap: usize::MAX,
+        }
+    }
 }
 
 impl Room {
@@ -39,6 +55,9 @@ impl Room {
     /// A wrong guess costs only a reallocation (reserved memory that is never touched is free).
     pub fn for_splits(mesh: &Mesh, max_edge: f64) -> Self {
         let mut splits = 0usize;
+        // Sum over edges of 4^k >= (length / max_edge)^2: bounds the faces a split-only
+        // refinement of the edge's faces can make.
+        let mut area = 0usize;
         let max2 = max_edge * max_edge;
         for e in mesh.edges() {
             let h = e.halfedge(0);
@@ -51,6 +70,7 @@ impl Room {
                 let e2 = ((l2 / max2).to_bits() >> 52) as i64 - 1023;
                 let k = (e2 / 2 + 1).clamp(1, 12) as u32;
                 splits += (1usize << k) - 1;
+                area = area.saturating_add(1usize << (2 * k));
             }
         }
         // Capped at two per input edge (like a guess of two per long edge), so an extreme
@@ -60,6 +80,10 @@ impl Room {
             vertices: v,
             edges: 3 * v,
             faces: 2 * v,
+            split_cap: area
+                .saturating_add(mesh.n_faces())
+                .saturating_mul(64)
+                .saturating_add(4096),
         }
     }
 }
@@ -111,8 +135,14 @@ pub(super) struct State {
     /// Per vertex slot: locked.
     pub locked: Vec<bool>,
     pub any_locked: bool,
-    /// Per edge slot: pinned (see `pinned_edges`).
+    /// Per edge slot: pinned (see `mark_pinned`).
     pub pinned: Vec<bool>,
+    /// Splits made so far, and the most allowed (`Room::split_cap`).
+    pub splits_done: usize,
+    pub split_cap: usize,
+    /// Long edges that the last `mark_pinned` released (pinned before, not any more, after
+    /// edits took away the face that pinned them): the next seeded `refine` must look at them.
+    pub released: Vec<crate::handles::EdgeId>,
     /// Faces touched since the last `take_touched`, and their marks.
     touched: Vec<FaceId>,
     touched_mark: Vec<bool>,
@@ -175,10 +205,18 @@ impl State {
             locked,
             any_locked,
             pinned,
+            released: Vec::new(),
+            splits_done: 0,
+            split_cap: room.split_cap,
             touched: Vec::with_capacity(mesh.face_capacity() + f),
             touched_mark,
             mesh,
         }
+    }
+
+    /// Whether the splits reached `split_cap` (the refinement then stops).
+    pub fn split_limit_reached(&self) -> bool {
+        self.splits_done >= self.split_cap
     }
 
     #[inline]
@@ -357,6 +395,7 @@ impl State {
         self.vrow.relocate(&moves.vertices, n_v);
         let corner_moves: Vec<(u32, u32)> = moves.halfedges().collect();
         self.crow.relocate(&corner_moves, n_h);
+        self.released.clear();
         self.touched.clear();
         self.touched_mark.clear();
         self.touched_mark.resize(n_f, false);
