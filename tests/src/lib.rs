@@ -187,3 +187,57 @@ pub fn check_provenance_rows(
     }
     Ok(())
 }
+
+/// Fails with every problem listed, under the heading `what`; passes when there are none.
+/// Oracle tests collect all mismatches first, so one run shows them all.
+///
+/// ```
+/// meshlam_tests::fail_if_any("nothing", Vec::new());
+/// ```
+pub fn fail_if_any(what: &str, problems: Vec<String>) {
+    assert!(
+        problems.is_empty(),
+        "{what}: {} mismatch(es):\n{}",
+        problems.len(),
+        problems.join("\n")
+    );
+}
+
+/// Readers for the values in the oracle scripts' JSON fixtures. Each panics naming the value it
+/// could not read: for a test, a malformed fixture is a failure.
+///
+/// ```
+/// use meshlam_tests::json::{count, float_string, u32_list};
+/// let v: serde_json::Value = serde_json::from_str(r#"["0.1", "nan", 3, [1, 2]]"#).unwrap();
+/// assert_eq!(float_string(&v[0]), 0.1);
+/// assert!(float_string(&v[1]).is_nan());
+/// assert_eq!(count(&v[2]), 3);
+/// assert_eq!(u32_list(&v[3]), vec![1, 2]);
+/// ```
+pub mod json {
+    use serde_json::Value;
+
+    /// A float the script wrote as a string, so it parses exactly ("nan" and "inf" too).
+    pub fn float_string(v: &Value) -> f64 {
+        let s = v
+            .as_str()
+            .unwrap_or_else(|| panic!("expected a float string, got {v}"));
+        s.parse()
+            .unwrap_or_else(|_| panic!("unexpected float string {s:?}"))
+    }
+
+    /// A non-negative integer.
+    pub fn count(v: &Value) -> usize {
+        v.as_u64()
+            .unwrap_or_else(|| panic!("expected a count, got {v}")) as usize
+    }
+
+    /// A list of non-negative integers.
+    pub fn u32_list(v: &Value) -> Vec<u32> {
+        v.as_array()
+            .unwrap_or_else(|| panic!("expected a list, got {v}"))
+            .iter()
+            .map(|x| count(x) as u32)
+            .collect()
+    }
+}

@@ -16,6 +16,8 @@
 
 use meshcore::remesh::{correct_topology, Correction, CorrectionParams};
 use meshcore::Mesh;
+use meshlam_tests::fail_if_any;
+use meshlam_tests::json::{count, float_string as float};
 use serde_json::Value;
 use std::sync::OnceLock;
 
@@ -28,19 +30,6 @@ struct Case {
     /// `None` when the input could not be built or corrected (the reason is in `error`).
     output: Option<Correction>,
     error: Option<String>,
-}
-
-fn float(v: &Value) -> f64 {
-    let s = v
-        .as_str()
-        .unwrap_or_else(|| panic!("expected a float string, got {v}"));
-    s.parse()
-        .unwrap_or_else(|_| panic!("unexpected float string {s:?}"))
-}
-
-fn count(v: &Value) -> usize {
-    v.as_u64()
-        .unwrap_or_else(|| panic!("expected a count, got {v}")) as usize
 }
 
 /// Integer micrometres (exact in both languages) to coordinates.
@@ -155,15 +144,6 @@ fn cases() -> &'static [Case] {
             })
             .collect()
     })
-}
-
-fn fail_if_any(what: &str, problems: Vec<String>) {
-    assert!(
-        problems.is_empty(),
-        "{what}: {} mismatch(es):\n{}",
-        problems.len(),
-        problems.join("\n")
-    );
 }
 
 /// The corrected meshes of the cases that ran; a case that failed to run is a problem itself.

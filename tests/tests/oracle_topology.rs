@@ -12,6 +12,8 @@
 
 use meshcore::import::{import_repair, inspect, read_obj, DefectReport, ImportOptions, Repaired};
 use meshcore::FaceId;
+use meshlam_tests::fail_if_any;
+use meshlam_tests::json::{count as usize_of, float_string as number, u32_list};
 use serde_json::Value;
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::PathBuf;
@@ -37,28 +39,6 @@ impl Fixture {
                 .expect("zero_area_tolerance"),
         }
     }
-}
-
-/// A coordinate, written by the script as a string so it parses exactly ("nan", "inf" too).
-fn number(v: &Value) -> f64 {
-    let s = v
-        .as_str()
-        .unwrap_or_else(|| panic!("expected a coordinate string, got {v}"));
-    s.parse()
-        .unwrap_or_else(|_| panic!("unexpected coordinate {s:?}"))
-}
-
-fn usize_of(v: &Value) -> usize {
-    v.as_u64()
-        .unwrap_or_else(|| panic!("expected a count, got {v}")) as usize
-}
-
-fn u32_list(v: &Value) -> Vec<u32> {
-    v.as_array()
-        .unwrap_or_else(|| panic!("expected a list, got {v}"))
-        .iter()
-        .map(|x| usize_of(x) as u32)
-        .collect()
 }
 
 fn pair_list(v: &Value) -> Vec<[u32; 2]> {
@@ -116,15 +96,6 @@ fn load_fixtures() -> Vec<Fixture> {
             }
         })
         .collect()
-}
-
-fn fail_if_any(what: &str, problems: Vec<String>) {
-    assert!(
-        problems.is_empty(),
-        "{what}: {} mismatch(es):\n{}",
-        problems.len(),
-        problems.join("\n")
-    );
 }
 
 /// Compares one value and records a mismatch naming the fixture and key.
