@@ -171,9 +171,11 @@ pub enum CorrectionError {
     /// A reference coordinate is not finite.
     #[error("reference vertex {0} has a non-finite coordinate")]
     NonFiniteReference(usize),
-    /// The splits went past a bound far above what the input's long edges can need (64 times
-    /// the sum over edges of `(length / max_edge)^2`, plus 64 per face): a safeguard that
-    /// stops a runaway instead of exhausting memory. Nothing is returned; please report it.
+    /// The splits would go past a bound: never more than 1e8 (refused before any work when
+    /// the area alone needs twice that many faces of side `max_edge`: more memory than a
+    /// machine has), and at most 64 times the sum over edges of `(length / max_edge)^2`, plus
+    /// 64 per face (far above what the long edges can need: a safeguard that stops a runaway
+    /// instead of exhausting memory; please report it).
     #[error(
         "topology correction stopped after {limit} splits (far more than the long edges need)"
     )]
@@ -428,6 +430,29 @@ pub fn correct_topology(
     };
     let min_area = tolerance * params.max_edge * params.max_edge;
     let room = Room::for_splits(work, params.max_edge);
+    // Refused up front: a max_edge so small that the faces alone (area / max_edge^2) need more
+    // splits than the bound. The edge lengths bound the area from above, so the faces are only
+    // summed when that bound is over.
+    let limit = 2.0 * state::SPLIT_LIMIT as f64;
+    let needed = || -> f64 {
+        work.faces()
+            .map(|f| {
+                let [a, b, c] = work.face_vertices(f).map(|v| work.position(v));
+                let n = crate::ops::geometry::cross(
+                    crate::ops::geometry::sub(b, a),
+                    crate::ops::geometry::sub(c, a),
+                );
+                0.5 * dot(n, n).sqrt()
+            })
+            .filter(|a| a.is_finite())
+            .sum::<f64>()
+            / (3f64.sqrt() / 4.0 * params.max_edge * params.max_edge)
+    };
+    if room.area_bound > limit && needed() > limit {
+        return Err(CorrectionError::TooManySplits {
+            limit: state::SPLIT_LIMIT,
+        });
+    }
     let mut s = State::new(work, reference, locked, 3 * f_in, room);
     drop(compacted);
     let mut report = CorrectionReport {
@@ -674,5 +699,20 @@ mod tests {
         assert_eq!(splits, 7);
         assert!(s.split_limit_reached());
         s.mesh.validate().unwrap();
+    }
+
+    #[test]
+    fn a_max_edge_too_small_for_memory_is_refused_up_front() {
+        let (v, f) = generate::grid(2, 2);
+        let mesh = Mesh::from_triangles(v, &f).unwrap();
+        let e = correct_topology(&mesh, &CorrectionParams::new(1e-5)).unwrap_err();
+        assert_eq!(
+            e,
+            CorrectionError::TooManySplits {
+                limit: state::SPLIT_LIMIT
+            }
+        );
+        // A max_edge that needs a few thousand splits runs.
+        assert!(correct_topology(&mesh, &CorrectionParams::new(0.05)).is_ok());
     }
 }

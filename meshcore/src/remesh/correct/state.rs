@@ -25,12 +25,20 @@ fn lerp(a: [f64; 3], b: [f64; 3], t: f64) -> [f64; 3] {
     [0, 1, 2].map(|k| (1.0 - t) * a[k] + t * b[k])
 }
 
+/// The most splits any correction makes (about 2e8 new faces, the isotropic remesher's
+/// limit too): past it the memory would run out first.
+pub(super) const SPLIT_LIMIT: usize = 100_000_000;
+
 /// How many elements the correction will probably add, reserved once up front.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Room {
     pub vertices: usize,
     pub edges: usize,
     pub faces: usize,
+    /// Twice the sum over edges of `(length / max_edge)^2`: at least the area of the mesh in
+    /// equilateral faces of side `max_edge` (each face's area is below its longest edge squared
+    /// times sqrt(3) / 4, and an edge has at most two faces).
+    pub area_bound: f64,
     /// The most splits the correction may make (see [`CorrectionError::TooManySplits`]).
     ///
     /// [`CorrectionError::TooManySplits`]: super::CorrectionError::TooManySplits
@@ -44,6 +52,7 @@ impl Default for Room {
             vertices: 0,
             edges: 0,
             faces: 0,
+            area_bound: 0.0,
             split_cap: usize::MAX,
         }
     }
@@ -58,6 +67,7 @@ impl Room {
         // Sum over edges of 4^k >= (length / max_edge)^2: bounds the faces a split-only
         // refinement of the edge's faces can make.
         let mut area = 0usize;
+        let mut ratio2 = 0.0f64;
         let max2 = max_edge * max_edge;
         for e in mesh.edges() {
             let h = e.halfedge(0);
@@ -65,6 +75,9 @@ impl Room {
                 mesh.positions[mesh.to_vertex(h).index()],
                 mesh.positions[mesh.to_vertex(h.twin()).index()],
             );
+            if l2.is_finite() {
+                ratio2 += (l2 / max2).max(1.0);
+            }
             if l2 > max2 && l2.is_finite() {
                 // 2^k >= l / max_edge, from the binary exponent of (l / max_edge)^2 (a guess).
                 let e2 = ((l2 / max2).to_bits() >> 52) as i64 - 1023;
@@ -80,10 +93,12 @@ impl Room {
             vertices: v,
             edges: 3 * v,
             faces: 2 * v,
+            area_bound: 2.0 * ratio2,
             split_cap: area
                 .saturating_add(mesh.n_faces())
                 .saturating_mul(64)
-                .saturating_add(4096),
+                .saturating_add(4096)
+                .min(SPLIT_LIMIT),
         }
     }
 }
