@@ -38,6 +38,7 @@ pub mod ops;
 pub mod queries;
 pub mod remesh;
 pub mod spatial;
+mod union_find;
 pub mod validate;
 
 pub use attributes::{AttributeError, AttributeRule, AttributeValue, Attributes};

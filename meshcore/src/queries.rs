@@ -17,6 +17,7 @@
 use crate::handles::{EdgeId, FaceId, HalfedgeId, VertexId};
 use crate::mesh::Mesh;
 use crate::ops::geometry::{cross, norm, sub};
+use crate::union_find::UnionFind;
 
 /// Connected components: a label per vertex slot (`u32::MAX` for deleted vertices).
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -35,36 +36,24 @@ impl Mesh {
 
     /// Connected components through edges.
     pub fn connected_components(&self) -> Components {
-        // Union-find over the edges (a sequential pass, no walks around vertices), roots
-        // linked towards the lower index; labels are then handed out in vertex order.
+        // Union-find over the edges (a sequential pass, no walks around vertices); labels are
+        // then handed out in vertex order, so a component is numbered by its lowest vertex.
         let n = self.vertex_capacity();
-        let mut parent: Vec<u32> = (0..n as u32).collect();
-        fn find(parent: &mut [u32], mut v: u32) -> u32 {
-            while parent[v as usize] != v {
-                let up = parent[parent[v as usize] as usize];
-                parent[v as usize] = up;
-                v = up;
-            }
-            v
-        }
+        let mut sets = UnionFind::new(n);
         for e in self.edges() {
             let [a, b] = self.edge_vertices(e);
-            let (ra, rb) = (find(&mut parent, a.0), find(&mut parent, b.0));
-            if ra != rb {
-                parent[ra.max(rb) as usize] = ra.min(rb);
-            }
+            sets.union(a.0, b.0);
         }
         let mut labels = vec![u32::MAX; n];
+        let mut root_label = vec![u32::MAX; n];
         let mut count = 0u32;
         for v in self.vertices() {
-            let r = find(&mut parent, v.0);
-            // A root is its component's lowest vertex, so it is labelled before the others.
-            labels[v.index()] = if r == v.0 {
+            let r = sets.find(v.0) as usize;
+            if root_label[r] == u32::MAX {
+                root_label[r] = count;
                 count += 1;
-                count - 1
-            } else {
-                labels[r as usize]
-            };
+            }
+            labels[v.index()] = root_label[r];
         }
         Components {
             count: count as usize,

@@ -41,8 +41,8 @@
 
 use super::edge_table::{corner_at, runs_forward, EdgeTable};
 use super::input::{widen_faces, widen_positions, Coordinate, FaceIndex};
-use super::union_find::UnionFind;
 use super::{ImportError, ImportOptions};
+use crate::union_find::UnionFind;
 use std::fmt;
 
 /// A face index that does not name a vertex (negative or `>=` the vertex count).

@@ -7,7 +7,7 @@
 //! is deterministic and a mesh without anything to split keeps its numbering.
 
 use super::edge_table::{corner_at, EdgeTable, Side};
-use super::union_find::UnionFind;
+use crate::union_find::UnionFind;
 
 /// The result of a split: triangles over the new vertices and the new -> old vertex map.
 pub(crate) struct Split {

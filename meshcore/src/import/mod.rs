@@ -36,7 +36,6 @@ pub mod input;
 pub mod obj;
 pub mod repair;
 pub mod strict;
-mod union_find;
 
 #[cfg(test)]
 mod tests;

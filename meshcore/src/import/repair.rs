@@ -38,9 +38,9 @@ use super::defects::{analyze, DefectReport};
 use super::edge_table::{runs_forward, EdgeTable};
 use super::fans::split_fans;
 use super::input::{widen_faces, widen_positions, Coordinate, FaceIndex};
-use super::union_find::UnionFind;
 use super::{ImportError, ImportOptions};
 use crate::mesh::Mesh;
+use crate::union_find::UnionFind;
 
 /// Why a face was dropped.
 #[derive(Debug, Clone, Copy, PartialEq)]

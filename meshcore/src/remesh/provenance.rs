@@ -237,13 +237,8 @@ impl RowArena {
         if order.len() < PARALLEL_ROWS {
             return self.to_csr_sequential(order, n_cols);
         }
-        let mut indptr = Vec::with_capacity(order.len() + 1);
-        let mut nnz = 0usize;
-        indptr.push(0usize);
-        for &i in order {
-            nnz += self.span[i as usize].1 as usize;
-            indptr.push(nnz);
-        }
+        let indptr = self.row_pointers(order);
+        let nnz = indptr[order.len()];
         let mut indices = vec![0usize; nnz];
         let mut data = vec![0.0f64; nnz];
         let mut blocks = Vec::with_capacity(order.len() / BLOCK + 1);
@@ -274,9 +269,8 @@ impl RowArena {
         CsMat::new((order.len(), n_cols), indptr, indices, data)
     }
 
-    /// [`RowArena::to_csr`] on the calling thread: the row pointers, then one pass that
-    /// appends each row (exactly sized, so no memory is reserved that the matrix does not use).
-    fn to_csr_sequential(&self, order: &[u32], n_cols: usize) -> CsMat<f64> {
+    /// The CSR row pointers of the rows `order` (the last one is the entry count).
+    fn row_pointers(&self, order: &[u32]) -> Vec<usize> {
         let mut indptr = Vec::with_capacity(order.len() + 1);
         let mut nnz = 0usize;
         indptr.push(0usize);
@@ -284,6 +278,14 @@ impl RowArena {
             nnz += self.span[i as usize].1 as usize;
             indptr.push(nnz);
         }
+        indptr
+    }
+
+    /// [`RowArena::to_csr`] on the calling thread: the row pointers, then one pass that
+    /// appends each row (exactly sized, so no memory is reserved that the matrix does not use).
+    fn to_csr_sequential(&self, order: &[u32], n_cols: usize) -> CsMat<f64> {
+        let indptr = self.row_pointers(order);
+        let nnz = indptr[order.len()];
         let mut indices: Vec<usize> = Vec::with_capacity(nnz);
         let mut data: Vec<f64> = Vec::with_capacity(nnz);
         for &i in order {

@@ -96,11 +96,13 @@ impl State {
     /// would otherwise take them for short (a long edge left unsplit next to faces that are
     /// split makes every split of those faces add another long edge, without end).
     pub fn mark_pinned(&mut self, max_edge: f64) -> usize {
-        let before = std::mem::take(&mut self.pinned);
-        self.pinned.resize(self.mesh.edge_capacity(), false);
         if !self.any_locked {
+            // Nothing is ever pinned: keep the buffer, only cover new edges.
+            self.pinned.clear();
+            self.pinned.resize(self.mesh.edge_capacity(), false);
             return 0;
         }
+        let before = std::mem::replace(&mut self.pinned, vec![false; self.mesh.edge_capacity()]);
         let mut queue = Vec::new();
         for e in self.mesh.edges() {
             let [a, b] = self.mesh.edge_vertices(e);

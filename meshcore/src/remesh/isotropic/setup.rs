@@ -9,6 +9,7 @@ use crate::handles::{EdgeId, VertexId};
 use crate::mesh::Mesh;
 use crate::ops::geometry::{dot, sub};
 use crate::spatial::{FaceBvh, SpatialError};
+use crate::union_find::UnionFind;
 use rayon::prelude::*;
 use sprs::TriMat;
 
@@ -205,36 +206,23 @@ fn feature_edges(work: &Mesh, deg: f64) -> Vec<bool> {
 /// Returns how many edges were unmarked.
 fn prune_short_features(work: &Mesh, feature: &mut [bool], min_length: f64) -> usize {
     let n = work.vertex_capacity();
-    let mut parent: Vec<u32> = (0..n as u32).collect();
-    fn root(parent: &mut [u32], mut x: u32) -> u32 {
-        while parent[x as usize] != x {
-            let up = parent[parent[x as usize] as usize];
-            parent[x as usize] = up;
-            x = up;
-        }
-        x
-    }
+    let mut sets = UnionFind::new(n);
     let marked: Vec<EdgeId> = work.edges().filter(|e| feature[e.index()]).collect();
     for &e in &marked {
         let [a, b] = work.edge_vertices(e);
-        let (ra, rb) = (root(&mut parent, a.0), root(&mut parent, b.0));
-        if ra != rb {
-            // The smaller root wins, so the result does not depend on the order of the unions.
-            let (lo, hi) = (ra.min(rb), ra.max(rb));
-            parent[hi as usize] = lo;
-        }
+        sets.union(a.0, b.0);
     }
     let mut length = vec![0.0f64; n];
     for &e in &marked {
         let [a, b] = work.edge_vertices(e);
         let d = sub(work.position(a), work.position(b));
-        let r = root(&mut parent, a.0);
+        let r = sets.find(a.0);
         length[r as usize] += dot(d, d).sqrt();
     }
     let mut pruned = 0;
     for &e in &marked {
         let a = work.edge_vertices(e)[0];
-        let r = root(&mut parent, a.0);
+        let r = sets.find(a.0);
         // A NaN length is pruned too.
         let len = length[r as usize];
         if len.is_nan() || len < min_length {

@@ -190,16 +190,31 @@ fn box_mesh(size: [f64; 3]) -> Mesh {
     Mesh::from_triangles(v, &f).unwrap()
 }
 
-#[test]
-fn feature_edges_of_a_cube_are_kept() {
-    // A unit cube, two triangles per side: every side edge has a 90 degree dihedral angle.
-    let m = box_mesh([1.0; 3]);
+/// The box of `size` remeshed at target 0.2 for 4 iterations, features above 45 degrees.
+fn remeshed_box(size: [f64; 3]) -> IsotropicRemesh {
     let mut p = IsotropicParams::new(0.2);
     p.iterations = 4;
     p.feature_angle_deg = Some(45.0);
-    let out = isotropic_remesh(&m, &p).unwrap();
+    let out = isotropic_remesh(&box_mesh(size), &p).unwrap();
+    out.mesh.validate().unwrap();
+    out
+}
+
+/// How many vertices of `o` sit exactly on a corner of the box of `size`.
+fn box_corners(o: &Mesh, size: [f64; 3]) -> usize {
+    o.vertices()
+        .filter(|&v| {
+            let q = o.position(v);
+            (0..3).all(|k| q[k] == 0.0 || q[k] == size[k])
+        })
+        .count()
+}
+
+#[test]
+fn feature_edges_of_a_cube_are_kept() {
+    // A unit cube, two triangles per side: every side edge has a 90 degree dihedral angle.
+    let out = remeshed_box([1.0; 3]);
     let o = &out.mesh;
-    o.validate().unwrap();
     assert_eq!(out.report.feature_edges, 12);
     // Every vertex stays on the cube's surface; the 8 corners stay.
     for v in o.vertices() {
@@ -210,11 +225,7 @@ fn feature_edges_of_a_cube_are_kept() {
             "{q:?}"
         );
     }
-    let corners = o
-        .vertices()
-        .filter(|&v| o.position(v).iter().all(|&c| c == 0.0 || c == 1.0))
-        .count();
-    assert_eq!(corners, 8);
+    assert_eq!(box_corners(o, [1.0; 3]), 8);
     assert!((o.total_area() - 6.0).abs() < 1e-9);
     assert!((o.signed_volume() - 1.0).abs() < 1e-9);
 }
@@ -410,23 +421,9 @@ fn a_thin_plate_keeps_its_corners() {
     // within L/20 of the vertex across the rim kept its previous location, which was still its
     // parent's, so it landed on the parent.)
     for h in [0.015, 0.01, 0.005, 0.002, 0.0005] {
-        let m = box_mesh([1.0, 1.0, h]);
-        let mut p = IsotropicParams::new(0.2);
-        p.iterations = 4;
-        p.feature_angle_deg = Some(45.0);
-        let out = isotropic_remesh(&m, &p).unwrap();
+        let out = remeshed_box([1.0, 1.0, h]);
         let o = &out.mesh;
-        o.validate().unwrap();
-        let corners = o
-            .vertices()
-            .filter(|&v| {
-                let q = o.position(v);
-                (q[0] == 0.0 || q[0] == 1.0)
-                    && (q[1] == 0.0 || q[1] == 1.0)
-                    && (q[2] == 0.0 || q[2] == h)
-            })
-            .count();
-        assert_eq!(corners, 8, "h = {h}");
+        assert_eq!(box_corners(o, [1.0, 1.0, h]), 8, "h = {h}");
         assert!(
             (o.signed_volume() - h).abs() < 1e-9 * h.max(1.0),
             "h = {h}: volume {}",
