@@ -105,7 +105,7 @@ fn check_output_invariants(
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: std::env::var("PC").ok().and_then(|s| s.parse().ok()).unwrap_or(200), ..ProptestConfig::default() })]
 
     #[test]
     fn deformed_meshes_keep_every_invariant(tris in base(), d in deformation(), eps in 0.5f64..1.5, use_reference in any::<bool>()) {
@@ -434,4 +434,82 @@ fn dragged_vertices_fold_and_are_fixed_or_reported() {
     assert_eq!(cases, 160);
     // Most drags fold something (all but the short diagonal ones).
     assert!(fixed_cases >= 60, "{fixed_cases}");
+}
+
+#[test]
+fn spiked_meshes_without_a_reference_end_with_no_tiny_face() {
+    // Shrunk cases of the property test above (folds are judged against the neighbours here).
+    // The repairs used to take turns without end: an in-face flip made a fold the fold repair
+    // flipped back, or a fold repair made an edge longer than eps whose split folded a face
+    // again, and each turn halved an edge until tiny faces were left when the rounds ran out.
+    let cases = [
+        (
+            generate::torus(4, 6),
+            [2.0593598429623023, 2.1226855739568022, 2.579777564257337],
+            vec![
+                (23, [0.0, -4.525102646424975, 0.0]),
+                (
+                    23,
+                    [
+                        5.480165321994372,
+                        -0.20398115403914405,
+                        -0.15382526538192465,
+                    ],
+                ),
+                (12, [0.0, 0.0, 4.893046626067893]),
+            ],
+            0.562422162935279,
+        ),
+        (
+            generate::torus(3, 6),
+            [0.5668533701664469, 1.3199192485140716, 1.1117660876725297],
+            vec![
+                (
+                    2,
+                    [0.07485383468931606, 0.7309309115578253, -1.3590904049211736],
+                ),
+                (4, [4.765407482436499, 0.0, 5.986979061843008]),
+                (
+                    8,
+                    [-5.940750004073709, -2.084609196632881, -5.05274291383995],
+                ),
+            ],
+            1.1833035767997913,
+        ),
+        (
+            generate::torus(3, 6),
+            [0.5668533701664469, 1.3199192485140716, 1.1117660876725297],
+            vec![
+                (
+                    983623520,
+                    [0.07485383468931606, 0.7309309115578253, -1.3590904049211736],
+                ),
+                (4036374670, [0.0, -3.657748422410978, 5.986979061843008]),
+            ],
+            1.1833035767997913,
+        ),
+        (
+            generate::grid(6, 6),
+            [2.285482174107076, 1.5417465278429738, 0.5],
+            vec![
+                (
+                    2413739651,
+                    [-5.576339419141357, 4.957472628631649, 0.6684138713362704],
+                ),
+                (417289678, [-3.246721393007435, -5.54016465083513, 0.0]),
+            ],
+            0.5,
+        ),
+    ];
+    for (tris, stretch, spikes, eps) in cases {
+        let d = Deformation { stretch, spikes };
+        let deformed = deform(&tris.0, &d);
+        let mesh = Mesh::from_triangles(deformed.clone(), &tris.1).unwrap();
+        let params = CorrectionParams::new(eps);
+        let out = correct_topology(&mesh, &params).unwrap();
+        assert_eq!(out.report.tiny_faces_remaining, 0, "{:?}", out.report);
+        check_output_invariants(&mesh, &out, &params).unwrap();
+        assert_eq!(out.mesh.euler_characteristic(), mesh.euler_characteristic());
+        check_provenance(&deformed, &out).unwrap();
+    }
 }

@@ -344,12 +344,13 @@ impl State {
                 (Some(sus), 0) => Some(sus),
                 _ => None,
             };
-            let (by_flip, by_collapse) = self.fix_folds(&candidates, min_area, skip_fold);
+            let (by_flip, by_collapse) =
+                self.fix_folds(&candidates, min_area, params.max_edge, skip_fold);
             report.folds_fixed_by_flip += by_flip;
             report.folds_fixed_by_collapse += by_collapse;
             let fixed = self.take_touched();
             candidates.extend(fixed.iter().copied());
-            let tiny = self.remove_tiny(&candidates, min_area);
+            let tiny = self.remove_tiny(&candidates, min_area, params.max_edge);
             report.removed_faces += tiny;
             for f in fixed {
                 self.touch(f);
@@ -465,7 +466,8 @@ pub fn correct_topology(
     let mut unsplit = s.rounds(params, min_area, &mut report, initial, None);
     // Then, at most twice: a last split pass (collapses may have lengthened edges), and the
     // faces still folded or tiny are removed with their neighbourhood and the holes filled, after
-    // which the faces the fill touched are repaired.
+    // which the faces the fill touched, and those that could not be removed, are repaired again
+    // (until neither a fill nor a repair changes anything).
     let mut bad;
     let mut passes = 0;
     loop {
@@ -487,9 +489,8 @@ pub fn correct_topology(
         report.deleted_faces += deleted;
         report.removed_faces += deleted;
         report.holes_unfilled = unfilled;
-        if filled == 0 {
-            break;
-        }
+        let before =
+            report.folds_fixed_by_flip + report.folds_fixed_by_collapse + report.removed_faces;
         let mut touched = s.take_touched();
         touched.extend(bad.iter().copied().filter(|&f| s.mesh.is_valid_face(f)));
         unsplit = s.rounds(
@@ -499,6 +500,11 @@ pub fn correct_topology(
             touched.clone(),
             Some(touched),
         );
+        let after =
+            report.folds_fixed_by_flip + report.folds_fixed_by_collapse + report.removed_faces;
+        if filled == 0 && after == before {
+            break;
+        }
     }
     if s.split_limit_reached() {
         return Err(CorrectionError::TooManySplits {

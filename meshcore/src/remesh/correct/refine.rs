@@ -143,7 +143,8 @@ impl State {
 
     /// Flips `e` when both faces come from the same input face, nearly coplanar, no vertex is
     /// locked, the new diagonal is shorter and both new faces keep the old orientation (and the
-    /// reference orientation) with an area of at least `min_area`.
+    /// reference orientation) with an area of at least `min_area`; without a reference, neither
+    /// new face may be folded against its neighbours.
     fn try_refine_flip(&mut self, e: EdgeId, len2: f64, min_area: f64) -> bool {
         let m = &self.mesh;
         let h = e.halfedge(0);
@@ -185,6 +186,11 @@ impl State {
             }
         }
         if m.check_flip(e).is_err() {
+            return false;
+        }
+        // Without a reference, folds are judged against the neighbours: a flip that would make
+        // one would be undone by the fold repair, and the two would take turns without end.
+        if self.reference.is_none() && !self.flip_keeps_faces_valid(e, min_area) {
             return false;
         }
         self.flip(e)

@@ -3,8 +3,13 @@
 //! it, else by collapsing the face's shortest edge to its midpoint; a tiny face (area below the
 //! tolerance) by collapsing its shortest edge (a needle) or flipping its longest edge (a cap).
 //! Only candidate faces are examined: all faces once, then the faces the edits touched.
+//!
+//! No repair makes a face below the tolerance, and without a reference none makes an edge
+//! longer than `max_edge` (unless the edge it replaces was longer): the split of that edge
+//! could fold a face next to it again (folds are judged against the neighbours), and the two
+//! would take turns, halving an edge each time, until the rounds ran out.
 
-use super::state::{area_vector, State};
+use super::state::{area_vector, dist2, State};
 use crate::handles::{EdgeId, FaceId, HalfedgeId, VertexId};
 use crate::ops::geometry::dot;
 
@@ -62,21 +67,36 @@ impl State {
         vs.iter().all(|&v| !self.is_locked(v))
     }
 
-    /// Flips `e` if allowed, no locked vertex is involved, and neither new face would be folded
-    /// or tiny. The new faces are judged before the flip, so a refused flip changes nothing.
-    fn try_fix_flip(&mut self, e: EdgeId, min_area: f64) -> bool {
+    /// Flips `e` if allowed, no locked vertex is involved, neither new face would be folded
+    /// or tiny, and the new edge's squared length is at most `max(max2, the old edge's)`. The
+    /// new faces are judged before the flip, so a refused flip changes nothing.
+    fn try_fix_flip(&mut self, e: EdgeId, min_area: f64, max2: f64) -> bool {
         if self.mesh.check_flip(e).is_err() {
             return false;
         }
+        let m = &self.mesh;
+        let h = e.halfedge(0);
+        let (a, b) = (m.from_vertex(h), m.to_vertex(h));
+        let (c, d) = (m.to_vertex(m.next(h)), m.to_vertex(m.next(h.twin())));
+        if !self.can_touch(&[a, b, c, d]) || !self.flip_keeps_faces_valid(e, min_area) {
+            return false;
+        }
+        let (pc, pd) = (self.position(c), self.position(d));
+        if dist2(pc, pd) > max2.max(self.edge_length2(e)) {
+            return false;
+        }
+        self.flip(e)
+    }
+
+    /// Whether both faces a flip of interior edge `e` would make are at least `min_area` and
+    /// not folded (against the reference, or against their neighbours after the flip).
+    pub fn flip_keeps_faces_valid(&self, e: EdgeId, min_area: f64) -> bool {
         let m = &self.mesh;
         let h = e.halfedge(0);
         let o = h.twin();
         let (hn, hp, on, op) = (m.next(h), m.prev(h), m.next(o), m.prev(o));
         let (a, b) = (m.from_vertex(h), m.to_vertex(h));
         let (c, d) = (m.to_vertex(hn), m.to_vertex(on));
-        if !self.can_touch(&[a, b, c, d]) {
-            return false;
-        }
         // After the flip: faces (a, d, c) and (b, c, d).
         let new = [[a, d, c], [b, c, d]];
         let areas = new.map(|t| area_vector(t.map(|v| self.position(v))));
@@ -102,11 +122,74 @@ impl State {
                 return false;
             }
         }
-        self.flip(e)
+        true
     }
 
-    /// Collapses the shortest collapsible edge of `f` to its midpoint.
-    fn try_collapse_shortest(&mut self, f: FaceId) -> bool {
+    /// Whether collapsing `h` to its midpoint leaves every remaining face around it at least
+    /// `min_area` and, with `max2`, makes no edge longer than `max(max2, its old length^2)`
+    /// (a repair that made a long edge would be split again next to the same fold, and the
+    /// two would take turns, halving an edge each time, until a tiny face is left).
+    fn collapse_keeps_faces_valid(&self, h: HalfedgeId, min_area: f64, max2: Option<f64>) -> bool {
+        let m = &self.mesh;
+        let (v0, v1) = (m.from_vertex(h), m.to_vertex(h));
+        let (p0, p1) = (self.position(v0), self.position(v1));
+        let mid = [
+            0.5 * (p0[0] + p1[0]),
+            0.5 * (p0[1] + p1[1]),
+            0.5 * (p0[2] + p1[2]),
+        ];
+        let gone = [m.face(h), m.face(h.twin())];
+        let at = |v: VertexId| {
+            if v == v0 || v == v1 {
+                mid
+            } else {
+                self.position(v)
+            }
+        };
+        for v in [v0, v1] {
+            for g in m.vertex_faces(v) {
+                if gone.contains(&Some(g)) {
+                    continue;
+                }
+                let a = area_vector(m.face_vertices(g).map(at));
+                if 0.5 * dot(a, a).sqrt() < min_area {
+                    return false;
+                }
+            }
+            if let Some(max2) = max2 {
+                for k in m.outgoing_halfedges(v) {
+                    let x = m.to_vertex(k);
+                    if x == v0 || x == v1 {
+                        continue;
+                    }
+                    let px = self.position(x);
+                    let d = |p: [f64; 3]| {
+                        (p[0] - px[0]).powi(2) + (p[1] - px[1]).powi(2) + (p[2] - px[2]).powi(2)
+                    };
+                    if d(mid) > max2.max(d(self.position(v))) {
+                        return false;
+                    }
+                }
+            }
+        }
+        true
+    }
+
+    /// The longest (squared) edge a repair may make: `max_edge` without a reference, where a
+    /// split next to a repaired fold can fold a face again (its neighbours changed); no bound
+    /// with one (a midpoint split keeps every sub-face's orientation against the reference, so
+    /// the split pass that follows undoes no repair).
+    fn repair_length_bound(&self, max_edge: f64) -> f64 {
+        if self.reference.is_some() {
+            f64::INFINITY
+        } else {
+            max_edge * max_edge
+        }
+    }
+
+    /// Collapses the shortest collapsible edge of `f` to its midpoint when that leaves no
+    /// face below `min_area` (and, with `max2`, no new long edge).
+    fn try_collapse_shortest(&mut self, f: FaceId, min_area: f64, max2: Option<f64>) -> bool {
         let mut edges: [(f64, HalfedgeId); 3] = self
             .mesh
             .face_corners(f)
@@ -114,7 +197,10 @@ impl State {
         edges.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
         for (_, h) in edges {
             let ends = [self.mesh.from_vertex(h), self.mesh.to_vertex(h)];
-            if self.can_touch(&ends) && self.mesh.check_collapse(h).is_ok() && self.collapse(h, 0.5)
+            if self.can_touch(&ends)
+                && self.mesh.check_collapse(h).is_ok()
+                && self.collapse_keeps_faces_valid(h, min_area, max2)
+                && self.collapse(h, 0.5)
             {
                 return true;
             }
@@ -122,12 +208,15 @@ impl State {
         false
     }
 
-    /// Resolves the folded faces among `candidates`; returns `(by flip, by collapse)`.
+    /// Resolves the folded faces among `candidates`; returns `(by flip, by collapse)`. A
+    /// repair may make no face below `min_area` and, without a reference, no new edge longer
+    /// than `max_edge`.
     /// With `skip`, a face whose source face is not flagged in it is known not to be folded.
     pub fn fix_folds(
         &mut self,
         candidates: &[FaceId],
         min_area: f64,
+        max_edge: f64,
         skip: Option<&Vec<bool>>,
     ) -> (usize, usize) {
         let (mut by_flip, mut by_collapse) = (0, 0);
@@ -148,9 +237,13 @@ impl State {
                 continue;
             }
             let edges = self.mesh.face_corners(f).map(|h| h.edge());
-            if edges.into_iter().any(|e| self.try_fix_flip(e, min_area)) {
+            let max2 = self.repair_length_bound(max_edge);
+            if edges
+                .into_iter()
+                .any(|e| self.try_fix_flip(e, min_area, max2))
+            {
                 by_flip += 1;
-            } else if self.try_collapse_shortest(f) {
+            } else if self.try_collapse_shortest(f, min_area, Some(max2)) {
                 by_collapse += 1;
             }
         }
@@ -158,7 +251,7 @@ impl State {
     }
 
     /// Removes the tiny faces among `candidates` by a collapse or a flip; returns how many.
-    pub fn remove_tiny(&mut self, candidates: &[FaceId], min_area: f64) -> usize {
+    pub fn remove_tiny(&mut self, candidates: &[FaceId], min_area: f64, max_edge: f64) -> usize {
         let mut removed = 0;
         for &f in candidates {
             if !self.mesh.is_valid_face(f) || !self.is_tiny(f, min_area) {
@@ -172,7 +265,9 @@ impl State {
             // A needle has one short edge: collapse it. A cap has one long edge opposite an
             // angle near 180 degrees: flip it.
             let longest = by_length[0].1;
-            if self.try_collapse_shortest(f) || self.try_fix_flip(longest, min_area) {
+            if self.try_collapse_shortest(f, min_area, None)
+                || self.try_fix_flip(longest, min_area, self.repair_length_bound(max_edge))
+            {
                 removed += 1;
             }
         }
