@@ -43,10 +43,27 @@ fn segments_cross(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]) -> bool {
     let orient = |p: [f64; 2], q: [f64; 2], r: [f64; 2]| {
         (q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0])
     };
+    // Whether r, collinear with p and q, lies within the box of p and q.
+    let on = |p: [f64; 2], q: [f64; 2], r: [f64; 2]| {
+        r[0] >= p[0].min(q[0])
+            && r[0] <= p[0].max(q[0])
+            && r[1] >= p[1].min(q[1])
+            && r[1] <= p[1].max(q[1])
+    };
     let (o1, o2) = (orient(a, b, c), orient(a, b, d));
     let (o3, o4) = (orient(c, d, a), orient(c, d, b));
-    // Touching or collinear counts as crossing: such a projection is not usable.
-    o1 * o2 <= 0.0 && o3 * o4 <= 0.0
+    if !(o1 * o2 <= 0.0 && o3 * o4 <= 0.0) {
+        return false;
+    }
+    if o1 != 0.0 || o2 != 0.0 || o3 != 0.0 || o4 != 0.0 {
+        // Proper crossing, or an end touching the other segment: not usable either.
+        return (o1 != 0.0 || on(a, b, c))
+            && (o2 != 0.0 || on(a, b, d))
+            && (o3 != 0.0 || on(c, d, a))
+            && (o4 != 0.0 || on(c, d, b));
+    }
+    // All four on one line (a straight stretch of the loop): they meet when they overlap.
+    on(a, b, c) || on(a, b, d) || on(c, d, a) || on(c, d, b)
 }
 
 fn inside(poly: &[[f64; 2]], p: [f64; 2]) -> bool {
@@ -369,5 +386,92 @@ mod tests {
         assert!(plan_hole(&mesh, seed, 0, &|_| false, &|_| true).is_some());
         assert!(plan_hole(&mesh, seed, 0, &|x| x == VertexId(24), &|_| true).is_none());
         assert!(plan_hole(&mesh, seed, 0, &|_| false, &|_| false).is_none());
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig { cases: 256, ..Default::default() })]
+
+        #[test]
+        fn every_planned_fill_keeps_the_mesh_valid_and_the_surface_closed(
+            n in 5usize..9,
+            bumps in proptest::collection::vec(-1.0f64..1.0, 81),
+            height in proptest::prop_oneof![proptest::strategy::Just(0.0), 0.0f64..0.6],
+            seed in 0usize..1000,
+            rings in 0usize..3,
+        ) {
+            // A grid with bumped heights (flat when height = 0), a random face and ring count:
+            // every plan the planner makes applies to a valid mesh with the same Euler
+            // characteristic and boundary, no new vertex, loop - 2 fill faces wound like the
+            // removed ones, and corners that name a removed corner at the same vertex. On a flat
+            // grid the area is kept exactly and a face away from the border always has a plan.
+            let (mut v, f) = generate::grid(n, n);
+            for (p, b) in v.iter_mut().zip(&bumps) {
+                p[2] = height * b;
+            }
+            let mesh = Mesh::from_triangles(v, &f).unwrap();
+            let seed = FaceId((seed % mesh.n_faces()) as u32);
+            let plan = plan_hole(&mesh, seed, rings, &|_| false, &|_| true);
+            let Some(plan) = plan else {
+                // Refused: only where the region reaches the border, or the grid is bumped.
+                let touches_border = region(&mesh, seed, rings)
+                    .iter()
+                    .any(|&g| mesh.face_vertices(g).iter().any(|&x| mesh.is_boundary_vertex(x)));
+                proptest::prop_assert!(touches_border || height > 0.0);
+                return Ok(());
+            };
+            let mut removed_area = [0.0; 3];
+            for &g in &plan.removed {
+                let a = mesh.face_area_vector(g);
+                removed_area = [0, 1, 2].map(|k| removed_area[k] + a[k]);
+            }
+            let loop_len = plan.fill.len() + 2;
+            for (t, c) in plan.fill.iter().zip(&plan.fill_corners) {
+                for k in 0..3 {
+                    proptest::prop_assert_eq!(mesh.to_vertex(c[k]), t[k]);
+                    proptest::prop_assert!(plan.removed.contains(&mesh.face(c[k]).unwrap()));
+                }
+            }
+            let mut out = mesh.clone();
+            let new_faces = apply_plan(&mut out, &plan);
+            proptest::prop_assert!(out.validate().is_ok(), "{:?}", out.validate());
+            proptest::prop_assert!(out.vertices().all(|x| out.is_manifold_vertex(x)));
+            proptest::prop_assert_eq!(out.euler_characteristic(), mesh.euler_characteristic());
+            proptest::prop_assert_eq!(out.boundary_loops().len(), 1);
+            proptest::prop_assert_eq!(new_faces.len(), loop_len - 2);
+            proptest::prop_assert_eq!(
+                out.n_faces(),
+                mesh.n_faces() - plan.removed.len() + loop_len - 2
+            );
+            proptest::prop_assert!(out.n_vertices() < mesh.n_vertices() || plan.removed.len() == loop_len - 2);
+            for &g in &new_faces {
+                proptest::prop_assert!(dot(out.face_area_vector(g), removed_area) > 0.0);
+            }
+            if height == 0.0 {
+                let (a, b) = (mesh.total_area(), out.total_area());
+                proptest::prop_assert!((a - b).abs() <= 1e-12 * a, "area {} -> {}", a, b);
+            }
+        }
+    }
+
+    #[test]
+    fn a_flat_grid_always_has_a_plan_away_from_its_border() {
+        // Every face of a flat 8 x 8 grid whose two-ring region stays off the border is
+        // refillable for every ring count that stays off it.
+        let (v, f) = generate::grid(8, 8);
+        let mesh = Mesh::from_triangles(v, &f).unwrap();
+        let mut planned = 0;
+        for seed in mesh.faces() {
+            for rings in 0..3 {
+                let off_border = region(&mesh, seed, rings).iter().all(|&g| {
+                    mesh.face_vertices(g)
+                        .iter()
+                        .all(|&x| !mesh.is_boundary_vertex(x))
+                });
+                let plan = plan_hole(&mesh, seed, rings, &|_| false, &|_| true);
+                assert_eq!(plan.is_some(), off_border, "face {seed:?} rings {rings}");
+                planned += usize::from(plan.is_some());
+            }
+        }
+        assert!(planned >= 30, "{planned}");
     }
 }
