@@ -1,7 +1,10 @@
 //! Hole filling without new vertices: the faces around an invalid face are removed and the
 //! hole they leave is re-triangulated by a constrained Delaunay triangulation (spade) of its
 //! boundary loop projected on the loop's best-fit plane, when that projection is a simple
-//! polygon and every new triangle is valid. Planning only: the caller applies the plan.
+//! polygon and every new triangle is valid. A region at the border keeps the border edges in
+//! its loop; loop vertices on a straight stretch are fanned in after the triangulation (the
+//! projection's rounding would make slivers of them). Planning only: the caller applies the
+//! plan.
 
 use crate::handles::{FaceId, HalfedgeId, VertexId};
 use crate::mesh::Mesh;
@@ -25,10 +28,11 @@ pub(crate) struct HolePlan {
 /// What a valid fill triangle must satisfy, given its three vertices.
 pub(crate) type TriangleCheck<'a> = &'a dyn Fn([VertexId; 3]) -> bool;
 
-/// The faces within `rings` vertex rings of `seed` (`rings = 0`: the faces sharing a vertex
-/// with `seed`).
-fn region(mesh: &Mesh, seed: FaceId, rings: usize) -> BTreeSet<FaceId> {
-    let mut verts: BTreeSet<VertexId> = mesh.face_vertices(seed).into_iter().collect();
+/// The faces within `rings` vertex rings of the faces `around` (`rings = 0`: the faces sharing
+/// a vertex with one of them).
+fn region(mesh: &Mesh, around: &[FaceId], rings: usize) -> BTreeSet<FaceId> {
+    let mut verts: BTreeSet<VertexId> =
+        around.iter().flat_map(|&f| mesh.face_vertices(f)).collect();
     let mut faces = BTreeSet::new();
     for round in 0..=rings {
         faces = verts.iter().flat_map(|&v| mesh.vertex_faces(v)).collect();
@@ -81,39 +85,58 @@ fn inside(poly: &[[f64; 2]], p: [f64; 2]) -> bool {
     c
 }
 
-/// Plans the removal of the faces within `rings` rings of `seed` and the fill of the hole.
-/// `None` when the region is not a disk away from the boundary, touches a vertex for which
-/// `blocked` holds, its loop does not project to a simple polygon, or a fill triangle fails
-/// `valid`.
+/// Plans the removal of the faces within `rings` rings of the faces `around` (not empty; the
+/// first is the plan's seed) and the fill of the hole. `None` when the region is not a disk
+/// (after taking in the faces around a vertex where its loop touches itself, up to 3 times),
+/// touches a vertex for which `blocked` holds, its loop does not project to a simple polygon,
+/// or a fill triangle fails `valid`.
 pub(crate) fn plan_hole(
     mesh: &Mesh,
-    seed: FaceId,
+    around: &[FaceId],
     rings: usize,
     blocked: &dyn Fn(VertexId) -> bool,
     valid: TriangleCheck<'_>,
 ) -> Option<HolePlan> {
-    let faces = region(mesh, seed, rings);
+    let seed = *around.first()?;
+    let mut faces = region(mesh, around, rings);
     let mut verts = BTreeSet::new();
     let mut edges = BTreeSet::new();
-    // Loop halfedges: halfedges of region faces whose twin is outside the region.
+    // Loop halfedges: halfedges of region faces whose twin is outside the region (or a
+    // boundary halfedge: a region at the border keeps the border edges in its loop).
     let mut out_of: BTreeMap<VertexId, HalfedgeId> = BTreeMap::new();
-    let mut n_loop = 0usize;
-    for &f in &faces {
-        for h in mesh.face_corners(f) {
-            let v = mesh.to_vertex(h);
-            if blocked(v) || mesh.is_boundary_vertex(v) {
-                return None;
-            }
-            verts.insert(v);
-            edges.insert(h.edge());
-            let across = mesh.face(h.twin());
-            if across.is_none_or(|g| !faces.contains(&g)) {
-                if out_of.insert(mesh.from_vertex(h), h).is_some() {
-                    return None; // the loop touches itself
+    let mut n_loop;
+    // A loop that touches itself at a vertex (the region pinched there) takes in the faces
+    // around that vertex, a few times at most.
+    let mut closings = 0;
+    'collect: loop {
+        verts.clear();
+        edges.clear();
+        out_of.clear();
+        n_loop = 0;
+        for &f in &faces {
+            for h in mesh.face_corners(f) {
+                let v = mesh.to_vertex(h);
+                if blocked(v) {
+                    return None;
                 }
-                n_loop += 1;
+                verts.insert(v);
+                edges.insert(h.edge());
+                let across = mesh.face(h.twin());
+                if across.is_none_or(|g| !faces.contains(&g)) {
+                    let from = mesh.from_vertex(h);
+                    if out_of.insert(from, h).is_some() {
+                        if closings == 3 {
+                            return None; // the loop touches itself
+                        }
+                        closings += 1;
+                        faces.extend(mesh.vertex_faces(from));
+                        continue 'collect;
+                    }
+                    n_loop += 1;
+                }
             }
         }
+        break;
     }
     // A disk: V - E + F = 1.
     if verts.len() as i64 - edges.len() as i64 + faces.len() as i64 != 1 || n_loop < 3 {
@@ -199,43 +222,88 @@ pub(crate) fn plan_hole(
             }
         }
     }
+    // Loop vertices on the straight line through their neighbours (a side of the region along
+    // a flat stretch) are left out of the triangulation, which the rounding of the projection
+    // would give slivers there, and put back by fanning the fill triangle on their chord.
+    let straight: Vec<bool> = (0..m)
+        .map(|i| {
+            let (a, b, c) = (poly[(i + m - 1) % m], poly[i], poly[(i + 1) % m]);
+            let (u, w) = ([b[0] - a[0], b[1] - a[1]], [c[0] - b[0], c[1] - b[1]]);
+            let turn = u[0] * w[1] - u[1] * w[0];
+            u[0] * w[0] + u[1] * w[1] > 0.0
+                && turn.abs() <= 1e-9 * u[0].hypot(u[1]) * w[0].hypot(w[1])
+        })
+        .collect();
+    let kept: Vec<usize> = (0..m).filter(|&i| !straight[i]).collect();
+    let r = kept.len();
+    if r < 3 {
+        return None;
+    }
+    let reduced: Vec<[f64; 2]> = kept.iter().map(|&i| poly[i]).collect();
     let mut cdt = ConstrainedDelaunayTriangulation::<Point2<f64>>::new();
-    let mut handles = Vec::with_capacity(m);
-    for (i, p) in poly.iter().enumerate() {
+    let mut handles = Vec::with_capacity(r);
+    for (j, p) in reduced.iter().enumerate() {
         let h = cdt.insert(Point2::new(p[0], p[1])).ok()?;
-        if h.index() != i {
+        if h.index() != j {
             return None; // duplicate projected point
         }
         handles.push(h);
     }
-    for i in 0..m {
-        let (a, b) = (handles[i], handles[(i + 1) % m]);
+    for j in 0..r {
+        let (a, b) = (handles[j], handles[(j + 1) % r]);
         if !cdt.can_add_constraint(a, b) {
             return None;
         }
         cdt.add_constraint(a, b);
     }
-    let mut fill = Vec::new();
-    let mut fill_corners = Vec::new();
-    // The corner at loop vertex i: the removed face's halfedge pointing to it (lp[i - 1]).
-    let corner_at = |i: usize| lp[(i + m - 1) % m];
+    // Triangles over loop indices, counter-clockwise in the projection.
+    let mut tris: Vec<[usize; 3]> = Vec::with_capacity(m - 2);
     for face in cdt.inner_faces() {
-        let idx = face.vertices().map(|v| v.fix().index());
+        let idx = face.vertices().map(|v| kept[v.fix().index()]);
         let q = idx.map(|i| poly[i]);
         let centroid = [
             (q[0][0] + q[1][0] + q[2][0]) / 3.0,
             (q[0][1] + q[1][1] + q[2][1]) / 3.0,
         ];
-        if !inside(&poly, centroid) {
+        if !inside(&reduced, centroid) {
             continue;
         }
         let area2 =
             (q[1][0] - q[0][0]) * (q[2][1] - q[0][1]) - (q[1][1] - q[0][1]) * (q[2][0] - q[0][0]);
-        let idx = if area2 > 0.0 {
+        tris.push(if area2 > 0.0 {
             idx
         } else {
             [idx[0], idx[2], idx[1]]
-        };
+        });
+    }
+    // Each chord (kept[j], kept[j + 1]) that skips straight vertices is an edge of exactly one
+    // triangle: fan it from that triangle's third vertex.
+    for j in 0..r {
+        let (a, c) = (kept[j], kept[(j + 1) % r]);
+        let skipped: Vec<usize> = (1..m)
+            .map(|k| (a + k) % m)
+            .take_while(|&i| i != c)
+            .collect();
+        if skipped.is_empty() {
+            continue;
+        }
+        let at = tris
+            .iter()
+            .position(|t| (0..3).any(|k| t[k] == a && t[(k + 1) % 3] == c))?;
+        let t = tris.swap_remove(at);
+        let k = (0..3).find(|&k| t[k] == a)?;
+        let x = t[(k + 2) % 3];
+        let mut prev = a;
+        for &b in skipped.iter().chain(std::iter::once(&c)) {
+            tris.push([prev, b, x]);
+            prev = b;
+        }
+    }
+    let mut fill = Vec::with_capacity(tris.len());
+    let mut fill_corners = Vec::with_capacity(tris.len());
+    // The corner at loop vertex i: the removed face's halfedge pointing to it (lp[i - 1]).
+    let corner_at = |i: usize| lp[(i + m - 1) % m];
+    for idx in tris {
         let tri = idx.map(|i| loop_v[i]);
         let [a, b, c3] = tri.map(|v| mesh.position(v));
         if dot(cross(sub(b, a), sub(c3, a)), normal) <= 0.0 || !valid(tri) {
@@ -342,7 +410,7 @@ mod tests {
         v[24][2] = 0.3;
         let mesh = Mesh::from_triangles(v, &f).unwrap();
         let seed = mesh.vertex_faces(VertexId(24)).next().unwrap();
-        let plan = plan_hole(&mesh, seed, 0, &|_| false, &|_| true).expect("fillable");
+        let plan = plan_hole(&mesh, &[seed], 0, &|_| false, &|_| true).expect("fillable");
         let loop_len = plan.fill.len() + 2;
         // V - E + F = 1 for the removed disk; the fill has loop - 2 triangles.
         assert!(plan.removed.len() >= 6);
@@ -376,16 +444,35 @@ mod tests {
     }
 
     #[test]
-    fn regions_on_the_boundary_or_blocked_are_refused() {
+    fn regions_at_the_border_keep_it_and_blocked_ones_are_refused() {
+        // The corner face of a 3 x 3 grid with its neighbours: the loop runs along the border,
+        // whose edges stay (same perimeter, one boundary loop, same Euler characteristic).
         let (v, f) = generate::grid(3, 3);
         let mesh = Mesh::from_triangles(v, &f).unwrap();
-        assert!(plan_hole(&mesh, FaceId(0), 0, &|_| false, &|_| true).is_none());
+        let plan = plan_hole(&mesh, &[FaceId(0)], 0, &|_| false, &|_| true).expect("fillable");
+        let mut out = mesh.clone();
+        apply_plan(&mut out, &plan);
+        out.validate().unwrap();
+        let perimeter = |m: &Mesh| -> f64 {
+            m.boundary_loops()
+                .iter()
+                .flatten()
+                .map(|&h| {
+                    let d = sub(m.position(m.to_vertex(h)), m.position(m.from_vertex(h)));
+                    dot(d, d).sqrt()
+                })
+                .sum()
+        };
+        assert_eq!(out.boundary_loops().len(), 1);
+        assert!((perimeter(&out) - perimeter(&mesh)).abs() < 1e-12);
+        assert_eq!(out.euler_characteristic(), mesh.euler_characteristic());
+        assert!((out.total_area() - mesh.total_area()).abs() < 1e-12);
         let (v, f) = generate::grid(6, 6);
         let mesh = Mesh::from_triangles(v, &f).unwrap();
         let seed = mesh.vertex_faces(VertexId(24)).next().unwrap();
-        assert!(plan_hole(&mesh, seed, 0, &|_| false, &|_| true).is_some());
-        assert!(plan_hole(&mesh, seed, 0, &|x| x == VertexId(24), &|_| true).is_none());
-        assert!(plan_hole(&mesh, seed, 0, &|_| false, &|_| false).is_none());
+        assert!(plan_hole(&mesh, &[seed], 0, &|_| false, &|_| true).is_some());
+        assert!(plan_hole(&mesh, &[seed], 0, &|x| x == VertexId(24), &|_| true).is_none());
+        assert!(plan_hole(&mesh, &[seed], 0, &|_| false, &|_| false).is_none());
     }
 
     proptest::proptest! {
@@ -403,20 +490,17 @@ mod tests {
             // every plan the planner makes applies to a valid mesh with the same Euler
             // characteristic and boundary, no new vertex, loop - 2 fill faces wound like the
             // removed ones, and corners that name a removed corner at the same vertex. On a flat
-            // grid the area is kept exactly and a face away from the border always has a plan.
+            // grid every region has a plan and the area and the border are kept exactly.
             let (mut v, f) = generate::grid(n, n);
             for (p, b) in v.iter_mut().zip(&bumps) {
                 p[2] = height * b;
             }
             let mesh = Mesh::from_triangles(v, &f).unwrap();
             let seed = FaceId((seed % mesh.n_faces()) as u32);
-            let plan = plan_hole(&mesh, seed, rings, &|_| false, &|_| true);
+            let plan = plan_hole(&mesh, &[seed], rings, &|_| false, &|_| true);
             let Some(plan) = plan else {
-                // Refused: only where the region reaches the border, or the grid is bumped.
-                let touches_border = region(&mesh, seed, rings)
-                    .iter()
-                    .any(|&g| mesh.face_vertices(g).iter().any(|&x| mesh.is_boundary_vertex(x)));
-                proptest::prop_assert!(touches_border || height > 0.0);
+                // Refused only on a bumped grid (a flat one is always fillable).
+                proptest::prop_assert!(height > 0.0);
                 return Ok(());
             };
             let mut removed_area = [0.0; 3];
@@ -454,24 +538,14 @@ mod tests {
     }
 
     #[test]
-    fn a_flat_grid_always_has_a_plan_away_from_its_border() {
-        // Every face of a flat 8 x 8 grid whose two-ring region stays off the border is
-        // refillable for every ring count that stays off it.
+    fn every_region_of_a_flat_grid_is_fillable() {
         let (v, f) = generate::grid(8, 8);
         let mesh = Mesh::from_triangles(v, &f).unwrap();
-        let mut planned = 0;
         for seed in mesh.faces() {
             for rings in 0..3 {
-                let off_border = region(&mesh, seed, rings).iter().all(|&g| {
-                    mesh.face_vertices(g)
-                        .iter()
-                        .all(|&x| !mesh.is_boundary_vertex(x))
-                });
-                let plan = plan_hole(&mesh, seed, rings, &|_| false, &|_| true);
-                assert_eq!(plan.is_some(), off_border, "face {seed:?} rings {rings}");
-                planned += usize::from(plan.is_some());
+                let plan = plan_hole(&mesh, &[seed], rings, &|_| false, &|_| true);
+                assert!(plan.is_some(), "face {seed:?} rings {rings}");
             }
         }
-        assert!(planned >= 30, "{planned}");
     }
 }

@@ -11,7 +11,9 @@
 //!    collapsing the face's shortest edge to its midpoint; removing tiny faces by collapsing
 //!    their shortest edge (a needle) or flipping their longest edge (a cap). Only faces touched
 //!    by the previous edits are examined again.
-//! 3. Faces still folded or tiny are removed with their neighbourhood (a disk) and the hole is
+//! 3. Faces still folded or tiny are removed with their neighbourhood (a disk: the patch of
+//!    invalid faces connected to the face with 0 to 2 rings around it, else the face alone with
+//!    its rings; at the border the border edges stay) and the hole is
 //!    filled by a constrained Delaunay triangulation of its boundary projected on the best-fit
 //!    plane (see `remesh::hole_fill`); no vertex is added. A fill face takes the
 //!    face provenance of the invalid face it replaces, and its corner at vertex `v` the corner
@@ -252,9 +254,38 @@ impl State {
         }
     }
 
+    /// The invalid faces connected to `seed` through shared vertices (`seed` first, at most
+    /// `cap` of them), in breadth-first order.
+    fn invalid_patch(&self, seed: FaceId, is_bad: &[bool], cap: usize) -> Vec<FaceId> {
+        let mut patch = vec![seed];
+        let mut seen = std::collections::BTreeSet::from([seed]);
+        let mut at = 0;
+        while at < patch.len() && patch.len() < cap {
+            let f = patch[at];
+            at += 1;
+            for v in self.mesh.face_vertices(f) {
+                for g in self.mesh.vertex_faces(v) {
+                    if is_bad[g.index()] && patch.len() < cap && seen.insert(g) {
+                        patch.push(g);
+                    }
+                }
+            }
+        }
+        patch
+    }
+
     /// Removes the faces around every face still folded or tiny and fills the holes; returns
-    /// `(holes filled, faces deleted, unfilled)`.
+    /// `(holes filled, faces deleted, unfilled)`. The region removed is the patch of invalid
+    /// faces connected to the face (a fold is often many faces wide after the splits) with 0,
+    /// 1 or 2 rings around it, else the face alone with its rings.
     fn remove_invalid(&mut self, bad: &[FaceId], min_area: f64) -> (usize, usize, usize) {
+        /// The largest patch of invalid faces removed at once.
+        const PATCH_CAP: usize = 256;
+        let mut is_bad = vec![false; self.mesh.face_capacity()];
+        for &f in bad {
+            is_bad[f.index()] = true;
+        }
+        let mut in_failed_patch = vec![false; self.mesh.face_capacity()];
         let mut used = vec![false; self.mesh.vertex_capacity()];
         let mut plans = Vec::new();
         let mut unfilled = 0;
@@ -276,7 +307,22 @@ impl State {
                     None => true,
                 }
             };
-            let plan = (0..3).find_map(|rings| plan_hole(&self.mesh, f, rings, &blocked, &valid));
+            // A patch that could not be removed is not tried again from its other faces in
+            // this pass (what blocks it only grows): they try their own neighbourhood only.
+            let patch = if in_failed_patch[f.index()] {
+                vec![f]
+            } else {
+                self.invalid_patch(f, &is_bad, PATCH_CAP)
+            };
+            let mut plan =
+                (0..3).find_map(|rings| plan_hole(&self.mesh, &patch, rings, &blocked, &valid));
+            if plan.is_none() && patch.len() > 1 {
+                for &g in &patch {
+                    in_failed_patch[g.index()] = true;
+                }
+                plan =
+                    (0..3).find_map(|rings| plan_hole(&self.mesh, &[f], rings, &blocked, &valid));
+            }
             match plan {
                 Some(p) => {
                     for &g in &p.removed {
@@ -374,6 +420,11 @@ impl State {
     }
 }
 
+/// How many times faces left invalid are removed and filled (a region next to one planned in
+/// the same pass waits for the next; on the property test's spiky meshes, 2 passes left folds
+/// in 40 % of the cases, 8 in 36 %).
+const REMOVAL_PASSES: usize = 8;
+
 /// Runs the topology correction; see the [module docs](self).
 pub fn correct_topology(
     mesh: &Mesh,
@@ -464,7 +515,7 @@ pub fn correct_topology(
     report.rewound_faces = s.orient_outward();
     let initial = s.invalid_faces(min_area);
     let mut unsplit = s.rounds(params, min_area, &mut report, initial, None);
-    // Then, at most twice: a last split pass (collapses may have lengthened edges), and the
+    // Then, at most REMOVAL_PASSES times: a last split pass (collapses may have lengthened edges), and the
     // faces still folded or tiny are removed with their neighbourhood and the holes filled, after
     // which the faces the fill touched, and those that could not be removed, are repaired again
     // (until neither a fill nor a repair changes anything).
@@ -480,7 +531,7 @@ pub fn correct_topology(
             report.holes_unfilled = 0;
             break;
         }
-        if passes == 2 {
+        if passes == REMOVAL_PASSES {
             break;
         }
         passes += 1;
