@@ -122,6 +122,29 @@ fn check_locked(p: &CsMat<f64>, input: &Mesh, out: &Mesh, locked: &[bool], what:
     }
 }
 
+/// What both remeshers promise on `Ok`: a valid mesh with the input's topology, provenance
+/// rows that are a partition of unity (`V_out = P V_in` with `exact`), locked vertices kept, and
+/// one source face per output face.
+struct Output<'a> {
+    mesh: &'a Mesh,
+    provenance: &'a CsMat<f64>,
+    face_provenance: &'a [u32],
+}
+
+fn check_output(input: &Mesh, out: Output<'_>, exact: bool, locked: &[bool], what: &str) {
+    if let Err(e) = out.mesh.validate() {
+        panic!("{what} output fails validate(): {e}");
+    }
+    assert_eq!(
+        topology(out.mesh),
+        topology(input),
+        "{what} changed the topology"
+    );
+    check_provenance(out.provenance, input, out.mesh, exact, what);
+    check_locked(out.provenance, input, out.mesh, locked, what);
+    assert_eq!(out.face_provenance.len(), out.mesh.n_faces());
+}
+
 fuzz_target!(|input: Input| {
     let Some(mut mesh) = base_mesh(&input.base) else {
         return;
@@ -138,7 +161,6 @@ fuzz_target!(|input: Input| {
         }
     }
     let bad_lock = !locked.is_empty() && input.lock_wrong_length;
-    let before = topology(&mesh);
     match input.remesher {
         Remesher::Isotropic {
             target,
@@ -216,17 +238,12 @@ fuzz_target!(|input: Input| {
                         .feature_angle_deg
                         .is_none_or(|a| (0.0..=180.0).contains(&a));
                     assert!(angle_ok, "feature angle outside [0, 180] accepted");
-                    if let Err(e) = out.mesh.validate() {
-                        panic!("isotropic output fails validate(): {e}");
-                    }
-                    assert_eq!(
-                        topology(&out.mesh),
-                        before,
-                        "isotropic changed the topology"
-                    );
-                    check_provenance(&out.provenance, &mesh, &out.mesh, project, "isotropic");
-                    check_locked(&out.provenance, &mesh, &out.mesh, &locked, "isotropic");
-                    assert_eq!(out.face_provenance.len(), out.mesh.n_faces());
+                    let output = Output {
+                        mesh: &out.mesh,
+                        provenance: &out.provenance,
+                        face_provenance: &out.face_provenance,
+                    };
+                    check_output(&mesh, output, project, &locked, "isotropic");
                     assert!(out
                         .face_provenance
                         .iter()
@@ -271,17 +288,12 @@ fuzz_target!(|input: Input| {
                         !bad_length && !bad_lock,
                         "invalid lengths or locks accepted"
                     );
-                    if let Err(e) = out.mesh.validate() {
-                        panic!("continuous output fails validate(): {e}");
-                    }
-                    assert_eq!(
-                        topology(&out.mesh),
-                        before,
-                        "continuous step changed the topology"
-                    );
-                    check_provenance(&out.provenance, &mesh, &out.mesh, true, "continuous");
-                    check_locked(&out.provenance, &mesh, &out.mesh, &locked, "continuous");
-                    assert_eq!(out.face_provenance.len(), out.mesh.n_faces());
+                    let output = Output {
+                        mesh: &out.mesh,
+                        provenance: &out.provenance,
+                        face_provenance: &out.face_provenance,
+                    };
+                    check_output(&mesh, output, true, &locked, "continuous step");
                     assert_eq!(out.edge_length.len(), out.mesh.n_vertices());
                     assert!(out.edge_length.iter().all(|&x| valid(x)));
                 }

@@ -515,10 +515,10 @@ pub fn correct_topology(
     report.rewound_faces = s.orient_outward();
     let initial = s.invalid_faces(min_area);
     let mut unsplit = s.rounds(params, min_area, &mut report, initial, None);
-    // Then, at most REMOVAL_PASSES times: a last split pass (collapses may have lengthened edges), and the
-    // faces still folded or tiny are removed with their neighbourhood and the holes filled, after
-    // which the faces the fill touched, and those that could not be removed, are repaired again
-    // (until neither a fill nor a repair changes anything).
+    // Then, at most REMOVAL_PASSES times: a last split pass (collapses may have lengthened
+    // edges), and the faces still folded or tiny are removed with their neighbourhood and the
+    // holes filled, after which the faces the fill touched, and those that could not be
+    // removed, are repaired again (until neither a fill nor a repair changes anything).
     let mut bad;
     let mut passes = 0;
     loop {

@@ -9,7 +9,7 @@
 //! could fold a face next to it again (folds are judged against the neighbours), and the two
 //! would take turns, halving an edge each time, until the rounds ran out.
 
-use super::state::{area_vector, dist2, State};
+use super::state::{area_vector, dist2, lerp, State};
 use crate::handles::{EdgeId, FaceId, HalfedgeId, VertexId};
 use crate::ops::geometry::dot;
 
@@ -132,12 +132,7 @@ impl State {
     fn collapse_keeps_faces_valid(&self, h: HalfedgeId, min_area: f64, max2: Option<f64>) -> bool {
         let m = &self.mesh;
         let (v0, v1) = (m.from_vertex(h), m.to_vertex(h));
-        let (p0, p1) = (self.position(v0), self.position(v1));
-        let mid = [
-            0.5 * (p0[0] + p1[0]),
-            0.5 * (p0[1] + p1[1]),
-            0.5 * (p0[2] + p1[2]),
-        ];
+        let mid = lerp(self.position(v0), self.position(v1), 0.5);
         let gone = [m.face(h), m.face(h.twin())];
         let at = |v: VertexId| {
             if v == v0 || v == v1 {
@@ -163,10 +158,7 @@ impl State {
                         continue;
                     }
                     let px = self.position(x);
-                    let d = |p: [f64; 3]| {
-                        (p[0] - px[0]).powi(2) + (p[1] - px[1]).powi(2) + (p[2] - px[2]).powi(2)
-                    };
-                    if d(mid) > max2.max(d(self.position(v))) {
+                    if dist2(mid, px) > max2.max(dist2(self.position(v), px)) {
                         return false;
                     }
                 }

@@ -21,7 +21,7 @@ pub(super) fn dist2(a: [f64; 3], b: [f64; 3]) -> f64 {
 }
 
 #[inline]
-fn lerp(a: [f64; 3], b: [f64; 3], t: f64) -> [f64; 3] {
+pub(super) fn lerp(a: [f64; 3], b: [f64; 3], t: f64) -> [f64; 3] {
     [0, 1, 2].map(|k| (1.0 - t) * a[k] + t * b[k])
 }
 
