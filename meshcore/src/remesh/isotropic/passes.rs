@@ -165,6 +165,13 @@ impl Remesher<'_> {
     /// Splits every edge longer than 4/3 of its target at the midpoint, in rounds: each round
     /// splits the long edges longest first (an approximation of longest-edge bisection, which
     /// keeps the triangles' shapes and terminates), the next round looks at what is still long.
+    ///
+    /// Longest first is by length level (a factor 2^(1/4) of squared length, the exponent and
+    /// two top mantissa bits), in edge order within a level. A strict sort by length handed
+    /// out the splits in random places, so the new vertices and edges were appended in random
+    /// order and every later pass missed the cache on them: on a 1M-face torus that made the
+    /// iterations twice as slow per face as on 10K faces. In edge order they follow the old
+    /// elements' layout.
     pub(crate) fn split_long(&mut self) {
         let mut long: Vec<(f64, EdgeId)> = Vec::new();
         for _round in 0..64 {
@@ -177,7 +184,9 @@ impl Remesher<'_> {
             if long.is_empty() {
                 return;
             }
-            long.sort_unstable_by(|x, y| y.0.total_cmp(&x.0).then(x.1.cmp(&y.1)));
+            // Positive floats order like their bits.
+            let level = |l2: f64| l2.to_bits() >> 50;
+            long.sort_unstable_by(|x, y| level(y.0).cmp(&level(x.0)).then(x.1.cmp(&y.1)));
             for &(_, e) in &long {
                 if self.split_candidate(e).is_some() {
                     self.split(e);
