@@ -410,15 +410,21 @@ impl State {
         carry
     }
 
-    /// The faces that are folded or tiny, in slot order (checked in parallel).
+    /// The faces that are folded or tiny, in slot order (checked in parallel on large meshes:
+    /// on small ones waking the other threads costs more than the check).
     fn invalid_faces(&self, min_area: f64) -> Vec<FaceId> {
-        (0..self.mesh.face_capacity() as u32)
-            .into_par_iter()
-            .map(FaceId)
-            .filter(|&f| self.mesh.is_valid_face(f) && self.is_invalid(f, min_area))
-            .collect()
+        let n = self.mesh.face_capacity() as u32;
+        let bad = |&f: &FaceId| self.mesh.is_valid_face(f) && self.is_invalid(f, min_area);
+        if (n as usize) < PARALLEL_ELEMENTS {
+            (0..n).map(FaceId).filter(bad).collect()
+        } else {
+            (0..n).into_par_iter().map(FaceId).filter(bad).collect()
+        }
     }
 }
+
+/// Below this many faces (or halfedges) a pass runs on the calling thread.
+const PARALLEL_ELEMENTS: usize = 1 << 16;
 
 /// How many times faces left invalid are removed and filled (a region next to one planned in
 /// the same pass waits for the next; on the property test's spiky meshes, 2 passes left folds
@@ -599,8 +605,11 @@ pub fn correct_topology(
     for f in 0..m.n_faces() as u32 {
         corners.extend(m.face_corners(FaceId(f)).map(|h| h.0));
     }
-    let provenance = s.vrow.to_csr(&vertices, n_in);
-    let corner_provenance = s.crow.to_csr(&corners, 3 * f_in);
+    // The corner matrix has about six times the rows of the vertex one: built side by side.
+    let (provenance, corner_provenance) = rayon::join(
+        || s.vrow.to_csr(&vertices, n_in),
+        || s.crow.to_csr(&corners, 3 * f_in),
+    );
     let face_provenance = s.src_face;
     Ok(Correction {
         mesh: s.mesh,

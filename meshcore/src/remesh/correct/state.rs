@@ -177,21 +177,24 @@ impl State {
         debug_assert!(!mesh.has_garbage());
         debug_assert!(n_corners_in == 3 * mesh.n_faces());
         let (v, e, f) = (room.vertices, room.edges, room.faces);
-        // The copy and the corner rows are independent: built at the same time.
-        let (mesh, crow) = rayon::join(
-            || copy_with_room(mesh, room),
-            || {
-                let mut crow = RowArena::empty(0);
-                crow.reserve(mesh.halfedge_capacity() + 2 * e, n_corners_in + 4 * e);
-                crow.resize(mesh.halfedge_capacity());
-                for f in mesh.faces() {
-                    for (k, h) in mesh.face_corners(f).into_iter().enumerate() {
-                        crow.set_single(h.index(), 3 * f.0 + k as u32);
-                    }
+        let corner_rows = || {
+            let mut crow = RowArena::empty(0);
+            crow.reserve(mesh.halfedge_capacity() + 2 * e, n_corners_in + 4 * e);
+            crow.resize(mesh.halfedge_capacity());
+            for f in mesh.faces() {
+                for (k, h) in mesh.face_corners(f).into_iter().enumerate() {
+                    crow.set_single(h.index(), 3 * f.0 + k as u32);
                 }
-                crow
-            },
-        );
+            }
+            crow
+        };
+        // The copy and the corner rows are independent: built at the same time on large
+        // meshes (on small ones waking another thread costs more).
+        let (mesh, crow) = if mesh.halfedge_capacity() < super::PARALLEL_ELEMENTS {
+            (copy_with_room(mesh, room), corner_rows())
+        } else {
+            rayon::join(|| copy_with_room(mesh, room), corner_rows)
+        };
         let nv = mesh.vertex_capacity();
         let mut vrow = RowArena::identity(0);
         vrow.reserve(nv + v, nv + 3 * v);
