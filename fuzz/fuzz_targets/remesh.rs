@@ -1,12 +1,14 @@
 //! Both remeshers on arbitrary meshes (generated, or the repair of an arbitrary face soup) with
 //! arbitrary spiky displacements and arbitrary parameters: isotropic remeshing
 //! (`isotropic_remesh`: target length tiny, huge, NaN; iterations; feature angle; adaptive
-//! sizing; locks; projection on or off) and one continuous remeshing step
+//! sizing; locks; projection on or off; UV charts, their seams kept or not) and one continuous
+//! remeshing step
 //! (`continuous_remesh_step`: uniform or per-vertex reference lengths, some invalid; locks;
 //! flips on or off). Never panics; invalid parameters give a typed error; on `Ok` the mesh
 //! passes `validate()`, keeps the input's Euler characteristic, components and boundary loops,
 //! locked vertices stay where they were, and the provenance rows are non-negative and sum to 1
-//! (continuous, and isotropic with projection: `V_out = P V_in`).
+//! (continuous, and isotropic with projection: `V_out = P V_in`); with UV charts, no output
+//! face mixes two charts' corner values.
 //!
 //! Work is bounded: the isotropic target length (and the adaptive minimum) is raised, when
 //! needed, so about `FACE_LIMIT` faces at most are made, and iterations are capped; a continuous
@@ -24,7 +26,7 @@ use meshcore::remesh::continuous::{
 use meshcore::remesh::isotropic::{
     isotropic_remesh, AdaptiveSizing, IsotropicError, IsotropicParams, Relaxation,
 };
-use meshcore::Mesh;
+use meshcore::{AttributeRule, Mesh};
 use sprs::CsMat;
 
 const FACE_LIMIT: f64 = 2000.0;
@@ -49,6 +51,8 @@ enum Remesher {
         project: bool,
         uniform_relaxation: bool,
         remove_caps: bool,
+        /// UV charts `(stripe width in mean edges, or per face when 0; keep_seams)`.
+        charts: Option<(u8, bool)>,
     },
     Continuous {
         uniform: Option<Length>,
@@ -145,6 +149,50 @@ fn check_output(input: &Mesh, out: Output<'_>, exact: bool, locked: &[bool], wha
     assert_eq!(out.face_provenance.len(), out.mesh.n_faces());
 }
 
+/// Gives every corner the attribute `uvc = [x, y, chart]`, the chart of its face: stripes
+/// `width` mean edges wide along x, or a chart per face index mod 3 when `width` is 0. Edges
+/// between charts are UV seams.
+fn add_charts(mesh: &mut Mesh, width: u8, h: f64) {
+    let mut uvc = vec![[0.0; 3]; mesh.halfedge_capacity()];
+    for f in mesh.faces().collect::<Vec<_>>() {
+        let ps = mesh.face_vertices(f).map(|v| mesh.position(v));
+        let chart = if width == 0 {
+            f64::from(f.0 % 3)
+        } else {
+            let x = (ps[0][0] + ps[1][0] + ps[2][0]) / 3.0 / (h * f64::from(width % 8 + 1));
+            if x.is_finite() {
+                (x.floor() as i64).rem_euclid(3) as f64
+            } else {
+                0.0
+            }
+        };
+        for h in mesh.face_corners(f) {
+            let p = mesh.position(mesh.to_vertex(h));
+            uvc[h.index()] = [p[0], p[1], chart];
+        }
+    }
+    mesh.corner_attributes_mut()
+        .insert_values("uvc", uvc, [0.0; 3], AttributeRule::Interpolate)
+        .expect("a new corner column");
+}
+
+/// No output face mixes charts: its three corners carry one chart value, exactly one of the
+/// input's (each corner is interpolated from faces of its face's own side of every seam).
+fn check_charts(out: &Mesh) {
+    let uvc = out
+        .corner_attributes()
+        .get::<[f64; 3]>("uvc")
+        .expect("the chart column is carried");
+    for f in out.faces() {
+        let c = out.face_corners(f).map(|h| uvc[h.index()][2]);
+        let chart = c[0].round();
+        assert!(
+            (0.0..=2.0).contains(&chart) && c.iter().all(|&x| (x - chart).abs() < 1e-9),
+            "face {f:?} mixes charts: {c:?}"
+        );
+    }
+}
+
 fuzz_target!(|input: Input| {
     let Some(mut mesh) = base_mesh(&input.base) else {
         return;
@@ -170,7 +218,11 @@ fuzz_target!(|input: Input| {
             project,
             uniform_relaxation,
             remove_caps,
+            charts,
         } => {
+            if let Some((width, _)) = charts {
+                add_charts(&mut mesh, width, h);
+            }
             // The shortest target that makes about FACE_LIMIT equilateral faces.
             let floor = (mesh.total_area() / (FACE_LIMIT * 3f64.sqrt() / 4.0)).sqrt();
             let mut l = length(&target, h, 32.0);
@@ -188,6 +240,7 @@ fuzz_target!(|input: Input| {
             };
             params.remove_caps = remove_caps;
             params.locked = locked.clone();
+            params.keep_seams = charts.is_some_and(|(_, keep)| keep);
             let mut bad_sizing = false;
             let mut bad_gradation = false;
             if let Some((lo, hi, err, grading)) = adaptive {
@@ -244,6 +297,9 @@ fuzz_target!(|input: Input| {
                         face_provenance: &out.face_provenance,
                     };
                     check_output(&mesh, output, project, &locked, "isotropic");
+                    if charts.is_some() {
+                        check_charts(&out.mesh);
+                    }
                     assert!(out
                         .face_provenance
                         .iter()

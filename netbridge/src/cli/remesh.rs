@@ -1,8 +1,9 @@
 //! `meshlam remesh IN OUT --target-edge L [--iterations N] [--adaptive] [--feature-angle DEG]
-//! [--provenance P.npz] [--json]`: isotropic remeshing of a mesh file, and
+//! [--ignore-seams] [--provenance P.npz] [--json]`: isotropic remeshing of a mesh file, and
 //! `meshlam bench remesh MESH --target-edge L [--iterations N] [--repeat R]`.
 //!
 //! The input OBJ is imported in repair mode, then [`meshcore::remesh::isotropic_remesh`] runs.
+//! The UV seams of the input are kept as lines unless `--ignore-seams` is given.
 //! `--adaptive` sizes edges by curvature between `L / 4` and `4 L` with the approximation
 //! tolerance `L / 10`, graded by 0.3 (override with `--min-edge`, `--max-edge`, `--error`,
 //! `--gradation`). The provenance
@@ -76,6 +77,10 @@ pub struct RemeshOptionArgs {
     /// Surface tolerance as a fraction of the target length (0: no check).
     #[arg(long, default_value_t = 0.1)]
     surface_tolerance: f64,
+    /// Let faces cross UV seams (by default the seams of the input's UVs are kept as lines, so
+    /// every output UV is interpolated inside its own chart).
+    #[arg(long)]
+    ignore_seams: bool,
 }
 
 /// Options of [`remesh_file`].
@@ -101,6 +106,7 @@ impl RemeshOptionArgs {
         params.iterations = self.iterations;
         params.feature_angle_deg = self.feature_angle;
         params.surface_tolerance = Some(self.surface_tolerance);
+        params.keep_seams = !self.ignore_seams;
         if self.adaptive {
             params.adaptive = Some(
                 AdaptiveSizing::new(
@@ -149,6 +155,7 @@ pub fn remesh_file(
         "flips": r.flips,
         "cap_flips": r.cap_flips,
         "feature_edges": r.feature_edges,
+        "seam_edges": r.seam_edges,
         "edge_min": r.edge_min,
         "edge_mean": r.edge_mean,
         "edge_max": r.edge_max,

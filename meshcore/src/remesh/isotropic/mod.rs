@@ -54,7 +54,10 @@
 //! boundary or feature edge, otherwise the three barycentric weights of an input face. With
 //! `project` on (the default), `V_out = P * V_in` to rounding. Vertex attributes of the input are
 //! carried through `P` (each column by its rule), face attributes from the input face under the
-//! output face's centroid, corner attributes from the input chart of the output face (UV seams are respected: a face never mixes the two sides of a seam).
+//! output face's centroid, corner attributes from the input faces on the output face's side of
+//! every UV seam (a face never mixes the two sides of a seam). UV seams (interior edges whose
+//! sides carry different corner values) are kept like feature lines by default
+//! ([`IsotropicParams::keep_seams`]), so every output corner is interpolated exactly.
 //!
 //! Parallel passes (relaxation, projection) compute every vertex independently and apply the
 //! results in index order, so the output does not depend on the thread count.
@@ -181,12 +184,18 @@ pub struct IsotropicParams {
     /// farther from the old faces. This keeps thin and highly curved parts (ears, lips) that
     /// the target length cannot resolve.
     pub surface_tolerance: Option<f64>,
+    /// Keep UV seams (default true): when the input has corner attributes, every interior edge
+    /// whose two sides carry different corner values (a seam of a UV map) is kept like a
+    /// feature edge, so no output face straddles a seam and every output corner is
+    /// interpolated on its own side of every seam. Off: faces may cross seams, and a corner
+    /// across a seam takes the values of the face's own side at the nearest point.
+    pub keep_seams: bool,
 }
 
 impl IsotropicParams {
     /// Defaults for target edge length `target_edge`: 10 iterations, no features, uniform
     /// sizing, nothing locked, projection on, area-weighted relaxation, cap removal on, surface
-    /// tolerance 0.1 of the target length.
+    /// tolerance 0.1 of the target length, UV seams kept.
     pub fn new(target_edge: f64) -> Self {
         IsotropicParams {
             target_edge,
@@ -198,6 +207,7 @@ impl IsotropicParams {
             relaxation: Relaxation::Area,
             remove_caps: true,
             surface_tolerance: Some(0.1),
+            keep_seams: true,
         }
     }
 }
@@ -231,6 +241,9 @@ pub struct IsotropicReport {
     /// Input edges marked as feature edges (after dropping lines shorter than two target
     /// lengths).
     pub feature_edges: usize,
+    /// Input edges kept as UV seams (see [`IsotropicParams::keep_seams`]; an edge that is both
+    /// counts in `feature_edges` only).
+    pub seam_edges: usize,
     /// Shortest output edge.
     pub edge_min: f64,
     /// Mean output edge length.

@@ -309,6 +309,20 @@ pub(crate) fn run(
     let shortest = params.adaptive.map_or(params.target_edge, |s| s.min_edge);
     prune_short_features(&work, &mut feature, MIN_FEATURE_LINE * shortest);
     join_line_ends(&work, &mut feature, JOIN_GAP * shortest);
+    let feature_count = feature.iter().filter(|&&f| f).count();
+    // UV seams are kept like features (after the pruning: a seam is exact, however short).
+    let mut seam_count = 0;
+    if params.keep_seams && transfer::has_columns(&corner_attrs) {
+        for (f, s) in feature
+            .iter_mut()
+            .zip(transfer::seam_edges(&work, &corner_attrs))
+        {
+            if s && !*f {
+                *f = true;
+                seam_count += 1;
+            }
+        }
+    }
     let segments: Vec<[u32; 2]> = work
         .edges()
         .filter(|&e| feature[e.index()] || work.is_boundary_edge(e))
@@ -393,7 +407,6 @@ pub(crate) fn run(
         flips: 0,
         cap_flips: 0,
     };
-    let feature_count = r.feature.iter().filter(|&&f| f).count();
     for _ in 0..params.iterations {
         r.split_long();
         r.collapse_short();
@@ -476,6 +489,7 @@ pub(crate) fn run(
         cap_flips: r.cap_flips,
         iterations: params.iterations,
         feature_edges: feature_count,
+        seam_edges: seam_count,
         ..Default::default()
     };
     quality(&out, &size, &mut report);

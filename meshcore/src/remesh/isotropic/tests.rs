@@ -307,6 +307,148 @@ fn errors_name_the_offending_value() {
     ));
 }
 
+/// A 6 x 5 grid cut by a UV seam along its diagonal edges from (0, 0) to (5, 5): the corners of
+/// faces below the line y = x have UV (x + 10, y), above it (x, y).
+fn grid_with_seam() -> Mesh {
+    use crate::AttributeRule;
+    let mut m = mesh(generate::grid(6, 5));
+    let mut uv = vec![[0.0; 2]; m.halfedge_capacity()];
+    for f in m.faces().collect::<Vec<_>>() {
+        let below = m
+            .face_vertices(f)
+            .iter()
+            .all(|&v| below_diagonal(m.position(v), 0.0));
+        for h in m.face_corners(f) {
+            let p = m.position(m.to_vertex(h));
+            uv[h.index()] = [p[0] + if below { 10.0 } else { 0.0 }, p[1]];
+        }
+    }
+    m.corner_attributes_mut()
+        .insert_values("uv", uv, [0.0; 2], AttributeRule::Interpolate)
+        .unwrap();
+    m
+}
+
+/// Whether `p` is on or below the line y = x, within `tol`.
+fn below_diagonal(p: [f64; 3], tol: f64) -> bool {
+    p[1] <= p[0] + tol
+}
+
+/// The faces of `o` with vertices on both sides of the line y = x.
+fn faces_across_diagonal(o: &Mesh) -> usize {
+    o.faces()
+        .filter(|&f| {
+            let ps = o.face_vertices(f).map(|v| o.position(v));
+            ps.iter().any(|p| p[1] < p[0] - 1e-9) && ps.iter().any(|p| p[1] > p[0] + 1e-9)
+        })
+        .count()
+}
+
+#[test]
+fn uv_seams_are_kept_and_every_corner_is_exact() {
+    let m = grid_with_seam();
+    let mut p = IsotropicParams::new(0.6);
+    p.iterations = 3;
+    let out = isotropic_remesh(&m, &p).unwrap();
+    let o = &out.mesh;
+    assert_eq!(out.report.seam_edges, 5);
+    assert_eq!(faces_across_diagonal(o), 0);
+    assert!(o.validate().is_ok());
+    // The seam is still a line of edges from (0, 0) to (5, 5).
+    let on_seam: f64 = o
+        .edges()
+        .map(|e| o.edge_vertices(e).map(|v| o.position(v)))
+        .filter(|[a, b]| (a[1] - a[0]).abs() < 1e-12 && (b[1] - b[0]).abs() < 1e-12)
+        .map(|[a, b]| (a[0] - b[0]).abs() * 2f64.sqrt())
+        .sum();
+    assert!((on_seam - 5.0 * 2f64.sqrt()).abs() < 1e-9, "{on_seam}");
+    // Each face reads its own chart: UV = position (+ 10 in u below the seam), exactly.
+    let uv = o.corner_attributes().get::<[f64; 2]>("uv").unwrap();
+    for f in o.faces() {
+        let below = o
+            .face_vertices(f)
+            .iter()
+            .all(|&v| below_diagonal(o.position(v), 1e-12));
+        for h in o.face_corners(f) {
+            let q = o.position(o.to_vertex(h));
+            let want = [q[0] + if below { 10.0 } else { 0.0 }, q[1]];
+            let got = uv[h.index()];
+            assert!(
+                (got[0] - want[0]).abs() < 1e-9 && (got[1] - want[1]).abs() < 1e-9,
+                "face {f:?}: {got:?} vs {want:?}"
+            );
+        }
+    }
+    // Without the seam kept, faces cross it (so the test above is not met by chance).
+    p.keep_seams = false;
+    let free = isotropic_remesh(&m, &p).unwrap();
+    assert_eq!(free.report.seam_edges, 0);
+    assert!(faces_across_diagonal(&free.mesh) > 0);
+}
+
+#[test]
+fn the_two_sides_of_a_slit_seam_are_told_apart() {
+    use crate::AttributeRule;
+    // A seam that ends inside the surface (as at the back of a head): the grid is cut from
+    // (3, 0) up to (3, 3), and u is the angle around the cut's end, 0 on the cut's right side
+    // and 2 pi on its left. Both sides are one chart (joined around the end), so only the
+    // local side tells them apart: a face reading the other side's corners would span almost
+    // 2 pi in u.
+    let mut m = mesh(generate::grid(6, 5));
+    let tip = [3.0, 3.0];
+    let mut uv = vec![[0.0; 2]; m.halfedge_capacity()];
+    for f in m.faces().collect::<Vec<_>>() {
+        let ps = m.face_vertices(f).map(|v| m.position(v));
+        let right = (ps[0][0] + ps[1][0] + ps[2][0]) / 3.0 > tip[0];
+        for h in m.face_corners(f) {
+            let p = m.position(m.to_vertex(h));
+            let d = [p[0] - tip[0], p[1] - tip[1]];
+            let r = (d[0] * d[0] + d[1] * d[1]).sqrt();
+            let u = if r == 0.0 {
+                std::f64::consts::PI
+            } else if d[0] == 0.0 && d[1] < 0.0 {
+                if right {
+                    0.0
+                } else {
+                    std::f64::consts::TAU
+                }
+            } else {
+                d[0].atan2(-d[1]).rem_euclid(std::f64::consts::TAU)
+            };
+            uv[h.index()] = [u, r];
+        }
+    }
+    m.corner_attributes_mut()
+        .insert_values("uv", uv, [0.0; 2], AttributeRule::Interpolate)
+        .unwrap();
+    for keep_seams in [true, false] {
+        let mut p = IsotropicParams::new(0.6);
+        p.iterations = 3;
+        p.keep_seams = keep_seams;
+        let out = isotropic_remesh(&m, &p).unwrap();
+        let o = &out.mesh;
+        assert_eq!(out.report.seam_edges, if keep_seams { 3 } else { 0 });
+        let uv = o.corner_attributes().get::<[f64; 2]>("uv").unwrap();
+        for f in o.faces() {
+            // A face across the cut near its end spans a large angle when the cut is not kept.
+            let near_end = o.face_vertices(f).iter().any(|&v| {
+                let p = o.position(v);
+                (p[0] - tip[0]).hypot(p[1] - tip[1]) < 1.5
+            });
+            if !keep_seams && near_end {
+                continue;
+            }
+            let us = o.face_corners(f).map(|h| uv[h.index()][0]);
+            let spread = us.iter().fold(f64::MIN, |a, &b| a.max(b))
+                - us.iter().fold(f64::MAX, |a, &b| a.min(b));
+            assert!(
+                spread < std::f64::consts::PI,
+                "keep_seams {keep_seams}, face {f:?}: u {us:?}"
+            );
+        }
+    }
+}
+
 #[test]
 fn corner_uvs_follow_the_surface_inside_a_chart() {
     use crate::AttributeRule;
