@@ -2,13 +2,12 @@
 //! arbitrary spiky displacements and arbitrary parameters: isotropic remeshing
 //! (`isotropic_remesh`: target length tiny, huge, NaN; iterations; feature angle; adaptive
 //! sizing; locks; projection on or off; UV charts, their seams kept or not) and one continuous
-//! remeshing step
-//! (`continuous_remesh_step`: uniform or per-vertex reference lengths, some invalid; locks;
-//! flips on or off). Never panics; invalid parameters give a typed error; on `Ok` the mesh
-//! passes `validate()`, keeps the input's Euler characteristic, components and boundary loops,
-//! locked vertices stay where they were, and the provenance rows are non-negative and sum to 1
-//! (continuous, and isotropic with projection: `V_out = P V_in`); with UV charts, no output
-//! face mixes two charts' corner values.
+//! remeshing step (`continuous_remesh_step`: uniform or per-vertex reference lengths, some
+//! invalid; locks; flips on or off; UV charts). Never panics; invalid parameters give a typed
+//! error; on `Ok` the mesh passes `validate()`, keeps the input's Euler characteristic,
+//! components and boundary loops, locked vertices stay where they were, and the provenance rows
+//! are non-negative and sum to 1 (continuous, and isotropic with projection: `V_out = P V_in`);
+//! with UV charts, no output face mixes two charts' corner values.
 //!
 //! Work is bounded: the isotropic target length (and the adaptive minimum) is raised, when
 //! needed, so about `FACE_LIMIT` faces at most are made, and iterations are capped; a continuous
@@ -60,6 +59,8 @@ enum Remesher {
         per_vertex: Vec<u8>,
         short: bool,
         flip: bool,
+        /// UV charts as for `Isotropic` (their seams are always kept).
+        charts: Option<u8>,
     },
 }
 
@@ -312,7 +313,11 @@ fuzz_target!(|input: Input| {
             per_vertex,
             short,
             flip,
+            charts,
         } => {
+            if let Some(width) = charts {
+                add_charts(&mut mesh, width, h);
+            }
             let (edge_length, bad_length) = match uniform {
                 Some(u) => {
                     let x = length(&u, h, 32.0);
@@ -350,6 +355,9 @@ fuzz_target!(|input: Input| {
                         face_provenance: &out.face_provenance,
                     };
                     check_output(&mesh, output, true, &locked, "continuous step");
+                    if charts.is_some() {
+                        check_charts(&out.mesh);
+                    }
                     assert_eq!(out.edge_length.len(), out.mesh.n_vertices());
                     assert!(out.edge_length.iter().all(|&x| valid(x)));
                 }

@@ -158,3 +158,71 @@ fn bad_parameters_are_typed_errors() {
     p.locked = vec![true];
     assert!(continuous_remesh_step(&mesh, &p).is_err());
 }
+
+/// An 8 x 8 grid with corner attribute `uvc = [x, y, chart]`, chart 1 on the faces right of
+/// x = 4 (a UV seam along x = 4), 0 elsewhere.
+fn grid_with_charts() -> Mesh {
+    let (v, f) = generate::grid(8, 8);
+    let mut m = Mesh::from_triangles(v, &f).unwrap();
+    let mut uvc = vec![[0.0; 3]; m.halfedge_capacity()];
+    for f in m.faces().collect::<Vec<_>>() {
+        let right = m.face_vertices(f).iter().all(|&v| m.position(v)[0] >= 4.0);
+        for h in m.face_corners(f) {
+            let p = m.position(m.to_vertex(h));
+            uvc[h.index()] = [p[0], p[1], if right { 1.0 } else { 0.0 }];
+        }
+    }
+    m.corner_attributes_mut()
+        .insert_values("uvc", uvc, [0.0; 3], AttributeRule::Interpolate)
+        .unwrap();
+    m
+}
+
+#[test]
+fn corners_stay_exact_and_on_their_side_of_a_uv_seam() {
+    // Refining and coarsening steps: every corner keeps uvc = [x, y, chart of its face] exactly
+    // (UV linear in the position, so interpolating corners like positions is exact), the seam
+    // stays a straight line of edges at x = 4, and no face has corners of two charts.
+    for l in [0.3, 1.2, 2.5, 4.0] {
+        let mut m = grid_with_charts();
+        let mut collapses = 0;
+        for step in 0..4 {
+            let s =
+                continuous_remesh_step(&m, &ContinuousParams::new(EdgeLength::Uniform(l))).unwrap();
+            collapses += s.report.collapses;
+            m = s.mesh;
+            m.validate().unwrap();
+            let uvc = m.corner_attributes().get::<[f64; 3]>("uvc").unwrap();
+            for f in m.faces() {
+                let ps = m.face_vertices(f).map(|v| m.position(v));
+                let right = ps.iter().all(|p| p[0] >= 4.0);
+                assert!(
+                    right || ps.iter().all(|p| p[0] <= 4.0),
+                    "L {l} step {step}: face {f:?} crosses the seam"
+                );
+                for h in m.face_corners(f) {
+                    let p = m.position(m.to_vertex(h));
+                    let want = [p[0], p[1], if right { 1.0 } else { 0.0 }];
+                    let got = uvc[h.index()];
+                    assert!(
+                        (0..3).all(|k| (got[k] - want[k]).abs() < 1e-9),
+                        "L {l} step {step}: corner {h:?} {got:?}, want {want:?}"
+                    );
+                }
+            }
+            let seam_length: f64 = m
+                .edges()
+                .map(|e| m.edge_vertices(e).map(|v| m.position(v)))
+                .filter(|[a, b]| a[0] == 4.0 && b[0] == 4.0)
+                .map(|[a, b]| (a[1] - b[1]).abs())
+                .sum();
+            assert!(
+                (seam_length - 8.0).abs() < 1e-9,
+                "L {l} step {step}: seam {seam_length}"
+            );
+        }
+        if l > 2.0 {
+            assert!(collapses > 0, "L {l}: the coarsening collapsed nothing");
+        }
+    }
+}

@@ -17,7 +17,9 @@
 //!
 //! No randomness: the result depends only on the input. Vertex attributes travel by their rules
 //! (an `Interpolate` column is averaged by splits and collapses), and so does the reference
-//! length, returned for the next step. No vertex moves except by a split or a collapse, which the
+//! length, returned for the next step. Corner attributes (UVs) are interpolated like positions
+//! by splits and collapses; UV seams (see [`seams`](super::seams)) are kept: a vertex on a seam
+//! is never collapsed and a seam edge never flipped, so no face straddles a seam. No vertex moves except by a split or a collapse, which the
 //! provenance matrix records: `V_out = P * V_in`.
 //!
 //! ```
@@ -33,6 +35,7 @@
 //! ```
 
 use super::provenance::RowArena;
+use super::seams::{seam_edges, seam_vertices};
 use crate::handles::{EdgeId, HalfedgeId, VertexId};
 use crate::mesh::Mesh;
 use crate::ops::geometry::{cross, dot, norm, sub};
@@ -200,6 +203,14 @@ impl Work {
         nominated.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
         nominated.dedup_by_key(|x| x.1.edge());
         let mut blocked = vec![false; self.mesh.vertex_capacity()];
+        // Vertices on UV seams never move: a collapse would drag the seam (collapses keep the
+        // seam flags of every other edge: they never touch an edge at a seam vertex).
+        let corners = self.mesh.corner_attributes();
+        let on_seam = if corners.names().next().is_some() {
+            seam_vertices(&self.mesh, &seam_edges(&self.mesh, corners))
+        } else {
+            Vec::new()
+        };
         for (_, h) in nominated {
             if !self.mesh.is_valid_halfedge(h) {
                 continue;
@@ -209,6 +220,9 @@ impl Work {
                 continue;
             }
             if self.locked[v0.index()] || self.locked[v1.index()] {
+                continue;
+            }
+            if !on_seam.is_empty() && (on_seam[v0.index()] || on_seam[v1.index()]) {
                 continue;
             }
             if self.mesh.check_collapse(h).is_err() {
@@ -231,6 +245,9 @@ impl Work {
             if too_long {
                 continue;
             }
+            if !on_seam.is_empty() {
+                self.mix_corners_for_collapse(h);
+            }
             if self.mesh.collapse_edge_at(h, 0.5).is_err() {
                 continue;
             }
@@ -240,6 +257,31 @@ impl Work {
                 blocked[v.index()] = true;
             }
             self.report.collapses += 1;
+        }
+    }
+
+    /// Before the midpoint collapse of `h` (checked allowed, neither end on a seam): every
+    /// corner at either end takes the mean of the values at the two ends (one value per end,
+    /// as no seam passes there), so the corners of the merged vertex are interpolated like its
+    /// position (the collapse itself keeps corner values).
+    fn mix_corners_for_collapse(&mut self, h: HalfedgeId) {
+        let m = &self.mesh;
+        let (v0, v1) = (m.from_vertex(h), m.to_vertex(h));
+        let Some(f) = m.face(h).or_else(|| m.face(h.twin())) else {
+            return;
+        };
+        let (Some(c0), Some(c1)) = (m.corner(f, v0), m.corner(f, v1)) else {
+            return;
+        };
+        let corners: Vec<usize> = [v0, v1]
+            .into_iter()
+            .flat_map(|v| m.vertex_faces(v).filter_map(move |g| m.corner(g, v)))
+            .map(|k| k.index())
+            .filter(|&k| k != c0.index() && k != c1.index())
+            .collect();
+        let mean = [(c0.index(), 0.5), (c1.index(), 0.5)];
+        for k in corners {
+            self.mesh.corner_attrs.assign(k, &mean);
         }
     }
 
@@ -286,8 +328,19 @@ impl Work {
 
     fn flip_pass(&mut self) {
         let edges: Vec<EdgeId> = self.mesh.edges().collect();
+        // UV seams are never flipped (a flip keeps every other edge's seam flag: the new
+        // diagonal's faces take their corners from one side).
+        let corners = self.mesh.corner_attributes();
+        let seams = if corners.names().next().is_some() {
+            seam_edges(&self.mesh, corners)
+        } else {
+            Vec::new()
+        };
         for e in edges {
             let m = &self.mesh;
+            if seams.get(e.index()).copied().unwrap_or(false) {
+                continue;
+            }
             if m.check_flip(e).is_err() {
                 continue;
             }

@@ -9,6 +9,7 @@ pub mod isotropic;
 mod orient;
 pub mod provenance;
 mod rebuild;
+pub mod seams;
 
 // Re-exports: one line each.
 pub use correct::{

@@ -315,7 +315,7 @@ pub(crate) fn run(
     if params.keep_seams && transfer::has_columns(&corner_attrs) {
         for (f, s) in feature
             .iter_mut()
-            .zip(transfer::seam_edges(&work, &corner_attrs))
+            .zip(crate::remesh::seams::seam_edges(&work, &corner_attrs))
         {
             if s && !*f {
                 *f = true;

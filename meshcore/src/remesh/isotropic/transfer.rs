@@ -20,6 +20,7 @@ use crate::attributes::Attributes;
 use crate::handles::{FaceId, VertexId};
 use crate::mesh::Mesh;
 use crate::ops::geometry::{dot, sub};
+use crate::remesh::seams::seam_edges;
 use crate::spatial::closest_point_on_triangle;
 
 pub(crate) fn has_columns(a: &Attributes) -> bool {
@@ -55,54 +56,6 @@ pub(crate) fn face_attributes(mut input: Attributes, source: &[u32]) -> Attribut
     let keep: Vec<u32> = (base..base + source.len()).map(|i| i as u32).collect();
     input.gather(&keep);
     input
-}
-
-fn mark_seams<T: PartialEq>(col: &[T], pairs: &[[usize; 4]], seam: &mut [bool]) {
-    for (s, p) in seam.iter_mut().zip(pairs) {
-        if col[p[0]] != col[p[1]] || col[p[2]] != col[p[3]] {
-            *s = true;
-        }
-    }
-}
-
-/// Per edge slot of `input`: whether it is a seam, an interior edge whose two faces carry
-/// different values of some corner column at one of its ends (columns of other types than
-/// `f64`, `f32` and their 2- and 3-arrays are not compared).
-pub(crate) fn seam_edges(input: &Mesh, corners: &Attributes) -> Vec<bool> {
-    // Per interior edge: (corner of f at b, corner of g at b, corner of f at a, corner of g at a).
-    let mut pairs = Vec::new();
-    let mut edges = Vec::new();
-    for e in input.edges() {
-        let h = e.halfedge(0);
-        let o = h.twin();
-        if input.face(h).is_some() && input.face(o).is_some() {
-            pairs.push([
-                h.index(),
-                input.prev(o).index(),
-                input.prev(h).index(),
-                o.index(),
-            ]);
-            edges.push(e);
-        }
-    }
-    let mut seam = vec![false; pairs.len()];
-    let names: Vec<String> = corners.names().map(str::to_string).collect();
-    for name in &names {
-        macro_rules! try_types {
-            ($($t:ty),*) => {
-                $(if let Ok(c) = corners.get::<$t>(name) {
-                    mark_seams(c, &pairs, &mut seam);
-                    continue;
-                })*
-            };
-        }
-        try_types!([f64; 2], [f32; 2], [f64; 3], [f32; 3], f64, f32);
-    }
-    let mut out = vec![false; input.edge_capacity()];
-    for (e, s) in edges.into_iter().zip(seam) {
-        out[e.index()] = s;
-    }
-    out
 }
 
 /// The input faces on the same side of every seam as an output face, near it: reached from the
