@@ -321,14 +321,23 @@ def check(committed):
     n = exp["v_template"].shape[0]
     import tempfile
 
+    def same(x, y):
+        # Floats within 1e-12 relative or 1e-15 absolute: another CPU's SIMD path may round
+        # the normalised weights differently in the last bit. Everything else exactly.
+        if x.dtype != y.dtype or x.shape != y.shape:
+            return False
+        if np.issubdtype(x.dtype, np.floating):
+            return bool(np.allclose(x, y, rtol=1e-12, atol=1e-15, equal_nan=True))
+        return bool(np.array_equal(x, y))
+
     with tempfile.TemporaryDirectory() as tmp:
         fresh = Path(tmp)
         write_all(fresh, n)
         for name in ["model_expected.npz", "masks_expected.npz", "texture.npz"]:
             a, b = np.load(fresh / name), np.load(committed / name)
-            case(f"{name} unchanged", sorted(a.files) == sorted(b.files) and all(np.array_equal(a[k], b[k]) for k in a.files))
+            case(f"{name} unchanged", sorted(a.files) == sorted(b.files) and all(same(a[k], b[k]) for k in a.files))
         for name in ["l_eyelid.npy", "r_eyelid.npy"]:
-            case(f"{name} unchanged", np.array_equal(np.load(fresh / name), np.load(committed / name)))
+            case(f"{name} unchanged", same(np.load(fresh / name), np.load(committed / name)))
         a = json.loads((fresh / "hostile" / "expected.json").read_text())
         b = json.loads((committed / "hostile" / "expected.json").read_text())
         case("hostile/expected.json unchanged", a == b)

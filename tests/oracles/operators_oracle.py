@@ -227,24 +227,26 @@ def generate(out_dir: Path) -> list[str]:
     return names
 
 
-def close(a, b, path, errors, rel=1e-12):
+def close(a, b, path, errors, rel=1e-12, abs_tol=1e-15):
+    """Differences beyond `rel` relative or `abs_tol` absolute (values here are of order 1: a
+    zero that comes out as 1e-17 on another CPU's SIMD path is the same zero)."""
     if isinstance(a, dict) and isinstance(b, dict):
         for k in sorted(set(a) | set(b)):
             if k not in a or k not in b:
                 errors.append(f"{path}.{k}: missing on one side")
             else:
-                close(a[k], b[k], f"{path}.{k}", errors, rel)
+                close(a[k], b[k], f"{path}.{k}", errors, rel, abs_tol)
     elif isinstance(a, list) and isinstance(b, list):
         if len(a) != len(b):
             errors.append(f"{path}: length {len(a)} vs {len(b)}")
             return
         for i, (x, y) in enumerate(zip(a, b)):
-            close(x, y, f"{path}[{i}]", errors, rel)
+            close(x, y, f"{path}[{i}]", errors, rel, abs_tol)
     elif isinstance(a, bool) or isinstance(b, bool) or a is None or b is None:
         if a != b:
             errors.append(f"{path}: {a!r} vs {b!r}")
     elif isinstance(a, (int, float)) and isinstance(b, (int, float)):
-        if not (abs(a - b) <= rel * max(abs(a), abs(b), 1e-300) or a == b):
+        if not (abs(a - b) <= max(rel * max(abs(a), abs(b)), abs_tol) or a == b):
             errors.append(f"{path}: {a} vs {b}")
     elif a != b:
         errors.append(f"{path}: {a!r} vs {b!r}")
@@ -261,6 +263,15 @@ def check(committed: Path) -> int:
                 continue
             old = json.loads(have.read_text())
             new = json.loads((Path(tmp) / f"{name}.json").read_text())
+            # A query whose closest point is shared by several faces (a vertex or an edge) may
+            # get any of them: a different face with the same closest point is not a drift.
+            for i, (fo, fn) in enumerate(zip(old["closest_face"], new["closest_face"])):
+                same_point = all(
+                    abs(x - y) <= 1e-12 * max(1.0, abs(x))
+                    for x, y in zip(old["closest_point"][i], new["closest_point"][i])
+                )
+                if fo != fn and same_point:
+                    new["closest_face"][i] = fo
             close(old, new, name, errors)
         for e in errors[:50]:
             print("drift:", e)
