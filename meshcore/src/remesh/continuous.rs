@@ -19,8 +19,9 @@
 //! (an `Interpolate` column is averaged by splits and collapses), and so does the reference
 //! length, returned for the next step. Corner attributes (UVs) are interpolated like positions
 //! by splits and collapses; UV seams (see [`seams`](super::seams)) are kept: a vertex on a seam
-//! is never collapsed and a seam edge never flipped, so no face straddles a seam. No vertex moves except by a split or a collapse, which the
-//! provenance matrix records: `V_out = P * V_in`.
+//! is never collapsed and a seam edge never flipped, so no face straddles a seam. No vertex
+//! moves except by a split or a collapse, which the provenance matrix records:
+//! `V_out = P * V_in`.
 //!
 //! ```
 //! use meshcore::remesh::continuous::{continuous_remesh_step, ContinuousParams, EdgeLength};

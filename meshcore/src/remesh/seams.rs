@@ -18,7 +18,9 @@
 //!         [p[0] + if right { 10.0 } else { 0.0 }, p[1]]
 //!     })
 //!     .collect();
-//! m.corner_attributes_mut().insert_values("uv", uv, [0.0; 2], AttributeRule::Interpolate).unwrap();
+//! m.corner_attributes_mut()
+//!     .insert_values("uv", uv, [0.0; 2], AttributeRule::Interpolate)
+//!     .unwrap();
 //! let seams = meshcore::remesh::seams::seam_edges(&m, m.corner_attributes());
 //! assert_eq!(seams.iter().filter(|&&s| s).count(), 1);
 //! ```
