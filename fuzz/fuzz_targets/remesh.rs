@@ -153,23 +153,23 @@ fn check_output(input: &Mesh, out: Output<'_>, exact: bool, locked: &[bool], wha
 /// Gives every corner the attribute `uvc = [x, y, chart]`, the chart of its face: stripes
 /// `width` mean edges wide along x, or a chart per face index mod 3 when `width` is 0. Edges
 /// between charts are UV seams.
-fn add_charts(mesh: &mut Mesh, width: u8, h: f64) {
+fn add_charts(mesh: &mut Mesh, width: u8, mean_edge: f64) {
     let mut uvc = vec![[0.0; 3]; mesh.halfedge_capacity()];
     for f in mesh.faces().collect::<Vec<_>>() {
         let ps = mesh.face_vertices(f).map(|v| mesh.position(v));
         let chart = if width == 0 {
             f64::from(f.0 % 3)
         } else {
-            let x = (ps[0][0] + ps[1][0] + ps[2][0]) / 3.0 / (h * f64::from(width % 8 + 1));
+            let x = (ps[0][0] + ps[1][0] + ps[2][0]) / 3.0 / (mean_edge * f64::from(width % 8 + 1));
             if x.is_finite() {
                 (x.floor() as i64).rem_euclid(3) as f64
             } else {
                 0.0
             }
         };
-        for h in mesh.face_corners(f) {
-            let p = mesh.position(mesh.to_vertex(h));
-            uvc[h.index()] = [p[0], p[1], chart];
+        for corner in mesh.face_corners(f) {
+            let p = mesh.position(mesh.to_vertex(corner));
+            uvc[corner.index()] = [p[0], p[1], chart];
         }
     }
     mesh.corner_attributes_mut()

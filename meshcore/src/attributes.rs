@@ -237,6 +237,19 @@ impl Attributes {
         self.len
     }
 
+    /// Whether the registry has at least one column.
+    ///
+    /// ```
+    /// use meshcore::{AttributeRule, Mesh};
+    /// let mut mesh = Mesh::from_triangles(vec![[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]], &[[0, 1, 2]]).unwrap();
+    /// assert!(!mesh.vertex_attributes().has_columns());
+    /// mesh.vertex_attributes_mut().insert::<f64>("w", 0.0, AttributeRule::Interpolate).unwrap();
+    /// assert!(mesh.vertex_attributes().has_columns());
+    /// ```
+    pub fn has_columns(&self) -> bool {
+        !self.columns.is_empty()
+    }
+
     /// Whether the registry has no element slots.
     pub fn is_empty(&self) -> bool {
         self.len == 0

@@ -144,6 +144,8 @@ struct Work {
     locked: Vec<bool>,
     src_face: Vec<u32>,
     report: ContinuousReport,
+    /// Scratch for `mix_corners_for_collapse` (reused, not allocated per collapse).
+    corner_scratch: Vec<usize>,
 }
 
 impl Work {
@@ -207,7 +209,7 @@ impl Work {
         // Vertices on UV seams never move: a collapse would drag the seam (collapses keep the
         // seam flags of every other edge: they never touch an edge at a seam vertex).
         let corners = self.mesh.corner_attributes();
-        let on_seam = if corners.names().next().is_some() {
+        let on_seam = if corners.has_columns() {
             seam_vertices(&self.mesh, &seam_edges(&self.mesh, corners))
         } else {
             Vec::new()
@@ -274,16 +276,20 @@ impl Work {
         let (Some(c0), Some(c1)) = (m.corner(f, v0), m.corner(f, v1)) else {
             return;
         };
-        let corners: Vec<usize> = [v0, v1]
-            .into_iter()
-            .flat_map(|v| m.vertex_faces(v).filter_map(move |g| m.corner(g, v)))
-            .map(|k| k.index())
-            .filter(|&k| k != c0.index() && k != c1.index())
-            .collect();
+        let mut corners = std::mem::take(&mut self.corner_scratch);
+        corners.clear();
+        corners.extend(
+            [v0, v1]
+                .into_iter()
+                .flat_map(|v| m.vertex_faces(v).filter_map(move |g| m.corner(g, v)))
+                .map(|k| k.index())
+                .filter(|&k| k != c0.index() && k != c1.index()),
+        );
         let mean = [(c0.index(), 0.5), (c1.index(), 0.5)];
-        for k in corners {
+        for &k in &corners {
             self.mesh.corner_attrs.assign(k, &mean);
         }
+        self.corner_scratch = corners;
     }
 
     fn split_pass(&mut self) {
@@ -332,7 +338,7 @@ impl Work {
         // UV seams are never flipped (a flip keeps every other edge's seam flag: the new
         // diagonal's faces take their corners from one side).
         let corners = self.mesh.corner_attributes();
-        let seams = if corners.names().next().is_some() {
+        let seams = if corners.has_columns() {
             seam_edges(&self.mesh, corners)
         } else {
             Vec::new()
@@ -437,6 +443,7 @@ pub fn continuous_remesh_step(
             live.iter().map(|&i| params.locked[i]).collect()
         },
         src_face: (0..m.face_capacity() as u32).collect(),
+        corner_scratch: Vec::new(),
         report: ContinuousReport {
             vertices_in: n_in,
             faces_in: m.n_faces(),

@@ -311,12 +311,13 @@ pub(crate) fn run(
     join_line_ends(&work, &mut feature, JOIN_GAP * shortest);
     let feature_count = feature.iter().filter(|&&f| f).count();
     // UV seams are kept like features (after the pruning: a seam is exact, however short).
+    // The seams are found once, here, and read again when the corners are transferred.
+    let seams = corner_attrs
+        .has_columns()
+        .then(|| crate::remesh::seams::seam_edges(&work, &corner_attrs));
     let mut seam_count = 0;
-    if params.keep_seams && transfer::has_columns(&corner_attrs) {
-        for (f, s) in feature
-            .iter_mut()
-            .zip(crate::remesh::seams::seam_edges(&work, &corner_attrs))
-        {
+    if let (true, Some(seams)) = (params.keep_seams, &seams) {
+        for (f, &s) in feature.iter_mut().zip(seams) {
             if s && !*f {
                 *f = true;
                 seam_count += 1;
@@ -383,7 +384,7 @@ pub(crate) fn run(
         surf.sizing.clone()
     };
     let max_size = size.iter().copied().fold(params.target_edge, f64::max);
-    let input = if corner_attrs.names().next().is_some() {
+    let input = if corner_attrs.has_columns() {
         Some(work.clone())
     } else {
         None
@@ -471,11 +472,16 @@ pub(crate) fn run(
         .collect();
     out.vertex_attrs = transfer::vertex_attributes(vertex_attrs, &rows);
     out.face_attrs = transfer::face_attributes(face_attrs, &face_provenance);
-    out.corner_attrs = match &input {
-        Some(input) => {
-            transfer::corner_attributes(corner_attrs, input, &surf, &out, &loc, &face_provenance)
-        }
-        None => Attributes::with_len(out.halfedge_capacity()),
+    out.corner_attrs = match (&input, &seams) {
+        (Some(input), Some(seams)) => transfer::corner_attributes(
+            corner_attrs,
+            transfer::CornerInput { mesh: input, seams },
+            &surf,
+            &out,
+            &loc,
+            &face_provenance,
+        ),
+        _ => Attributes::with_len(out.halfedge_capacity()),
     };
 
     let mut report = IsotropicReport {

@@ -20,16 +20,11 @@ use crate::attributes::Attributes;
 use crate::handles::{FaceId, VertexId};
 use crate::mesh::Mesh;
 use crate::ops::geometry::{dot, sub};
-use crate::remesh::seams::seam_edges;
 use crate::spatial::closest_point_on_triangle;
-
-pub(crate) fn has_columns(a: &Attributes) -> bool {
-    a.names().next().is_some()
-}
 
 /// Output vertex attributes from the input's, through the provenance rows.
 pub(crate) fn vertex_attributes(mut input: Attributes, rows: &[Vec<(u32, f64)>]) -> Attributes {
-    if !has_columns(&input) {
+    if !input.has_columns() {
         return Attributes::with_len(rows.len());
     }
     let base = input.len();
@@ -46,7 +41,7 @@ pub(crate) fn vertex_attributes(mut input: Attributes, rows: &[Vec<(u32, f64)>])
 
 /// Output face attributes copied from the source faces.
 pub(crate) fn face_attributes(mut input: Attributes, source: &[u32]) -> Attributes {
-    if !has_columns(&input) {
+    if !input.has_columns() {
         return Attributes::with_len(source.len());
     }
     let base = input.len();
@@ -126,20 +121,31 @@ impl Side {
     }
 }
 
+/// The input mesh whose corners are transferred, and its UV seams (per edge slot, from
+/// [`seam_edges`](crate::remesh::seams::seam_edges) on the same mesh and corners).
+pub(crate) struct CornerInput<'a> {
+    pub mesh: &'a Mesh,
+    pub seams: &'a [bool],
+}
+
 /// Output corner attributes (see the module docs). `loc` is per output vertex, `source` per
 /// output face.
 pub(crate) fn corner_attributes(
     mut input_corners: Attributes,
-    input: &Mesh,
+    corner_input: CornerInput,
     surf: &Surface,
     out: &Mesh,
     loc: &[Location],
     source: &[u32],
 ) -> Attributes {
-    if !has_columns(&input_corners) {
+    if !input_corners.has_columns() {
         return Attributes::with_len(out.halfedge_capacity());
     }
-    let seam = seam_edges(input, &input_corners);
+    let CornerInput {
+        mesh: input,
+        seams: seam,
+    } = corner_input;
+    debug_assert_eq!(seam.len(), input.edge_capacity());
     let base = input_corners.len();
     // The input corner of face `g` at vertex `u`.
     let corner_at = |g: u32, u: u32| input.corner(FaceId(g), VertexId(u));
@@ -176,7 +182,7 @@ pub(crate) fn corner_attributes(
                     })
                     .fold(0.0, f64::max)
                     .sqrt();
-                side.find(input, surf, &seam, g, c, 1.5 * r + 1e-12 * (1.0 + r));
+                side.find(input, surf, seam, g, c, 1.5 * r + 1e-12 * (1.0 + r));
             }
             side.contains(k)
         };
