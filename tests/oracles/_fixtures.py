@@ -60,26 +60,44 @@ def pymeshlab_measures(v: np.ndarray, f: np.ndarray) -> dict:
     return {k: (bool(x) if isinstance(x, bool) else int(x)) for k, x in sorted(m.items())}
 
 
-def compare(a, b, path="") -> list[str]:
-    """Differences between two JSON trees; numbers within 1e-12 relative."""
+def numbers_close(a: float, b: float, rel: float = 1e-12, abs_tol: float = 0.0) -> bool:
+    """Whether two numbers agree within `rel` relative or `abs_tol` absolute (equal infinities
+    and, for NaN, both NaN count as agreeing). The one tolerance rule of every drift check."""
+    if a == b or (math.isnan(a) and math.isnan(b)):
+        return True
+    return abs(a - b) <= max(rel * max(abs(a), abs(b)), abs_tol)
+
+
+def arrays_close(x: np.ndarray, y: np.ndarray, rel: float = 1e-12, abs_tol: float = 0.0) -> bool:
+    """`numbers_close` for arrays: the same dtype and shape, floats within the tolerance
+    elementwise, everything else exactly equal."""
+    if x.dtype != y.dtype or x.shape != y.shape:
+        return False
+    if np.issubdtype(x.dtype, np.floating):
+        return bool(np.allclose(x, y, rtol=rel, atol=abs_tol, equal_nan=True))
+    return bool(np.array_equal(x, y))
+
+
+def compare(a, b, path="", rel: float = 1e-12, abs_tol: float = 0.0) -> list[str]:
+    """Differences between two JSON trees; numbers by `numbers_close`."""
     if isinstance(a, dict) and isinstance(b, dict):
         out = []
         for k in sorted(set(a) | set(b)):
             if k not in a or k not in b:
                 out.append(f"{path}/{k}: only in {'new' if k in a else 'committed'}")
             else:
-                out += compare(a[k], b[k], f"{path}/{k}")
+                out += compare(a[k], b[k], f"{path}/{k}", rel, abs_tol)
         return out
     if isinstance(a, list) and isinstance(b, list):
         if len(a) != len(b):
             return [f"{path}: length {len(a)} != {len(b)}"]
         out = []
         for k, (x, y) in enumerate(zip(a, b)):
-            out += compare(x, y, f"{path}[{k}]")
+            out += compare(x, y, f"{path}[{k}]", rel, abs_tol)
         return out
     num = (int, float)
     if isinstance(a, num) and isinstance(b, num) and not isinstance(a, bool) and not isinstance(b, bool):
-        if a == b or abs(a - b) <= 1e-12 * max(abs(a), abs(b)):
+        if numbers_close(a, b, rel, abs_tol):
             return []
         return [f"{path}: {a} != {b}"]
     return [] if a == b else [f"{path}: {a!r} != {b!r}"]

@@ -42,6 +42,9 @@ from pathlib import Path
 import numpy as np
 import scipy.sparse as sp
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _fixtures import arrays_close  # noqa: E402
+
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent.parent
 DEFAULT_OUT = ROOT / "tests" / "fixtures" / "flame" / "synthetic"
@@ -324,11 +327,7 @@ def check(committed):
     def same(x, y):
         # Floats within 1e-12 relative or 1e-15 absolute: another CPU's SIMD path may round
         # the normalised weights differently in the last bit. Everything else exactly.
-        if x.dtype != y.dtype or x.shape != y.shape:
-            return False
-        if np.issubdtype(x.dtype, np.floating):
-            return bool(np.allclose(x, y, rtol=1e-12, atol=1e-15, equal_nan=True))
-        return bool(np.array_equal(x, y))
+        return arrays_close(x, y, rel=1e-12, abs_tol=1e-15)
 
     with tempfile.TemporaryDirectory() as tmp:
         fresh = Path(tmp)

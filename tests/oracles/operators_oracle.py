@@ -35,6 +35,9 @@ from pathlib import Path
 
 import numpy as np
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _fixtures import compare  # noqa: E402
+
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parent.parent
 DEFAULT_OUT = REPO / "tests" / "fixtures" / "operators"
@@ -227,31 +230,6 @@ def generate(out_dir: Path) -> list[str]:
     return names
 
 
-def close(a, b, path, errors, rel=1e-12, abs_tol=1e-15):
-    """Differences beyond `rel` relative or `abs_tol` absolute (values here are of order 1: a
-    zero that comes out as 1e-17 on another CPU's SIMD path is the same zero)."""
-    if isinstance(a, dict) and isinstance(b, dict):
-        for k in sorted(set(a) | set(b)):
-            if k not in a or k not in b:
-                errors.append(f"{path}.{k}: missing on one side")
-            else:
-                close(a[k], b[k], f"{path}.{k}", errors, rel, abs_tol)
-    elif isinstance(a, list) and isinstance(b, list):
-        if len(a) != len(b):
-            errors.append(f"{path}: length {len(a)} vs {len(b)}")
-            return
-        for i, (x, y) in enumerate(zip(a, b)):
-            close(x, y, f"{path}[{i}]", errors, rel, abs_tol)
-    elif isinstance(a, bool) or isinstance(b, bool) or a is None or b is None:
-        if a != b:
-            errors.append(f"{path}: {a!r} vs {b!r}")
-    elif isinstance(a, (int, float)) and isinstance(b, (int, float)):
-        if not (abs(a - b) <= max(rel * max(abs(a), abs(b)), abs_tol) or a == b):
-            errors.append(f"{path}: {a} vs {b}")
-    elif a != b:
-        errors.append(f"{path}: {a!r} vs {b!r}")
-
-
 def check(committed: Path) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         names = generate(Path(tmp))
@@ -272,7 +250,9 @@ def check(committed: Path) -> int:
                 )
                 if fo != fn and same_point:
                     new["closest_face"][i] = fo
-            close(old, new, name, errors)
+            # Values here are of order 1: a zero that comes out as 1e-17 on another CPU's SIMD
+            # path is the same zero.
+            errors += compare(old, new, name, rel=1e-12, abs_tol=1e-15)
         for e in errors[:50]:
             print("drift:", e)
         print(f"operators_oracle --check: {len(errors)} differences")
