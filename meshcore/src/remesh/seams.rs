@@ -57,8 +57,7 @@ pub fn seam_edges(input: &Mesh, corners: &Attributes) -> Vec<bool> {
         }
     }
     let mut seam = vec![false; pairs.len()];
-    let names: Vec<String> = corners.names().map(str::to_string).collect();
-    for name in &names {
+    for name in corners.names() {
         macro_rules! try_types {
             ($($t:ty),*) => {
                 $(if let Ok(c) = corners.get::<$t>(name) {

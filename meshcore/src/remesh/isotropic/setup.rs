@@ -311,13 +311,15 @@ pub(crate) fn run(
     join_line_ends(&work, &mut feature, JOIN_GAP * shortest);
     let feature_count = feature.iter().filter(|&&f| f).count();
     // UV seams are kept like features (after the pruning: a seam is exact, however short).
-    // The seams are found once, here, and read again when the corners are transferred.
-    let seams = corner_attrs
-        .has_columns()
-        .then(|| crate::remesh::seams::seam_edges(&work, &corner_attrs));
+    // With corner columns, the input as it is now and its seams (found once, here) are kept
+    // for the corner transfer at the end.
+    let corner_input = corner_attrs.has_columns().then(|| transfer::CornerInput {
+        seams: crate::remesh::seams::seam_edges(&work, &corner_attrs),
+        mesh: work.clone(),
+    });
     let mut seam_count = 0;
-    if let (true, Some(seams)) = (params.keep_seams, &seams) {
-        for (f, &s) in feature.iter_mut().zip(seams) {
+    if let (true, Some(ci)) = (params.keep_seams, &corner_input) {
+        for (f, &s) in feature.iter_mut().zip(&ci.seams) {
             if s && !*f {
                 *f = true;
                 seam_count += 1;
@@ -384,11 +386,6 @@ pub(crate) fn run(
         surf.sizing.clone()
     };
     let max_size = size.iter().copied().fold(params.target_edge, f64::max);
-    let input = if corner_attrs.has_columns() {
-        Some(work.clone())
-    } else {
-        None
-    };
     let mut r = Remesher {
         mesh: work,
         surf: &surf,
@@ -472,16 +469,11 @@ pub(crate) fn run(
         .collect();
     out.vertex_attrs = transfer::vertex_attributes(vertex_attrs, &rows);
     out.face_attrs = transfer::face_attributes(face_attrs, &face_provenance);
-    out.corner_attrs = match (&input, &seams) {
-        (Some(input), Some(seams)) => transfer::corner_attributes(
-            corner_attrs,
-            transfer::CornerInput { mesh: input, seams },
-            &surf,
-            &out,
-            &loc,
-            &face_provenance,
-        ),
-        _ => Attributes::with_len(out.halfedge_capacity()),
+    out.corner_attrs = match &corner_input {
+        Some(ci) => {
+            transfer::corner_attributes(corner_attrs, ci, &surf, &out, &loc, &face_provenance)
+        }
+        None => Attributes::with_len(out.halfedge_capacity()),
     };
 
     let mut report = IsotropicReport {

@@ -123,16 +123,16 @@ impl Side {
 
 /// The input mesh whose corners are transferred, and its UV seams (per edge slot, from
 /// [`seam_edges`](crate::remesh::seams::seam_edges) on the same mesh and corners).
-pub(crate) struct CornerInput<'a> {
-    pub mesh: &'a Mesh,
-    pub seams: &'a [bool],
+pub(crate) struct CornerInput {
+    pub mesh: Mesh,
+    pub seams: Vec<bool>,
 }
 
 /// Output corner attributes (see the module docs). `loc` is per output vertex, `source` per
 /// output face.
 pub(crate) fn corner_attributes(
     mut input_corners: Attributes,
-    corner_input: CornerInput,
+    corner_input: &CornerInput,
     surf: &Surface,
     out: &Mesh,
     loc: &[Location],
@@ -141,10 +141,7 @@ pub(crate) fn corner_attributes(
     if !input_corners.has_columns() {
         return Attributes::with_len(out.halfedge_capacity());
     }
-    let CornerInput {
-        mesh: input,
-        seams: seam,
-    } = corner_input;
+    let (input, seam) = (&corner_input.mesh, corner_input.seams.as_slice());
     debug_assert_eq!(seam.len(), input.edge_capacity());
     let base = input_corners.len();
     // The input corner of face `g` at vertex `u`.
