@@ -410,6 +410,27 @@ impl State {
         carry
     }
 
+    /// The faces that are folded or tiny after [`State::rounds`] and a split pass, in slot
+    /// order; `carry` is what `rounds` returned. With a reference, whether a face is folded or
+    /// tiny depends on its own vertices only, so a face that passed a check and was not touched
+    /// since still passes: only the faces the repairs could not fix, `carry` and the faces
+    /// touched since are checked. Without one, a fold is judged against the neighbours, which
+    /// edits nearby change: every face is checked.
+    fn invalid_faces_since_rounds(&mut self, min_area: f64, carry: &[FaceId]) -> Vec<FaceId> {
+        if self.reference.is_none() {
+            self.unresolved.clear();
+            return self.invalid_faces(min_area);
+        }
+        let mut faces = std::mem::take(&mut self.unresolved);
+        faces.extend_from_slice(carry);
+        faces.extend_from_slice(self.touched_faces());
+        faces.sort_unstable();
+        faces.dedup();
+        faces.retain(|&f| self.mesh.is_valid_face(f) && self.is_invalid(f, min_area));
+        debug_assert_eq!(faces, self.invalid_faces(min_area));
+        faces
+    }
+
     /// The faces that are folded or tiny, in slot order (checked in parallel on large meshes:
     /// on small ones waking the other threads costs more than the check).
     fn invalid_faces(&self, min_area: f64) -> Vec<FaceId> {
@@ -532,7 +553,7 @@ pub fn correct_topology(
         let (splits, flips) = s.refine(params.max_edge, min_area, Some(&unsplit));
         report.splits += splits;
         report.refine_flips += flips;
-        bad = s.invalid_faces(min_area);
+        bad = s.invalid_faces_since_rounds(min_area, &unsplit);
         if bad.is_empty() {
             report.holes_unfilled = 0;
             break;

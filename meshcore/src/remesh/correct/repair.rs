@@ -237,6 +237,8 @@ impl State {
                 by_flip += 1;
             } else if self.try_collapse_shortest(f, min_area, Some(max2)) {
                 by_collapse += 1;
+            } else {
+                self.unresolved.push(f);
             }
         }
         (by_flip, by_collapse)
@@ -261,6 +263,8 @@ impl State {
                 || self.try_fix_flip(longest, min_area, self.repair_length_bound(max_edge))
             {
                 removed += 1;
+            } else {
+                self.unresolved.push(f);
             }
         }
         removed

@@ -158,6 +158,10 @@ pub(super) struct State {
     /// Long edges that the last `mark_pinned` released (pinned before, not any more, after
     /// edits took away the face that pinned them): the next seeded `refine` must look at them.
     pub released: Vec<crate::handles::EdgeId>,
+    /// Faces the repair passes found folded or tiny and could not fix (with a reference, these
+    /// and the faces touched since their check are the only faces that can be invalid, see
+    /// `State::invalid_faces_since_rounds`).
+    pub unresolved: Vec<FaceId>,
     /// Faces touched since the last `take_touched`, and their marks.
     touched: Vec<FaceId>,
     touched_mark: Vec<bool>,
@@ -224,6 +228,7 @@ impl State {
             any_locked,
             pinned,
             released: Vec::new(),
+            unresolved: Vec::new(),
             splits_done: 0,
             split_cap: room.split_cap,
             touched: Vec::with_capacity(mesh.face_capacity() + f),
@@ -280,6 +285,11 @@ impl State {
             self.touched_mark[f.index()] = false;
         }
         t
+    }
+
+    /// The faces touched since the last `take_touched`, in the order they were first touched.
+    pub fn touched_faces(&self) -> &[FaceId] {
+        &self.touched
     }
 
     /// Touches every face around `v` and the faces across their edges.
@@ -414,6 +424,7 @@ impl State {
         let corner_moves: Vec<(u32, u32)> = moves.halfedges().collect();
         self.crow.relocate(&corner_moves, n_h);
         self.released.clear();
+        self.unresolved.clear();
         self.touched.clear();
         self.touched_mark.clear();
         self.touched_mark.resize(n_f, false);
