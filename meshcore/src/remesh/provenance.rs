@@ -291,8 +291,11 @@ impl RowArena {
         for &i in order {
             let (s, l) = self.span[i as usize];
             let r = s as usize..(s + l) as usize;
-            indices.extend(self.cols[r.clone()].iter().map(|&c| c as usize));
-            data.extend_from_slice(&self.weights[r]);
+            // Rows have a few entries: a plain loop (a copy call per row costs more).
+            for (&c, &w) in self.cols[r.clone()].iter().zip(&self.weights[r]) {
+                indices.push(c as usize);
+                data.push(w);
+            }
         }
         CsMat::new((order.len(), n_cols), indptr, indices, data)
     }

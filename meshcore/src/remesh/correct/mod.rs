@@ -230,9 +230,11 @@ impl State {
             .collect()
     }
 
-    /// Re-winds closed components with a negative signed volume; returns the faces re-wound.
-    fn orient_outward(&mut self) -> usize {
-        let Some(inward) = inward_faces(&self.mesh) else {
+    /// Re-winds the faces of closed components with a negative signed volume (`inward`, from
+    /// [`inward_faces`] on the mesh or on the input it was copied from: same slots); returns
+    /// the faces re-wound.
+    fn orient_outward(&mut self, inward: Option<Vec<bool>>) -> usize {
+        let Some(inward) = inward else {
             return 0;
         };
         let count = inward.iter().filter(|&&x| x).count();
@@ -447,6 +449,9 @@ impl State {
 /// Below this many faces (or halfedges) a pass runs on the calling thread.
 const PARALLEL_ELEMENTS: usize = 1 << 16;
 
+/// From this many input faces the set-up runs on two threads.
+const PARALLEL_SETUP_FACES: usize = 1 << 12;
+
 /// How many times faces left invalid are removed and filled (a region next to one planned in
 /// the same pass waits for the next; on the property test's spiky meshes, 2 passes left folds
 /// in 40 % of the cases, 8 in 36 %).
@@ -532,14 +537,21 @@ pub fn correct_topology(
             limit: state::SPLIT_LIMIT,
         });
     }
-    let mut s = State::new(work, reference, locked, 3 * f_in, room);
+    // The copy and the search for inward components read the input only: side by side on
+    // meshes big enough to pay for waking another thread.
+    let new_state = || State::new(work, reference, locked, 3 * f_in, room);
+    let (inward, mut s) = if f_in < PARALLEL_SETUP_FACES {
+        (inward_faces(work), new_state())
+    } else {
+        rayon::join(|| inward_faces(work), new_state)
+    };
     drop(compacted);
     let mut report = CorrectionReport {
         vertices_in: n_in,
         faces_in: f_in,
         ..Default::default()
     };
-    report.rewound_faces = s.orient_outward();
+    report.rewound_faces = s.orient_outward(inward);
     let initial = s.invalid_faces(min_area);
     let mut unsplit = s.rounds(params, min_area, &mut report, initial, None);
     // Then, at most REMOVAL_PASSES times: a last split pass (collapses may have lengthened
