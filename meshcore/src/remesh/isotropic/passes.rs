@@ -150,6 +150,17 @@ impl Remesher<'_> {
         best.map(|(_, s)| s)
     }
 
+    /// The vertices around interior halfedge `h` for a flip: its tail `a`, head `b`, the third
+    /// vertex `c` of its face and `d` of its twin's; `None` when the edge is frozen.
+    fn flip_quad(&self, h: HalfedgeId) -> Option<[VertexId; 4]> {
+        let m = &self.mesh;
+        let (a, b) = (m.from_vertex(h), m.to_vertex(h));
+        if self.frozen(a, b) {
+            return None;
+        }
+        Some([a, b, m.to_vertex(m.next(h)), m.to_vertex(m.next(h.twin()))])
+    }
+
     /// Whether `e` is longer than 4/3 of its target (and may be split); returns its squared
     /// length.
     fn split_candidate(&self, e: EdgeId) -> Option<f64> {
@@ -188,11 +199,44 @@ impl Remesher<'_> {
             let level = |l2: f64| l2.to_bits() >> 50;
             long.sort_unstable_by(|x, y| level(y.0).cmp(&level(x.0)).then(x.1.cmp(&y.1)));
             for &(_, e) in &long {
-                if self.split_candidate(e).is_some() {
-                    self.split(e);
+                if let Some(l2) = self.split_candidate(e) {
+                    if self.split_shortens(e, l2) {
+                        self.split(e);
+                    }
                 }
             }
         }
+    }
+
+    /// Whether splitting `e` (squared length `l2`) makes no edge that is long (above 4/3 of
+    /// its target) and at least as long as `e`: the edge from the midpoint to the opposite
+    /// vertex of each face. Splitting longest first, that edge is shorter than `e` (a median to
+    /// a face's longest side is at most sqrt(3)/2 of it). It is not when a longer edge of the
+    /// face cannot be split: an edge between two locked vertices longer than 4/3 of the
+    /// target. Each split of the face's other edges would then make another long edge to the
+    /// locked edge's ends, a fan of ever thinner triangles that the collapses undo, round
+    /// after round (on a grid with a locked block and a target a third of its edges: twice the
+    /// faces and slivers of 0 degrees). Refused, the edges around the locked edge stay longer
+    /// than the target, shorter with every ring away from it.
+    fn split_shortens(&self, e: EdgeId, l2: f64) -> bool {
+        let m = &self.mesh;
+        let [a, b] = m.edge_vertices(e);
+        let (pa, pb) = (self.pos(a), self.pos(b));
+        let mid = [
+            0.5 * (pa[0] + pb[0]),
+            0.5 * (pa[1] + pb[1]),
+            0.5 * (pa[2] + pb[2]),
+        ];
+        let mid_size = 0.5 * (self.size[a.index()] + self.size[b.index()]);
+        [e.halfedge(0), e.halfedge(1)].into_iter().all(|h| {
+            if m.is_boundary_halfedge(h) {
+                return true;
+            }
+            let c = m.to_vertex(m.next(h));
+            let cross2 = dist2(mid, self.pos(c));
+            let hi = 4.0 / 3.0 * 0.5 * (mid_size + self.size[c.index()]);
+            cross2 <= hi * hi || cross2 < l2
+        })
     }
 
     /// Splits `e` at its midpoint and sets up the new vertex's state.
@@ -471,15 +515,9 @@ impl Remesher<'_> {
             if !self.mesh.is_valid_edge(e) || self.is_constrained(e) {
                 continue;
             }
-            let m = &self.mesh;
-            let h = e.halfedge(0);
-            let o = h.twin();
-            let (a, b) = (m.from_vertex(h), m.to_vertex(h));
-            if self.frozen(a, b) {
+            let Some([a, b, c, d]) = self.flip_quad(e.halfedge(0)) else {
                 continue;
-            }
-            let c = m.to_vertex(m.next(h));
-            let d = m.to_vertex(m.next(o));
+            };
             let dev = |v: VertexId, delta: i32| {
                 let x = val[v.index()] + delta - tv[v.index()];
                 x * x
@@ -544,19 +582,14 @@ impl Remesher<'_> {
             if self.is_constrained(e) {
                 continue;
             }
-            let m = &self.mesh;
-            let h = if m.face(e.halfedge(0)) == Some(f) {
+            let h = if self.mesh.face(e.halfedge(0)) == Some(f) {
                 e.halfedge(0)
             } else {
                 e.halfedge(1)
             };
-            let o = h.twin();
-            let (a, b) = (m.from_vertex(h), m.to_vertex(h));
-            if self.frozen(a, b) {
+            let Some([a, b, c, d]) = self.flip_quad(h) else {
                 continue;
-            }
-            let c = m.to_vertex(m.next(h));
-            let d = m.to_vertex(m.next(o));
+            };
             if !self.flip_raises_min_angle(a, b, c, d) {
                 continue;
             }

@@ -111,6 +111,41 @@ fn locked_vertices_do_not_move() {
 }
 
 #[test]
+fn a_locked_block_with_long_edges_leaves_no_fan_of_slivers() {
+    // A 20 x 20 grid whose middle block of vertices is locked, remeshed with a target of 0.3
+    // of its edges: the block's edges (frozen, 3.3 targets long) cannot be split. Splitting
+    // the other edges of the faces next to them made fans of slivers, round after round:
+    // twice the faces of the unlocked remesh, a minimum angle of 0 and 80 % in the band.
+    let m = mesh(generate::grid(20, 20));
+    let mut p = IsotropicParams::new(0.3 * mean_edge(&m));
+    p.iterations = 5;
+    let free = isotropic_remesh(&m, &p).unwrap();
+    let (mut lo, mut hi) = ([f64::MAX; 2], [f64::MIN; 2]);
+    for v in m.vertices() {
+        let q = m.position(v);
+        for c in 0..2 {
+            lo[c] = lo[c].min(q[c]);
+            hi[c] = hi[c].max(q[c]);
+        }
+    }
+    p.locked = (0..m.vertex_capacity())
+        .map(|i| {
+            let q = m.position(VertexId(i as u32));
+            (0..2).all(|c| (0.4..=0.6).contains(&((q[c] - lo[c]) / (hi[c] - lo[c]))))
+        })
+        .collect();
+    let locked = isotropic_remesh(&m, &p).unwrap();
+    locked.mesh.validate().unwrap();
+    let (r, f) = (&locked.report, &free.report);
+    assert!(
+        r.faces_out < f.faces_out + f.faces_out / 10,
+        "{r:?} vs {f:?}"
+    );
+    assert!(r.min_angle_deg > 5.0, "{r:?}");
+    assert!(r.band_fraction > 0.9, "{r:?}");
+}
+
+#[test]
 fn provenance_reproduces_positions_and_carries_attributes() {
     use crate::AttributeRule;
     let mut m = mesh(generate::torus(12, 8));
