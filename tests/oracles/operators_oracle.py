@@ -36,7 +36,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _fixtures import compare  # noqa: E402
+from _fixtures import compare, numbers_close  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parent.parent
@@ -245,7 +245,7 @@ def check(committed: Path) -> int:
             # get any of them: a different face with the same closest point is not a drift.
             for i, (fo, fn) in enumerate(zip(old["closest_face"], new["closest_face"])):
                 same_point = all(
-                    abs(x - y) <= 1e-12 * max(1.0, abs(x))
+                    numbers_close(x, y, rel=1e-12, abs_tol=1e-12)
                     for x, y in zip(old["closest_point"][i], new["closest_point"][i])
                 )
                 if fo != fn and same_point:
