@@ -2,8 +2,10 @@
 //! on the input surface, and the location is returned as a sparse barycentric matrix `P`.
 //!
 //! Each iteration runs, in this order:
-//! 1. **split** every edge longer than `4/3 L` at its midpoint (edges between two locked vertices
-//!    are left alone);
+//! 1. **split** every edge longer than `4/3 L` at its midpoint, longest first (edges between two
+//!    locked vertices are left alone, and so is an edge whose split would make an edge longer
+//!    than `4/3 L` and than itself: next to a locked edge longer than `4/3 L`, splits would
+//!    otherwise fan slivers against it without end);
 //! 2. **collapse** every edge shorter than `4/5 L` into the endpoint that must stay (locked,
 //!    corner, boundary or feature vertex), otherwise into the higher-valence one; refused when
 //!    the link condition fails, when a new edge would be longer than `4/3 L`, or when a face
