@@ -26,13 +26,17 @@ fresh MeshSet with that mesh added outside the timer, and only the filter call i
 `threshold=PureValue(eps)` and `iterations=K`, K the smallest count after which no edge is
 longer than eps (found beforehand; extra iterations change nothing, see correct_oracle.py).
 Output vertex counts: ours from `meshlam correct ... --json` (`vertices_out`), pymeshlab's from
-the mesh its filter returns. Ratio = pymeshlab median / ours median (the issue's goal: >= 20 on
-the head, with fewer output vertices). A slow ratio is reported, never a failure: the exit code
+the mesh its filter returns. On the heads both are timed in R alternating rounds (--rounds, default
+5: pymeshlab's N runs, then ours), each round gives a ratio of its two medians, and the ratio
+reported is the median of the round ratios (the range is printed too): on a machine whose speed
+drifts, two medians taken seconds apart compare better than two taken a minute apart. The tori
+get one round. Ratio = pymeshlab / ours (the issue's goal: >= 20 on the head, with fewer output
+vertices). A slow ratio is reported, never a failure: the exit code
 is non-zero only on errors.
 
 Usage (inside the repo-root .venv, see tests/oracles/setup_venv.sh):
-    benches/compare/correct_vs_pymeshlab.py [--meshlam PATH] [--repeat N] [--sizes 10k,100k,1m]
-                                            [--scaling-repeat N] [--json OUT]
+    benches/compare/correct_vs_pymeshlab.py [--meshlam PATH] [--repeat N] [--rounds R]
+                                            [--sizes 10k,100k,1m] [--scaling-repeat N] [--json OUT]
 The binary defaults to $MESHLAM_BIN, else target/release/meshlam under $CARGO_TARGET_DIR or the
 repo root (build it with `cargo build --release -p netbridge --bin meshlam`).
 """
@@ -42,6 +46,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -132,22 +137,38 @@ def smallest_iterations(mesh, eps: float) -> int:
 
 
 def compare_one(label: str, binary: Path, tmp: Path, rest: np.ndarray, deformed: np.ndarray, faces: np.ndarray,
-                eps: float, repeat: int) -> dict:
+                eps: float, repeat: int, rounds: int = 1) -> dict:
+    """Times both in `rounds` alternating rounds of `repeat` runs each (pymeshlab, then ours).
+    Each round's ratio compares two medians taken a few seconds apart, so a machine that speeds
+    up or slows down between rounds moves both; the reported ratio is the median of the round
+    ratios, the reported times the medians of the round medians."""
     mesh, ref = tmp / f"{label}_deformed.obj", tmp / f"{label}_rest.obj"
     write_obj(mesh, deformed, faces)
     write_obj(ref, rest, faces)
     lengths = co.edge_lengths(deformed, co.unique_edges(faces))
-    theirs = time_pymeshlab(deformed, faces, eps, repeat)
-    ours = time_ours(binary, mesh, ref, eps, repeat)
+    iterations = None
+    theirs_rounds, ours_rounds = [], []
+    for _ in range(max(1, rounds)):
+        t = time_pymeshlab(deformed, faces, eps, repeat, iterations)
+        iterations = t["iterations"]
+        theirs_rounds.append(t)
+        ours_rounds.append(time_ours(binary, mesh, ref, eps, repeat))
     report = correct_ours(binary, mesh, ref, eps, tmp / f"{label}_corrected.obj")
     for p in (mesh, ref, tmp / f"{label}_corrected.obj"):
         p.unlink(missing_ok=True)
-    med = ours["median_seconds"]
+    round_ratios = [ratio(t["median_seconds"], o["median_seconds"]) for t, o in zip(theirs_rounds, ours_rounds)]
+    theirs = {**theirs_rounds[-1],
+              "median_seconds": statistics.median(t["median_seconds"] for t in theirs_rounds),
+              "min_seconds": min(t["min_seconds"] for t in theirs_rounds)}
+    ours = {**ours_rounds[-1],
+            "median_seconds": statistics.median(o["median_seconds"] for o in ours_rounds),
+            "min_seconds": min(o["min_seconds"] for o in ours_rounds)}
     return {"input": label, "vertices": int(len(deformed)), "faces": int(len(faces)), "eps": eps,
             "long_edges": int((lengths > eps).sum()), "long_fraction": float((lengths > eps).mean()),
             "ours": ours, "pymeshlab": theirs, "ours_vertices_out": int(report["vertices_out"]),
             "ours_max_edge_out": float(report["max_edge_out"]),
-            "ratio": ratio(theirs["median_seconds"], med)}
+            "rounds": len(round_ratios), "round_ratios": round_ratios,
+            "ratio": statistics.median(round_ratios)}
 
 
 def builtin_head(binary: Path):
@@ -190,7 +211,9 @@ def print_row(r: dict) -> None:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--meshlam", type=Path, default=None, help="our binary (default: see above)")
-    ap.add_argument("--repeat", type=int, default=10, help="timed runs on the heads (default 10)")
+    ap.add_argument("--repeat", type=int, default=10, help="timed runs per round on the heads (default 10)")
+    ap.add_argument("--rounds", type=int, default=5,
+                    help="alternating rounds of pymeshlab and ours on the heads (default 5)")
     ap.add_argument("--sizes", default="10k,100k,1m", help="torus sizes for the scaling table ('' for none)")
     ap.add_argument("--scaling-repeat", type=int, default=3, help="timed runs per torus size (default 3)")
     ap.add_argument("--json", type=Path, help="also write the results as JSON here")
@@ -204,12 +227,12 @@ def main() -> int:
         with tempfile.TemporaryDirectory() as tmp:
             tmp = Path(tmp)
             rest, deformed, faces = builtin_head(binary)
-            head = compare_one("head", binary, tmp, rest, deformed, faces, HEAD_EPS, args.repeat)
+            head = compare_one("head", binary, tmp, rest, deformed, faces, HEAD_EPS, args.repeat, args.rounds)
             rows.append(head)
             flame = os.environ.get("FLAME_TEMPLATE_OBJ")
             if flame:
                 rest, deformed, faces, n_scalp = flame_head(Path(flame))
-                r = compare_one("flame", binary, tmp, rest, deformed, faces, HEAD_EPS, args.repeat)
+                r = compare_one("flame", binary, tmp, rest, deformed, faces, HEAD_EPS, args.repeat, args.rounds)
                 r["scalp_vertices"] = n_scalp
                 rows.append(r)
             for label in labels:
@@ -221,14 +244,17 @@ def main() -> int:
         return 1
     header = (f"{'input':>10} {'faces':>8} {'> eps':>7} {'eps':>9} {'pymeshlab s':>12} {'ours s':>12} {'ratio':>8} "
               f"{'pml v out':>9} {'our v out':>9}")
-    print("topology correction vs pymeshlab midpoint subdivision (medians; ratio = pymeshlab / ours)")
+    print("topology correction vs pymeshlab midpoint subdivision (medians; ratio = pymeshlab / ours, the median of "
+          "the rounds' ratios)")
     print(header)
     for r in rows:
         print_row(r)
     if not os.environ.get("FLAME_TEMPLATE_OBJ"):
         print("(FLAME template: set FLAME_TEMPLATE_OBJ to include it)")
     h = rows[0]
-    print(f"head: ratio {h['ratio']:.2f}x (goal >= 20), output vertices ours {h['ours_vertices_out']} vs pymeshlab "
+    rr = h["round_ratios"]
+    print(f"head: ratio {h['ratio']:.2f}x (median of {len(rr)} rounds, {min(rr):.2f}x to {max(rr):.2f}x; goal >= 20), "
+          f"output vertices ours {h['ours_vertices_out']} vs pymeshlab "
           f"{h['pymeshlab']['vertices_out']} (goal: fewer), pymeshlab iterations {h['pymeshlab']['iterations']}, "
           f"{h['long_edges']} edges > eps ({100 * h['long_fraction']:.1f} %)")
     for r in rows[1:]:
