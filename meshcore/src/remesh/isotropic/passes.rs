@@ -49,6 +49,10 @@ pub(crate) fn area_vector(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> [f64; 3] {
     cross(sub(b, a), sub(c, a))
 }
 
+/// An edge longer than this factor times its target is long: split, and never made by a
+/// collapse.
+const LONG: f64 = 4.0 / 3.0;
+
 #[inline]
 fn dist2(a: [f64; 3], b: [f64; 3]) -> f64 {
     let d = sub(a, b);
@@ -168,7 +172,7 @@ impl Remesher<'_> {
         if self.frozen(a, b) {
             return None;
         }
-        let hi = 4.0 / 3.0 * self.edge_target(a, b);
+        let hi = LONG * self.edge_target(a, b);
         let l2 = dist2(self.pos(a), self.pos(b));
         (l2 > hi * hi).then_some(l2)
     }
@@ -221,20 +225,16 @@ impl Remesher<'_> {
     fn split_shortens(&self, e: EdgeId, l2: f64) -> bool {
         let m = &self.mesh;
         let [a, b] = m.edge_vertices(e);
-        let (pa, pb) = (self.pos(a), self.pos(b));
-        let mid = [
-            0.5 * (pa[0] + pb[0]),
-            0.5 * (pa[1] + pb[1]),
-            0.5 * (pa[2] + pb[2]),
-        ];
-        let mid_size = 0.5 * (self.size[a.index()] + self.size[b.index()]);
+        let midpoint = mid(self.pos(a), self.pos(b));
+        // The new vertex's size, as `split` sets it.
+        let mid_size = self.edge_target(a, b);
         [e.halfedge(0), e.halfedge(1)].into_iter().all(|h| {
             if m.is_boundary_halfedge(h) {
                 return true;
             }
             let c = m.to_vertex(m.next(h));
-            let cross2 = dist2(mid, self.pos(c));
-            let hi = 4.0 / 3.0 * 0.5 * (mid_size + self.size[c.index()]);
+            let cross2 = dist2(midpoint, self.pos(c));
+            let hi = LONG * 0.5 * (mid_size + self.size[c.index()]);
             cross2 <= hi * hi || cross2 < l2
         })
     }
@@ -320,7 +320,7 @@ impl Remesher<'_> {
                     continue;
                 }
                 let pw = self.pos(w);
-                let hi = 4.0 / 3.0 * self.edge_target(k, w).max(self.edge_target(r, w));
+                let hi = LONG * self.edge_target(k, w).max(self.edge_target(r, w));
                 if dist2(p, pw) > hi * hi {
                     return false;
                 }
