@@ -43,10 +43,12 @@ fn region(mesh: &Mesh, around: &[FaceId], rings: usize) -> BTreeSet<FaceId> {
     faces
 }
 
+/// Twice the signed area of the 2D triangle (p, q, r): positive when counter-clockwise.
+fn orient(p: [f64; 2], q: [f64; 2], r: [f64; 2]) -> f64 {
+    (q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0])
+}
+
 fn segments_cross(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]) -> bool {
-    let orient = |p: [f64; 2], q: [f64; 2], r: [f64; 2]| {
-        (q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0])
-    };
     // Whether r, collinear with p and q, lies within the box of p and q.
     let on = |p: [f64; 2], q: [f64; 2], r: [f64; 2]| {
         r[0] >= p[0].min(q[0])
@@ -268,9 +270,7 @@ pub(crate) fn plan_hole(
         if !inside(&reduced, centroid) {
             continue;
         }
-        let area2 =
-            (q[1][0] - q[0][0]) * (q[2][1] - q[0][1]) - (q[1][1] - q[0][1]) * (q[2][0] - q[0][0]);
-        tris.push(if area2 > 0.0 {
+        tris.push(if orient(q[0], q[1], q[2]) > 0.0 {
             idx
         } else {
             [idx[0], idx[2], idx[1]]
