@@ -360,14 +360,18 @@ impl Attributes {
     /// Appends one slot holding each column's default; returns its index.
     #[inline]
     pub(crate) fn push_default(&mut self) -> usize {
-        for c in self.columns.values_mut() {
-            c.push_default();
+        // Most meshes the editors work on carry no attributes: no column walk per element.
+        if !self.columns.is_empty() {
+            for c in self.columns.values_mut() {
+                c.push_default();
+            }
         }
         self.len += 1;
         self.len - 1
     }
 
     /// Appends one slot combined from `sources` by each column's rule; returns its index.
+    #[inline]
     pub(crate) fn push_from(&mut self, sources: &[(usize, f64)]) -> usize {
         let i = self.push_default();
         self.assign(i, sources);

@@ -53,7 +53,9 @@ impl Mesh {
         if self.v_out[b.index()] == o {
             self.v_out[b.index()] = o2;
         }
-        self.v_out[m.index()] = o;
+        // m's outgoing halfedge is a boundary one when it has one: `o` (m -> a) when the edge
+        // had no face on its `o` side, `h2` (m -> b) when it had none on the `h` side.
+        self.v_out[m.index()] = if !g.is_valid() || f.is_valid() { o } else { h2 };
 
         if f.is_valid() {
             // Face (a, b, c) becomes F1 = (h: a->m, x: m->c, h_prev: c->a) and
@@ -117,7 +119,6 @@ impl Mesh {
             self.link(o_prev, o2);
             self.link(o2, o);
         }
-        self.adjust_outgoing(m);
         Ok(m)
     }
 }

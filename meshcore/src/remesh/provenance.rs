@@ -181,14 +181,16 @@ impl RowArena {
         );
         let (sa, sb) = (sa as usize, sb as usize);
         let start = self.cols.len();
+        self.cols.reserve(la + lb);
+        self.weights.reserve(la + lb);
+        // The merge of two sorted rows, then the rest of whichever is longer.
         let (mut i, mut j) = (0, 0);
-        while i < la || j < lb {
-            let ca = if i < la { self.cols[sa + i] } else { u32::MAX };
-            let cb = if j < lb { self.cols[sb + j] } else { u32::MAX };
-            let (c, w) = if j >= lb || (i < la && ca < cb) {
+        while i < la && j < lb {
+            let (ca, cb) = (self.cols[sa + i], self.cols[sb + j]);
+            let (c, w) = if ca < cb {
                 i += 1;
                 (ca, self.weights[sa + i - 1] * wa)
-            } else if i >= la || cb < ca {
+            } else if cb < ca {
                 j += 1;
                 (cb, self.weights[sb + j - 1] * wb)
             } else {
@@ -201,6 +203,12 @@ impl RowArena {
             };
             self.cols.push(c);
             self.weights.push(w);
+        }
+        for (s, l, w, k) in [(sa, la, wa, i), (sb, lb, wb, j)] {
+            for k in s + k..s + l {
+                self.cols.push(self.cols[k]);
+                self.weights.push(self.weights[k] * w);
+            }
         }
         self.span[dst] = (start as u32, (self.cols.len() - start) as u32);
     }

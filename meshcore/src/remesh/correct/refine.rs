@@ -172,14 +172,17 @@ impl State {
         }
         // After the flip: (a, d, c) and (b, c, d).
         let new = [[a, d, c], [b, c, d]];
+        let fr = self
+            .reference
+            .as_ref()
+            .map(|r| area_vector([a, b, c].map(|v| r[v.index()])));
         for t in new {
             let n = area_vector(t.map(p));
             if 0.5 * dot(n, n).sqrt() < min_area || dot(n, nf) <= 0.0 || dot(n, ng) <= 0.0 {
                 return false;
             }
-            if let Some(r) = &self.reference {
+            if let (Some(r), Some(fr)) = (&self.reference, fr) {
                 let nr = area_vector(t.map(|v| r[v.index()]));
-                let fr = area_vector([a, b, c].map(|v| r[v.index()]));
                 if dot(nr, fr) <= 0.0 {
                     return false;
                 }
