@@ -15,4 +15,7 @@ pub mod seams;
 pub use correct::{
     correct_topology, Correction, CorrectionError, CorrectionParams, CorrectionReport,
 };
-pub use isotropic::{isotropic_remesh, IsotropicError, IsotropicParams, IsotropicRemesh};
+pub use isotropic::{
+    isotropic_remesh, isotropic_remesh_with_progress, IsotropicError, IsotropicParams,
+    IsotropicProgress, IsotropicRemesh,
+};

@@ -8,7 +8,8 @@
 //! tolerance `L / 10`, graded by 0.3 (override with `--min-edge`, `--max-edge`, `--error`,
 //! `--gradation`). The provenance
 //! matrix `P` (`N_out x N_in` over the vertices of `IN`: the barycentric location of every output
-//! vertex on the input) is written in scipy's `save_npz` CSR layout.
+//! vertex on the input) is written in scipy's `save_npz` CSR layout. When standard error is a
+//! terminal, a progress bar there shows the iterations done (logs and pipes get only the report).
 //!
 //! ```no_run
 //! use std::path::Path;
@@ -20,12 +21,13 @@
 
 use super::bench::{time_op, BenchReport};
 use super::inspect::obj_error;
-use super::shared::{import_repaired, print_report, provenance_over_file};
+use super::shared::{import_repaired, print_report, provenance_over_file, ProgressLine};
 use super::CliError;
 use meshcore::import;
 use meshcore::remesh::isotropic::{AdaptiveSizing, IsotropicRemesh};
-use meshcore::remesh::{isotropic_remesh, IsotropicParams};
+use meshcore::remesh::{isotropic_remesh_with_progress, IsotropicParams, IsotropicProgress};
 use serde_json::{json, Value};
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -88,6 +90,8 @@ pub struct RemeshOptionArgs {
 pub struct RemeshOptions {
     /// The parameters passed to the remesher (`locked` is ignored: the file has no lock list).
     pub params: IsotropicParams,
+    /// Draw a progress bar on standard error, one step per iteration.
+    pub progress: bool,
 }
 
 impl RemeshOptions {
@@ -95,6 +99,7 @@ impl RemeshOptions {
     pub fn new(l: f64) -> Self {
         RemeshOptions {
             params: IsotropicParams::new(l),
+            progress: false,
         }
     }
 }
@@ -117,12 +122,37 @@ impl RemeshOptionArgs {
                 .with_gradation(self.gradation.unwrap_or(AdaptiveSizing::DEFAULT_GRADATION)),
             );
         }
-        RemeshOptions { params }
+        RemeshOptions {
+            params,
+            progress: std::io::stderr().is_terminal(),
+        }
     }
 }
 
 fn remesh(mesh: &meshcore::Mesh, options: &RemeshOptions) -> Result<IsotropicRemesh, CliError> {
-    isotropic_remesh(mesh, &options.params).map_err(|e| CliError::Invalid(e.to_string()))
+    let mut line = ProgressLine::new(options.progress);
+    let start = IsotropicProgress {
+        iteration: 0,
+        iterations: options.params.iterations,
+        faces: mesh.n_faces(),
+    };
+    line.show(&progress_text(start, 0.0));
+    let out = isotropic_remesh_with_progress(mesh, &options.params, &mut |at| {
+        line.show(&progress_text(at, line.seconds()))
+    });
+    line.finish();
+    out.map_err(|e| CliError::Invalid(e.to_string()))
+}
+
+/// The progress line after an iteration.
+fn progress_text(at: IsotropicProgress, seconds: f64) -> String {
+    format!(
+        "remesh {} {}/{} iterations, {} faces, {seconds:.1} s",
+        super::shared::bar(at.iteration, at.iterations),
+        at.iteration,
+        at.iterations,
+        at.faces
+    )
 }
 
 /// Remeshes `input` into `output` and returns the JSON report (see the module docs).
@@ -203,6 +233,31 @@ pub struct BenchRemeshArgs {
 /// Runs `meshlam bench remesh`: times `isotropic_remesh` on the imported mesh (import not timed).
 pub fn bench_remesh(args: BenchRemeshArgs) -> Result<BenchReport, CliError> {
     let (repaired, _) = import_repaired(&args.mesh)?;
-    let options = args.options.to_options();
+    let options = RemeshOptions {
+        progress: false,
+        ..args.options.to_options()
+    };
     time_op("remesh", args.repeat, || remesh(&repaired.mesh, &options))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_progress_text_names_the_iteration_and_the_faces() {
+        let at = IsotropicProgress {
+            iteration: 3,
+            iterations: 10,
+            faces: 12345,
+        };
+        assert_eq!(
+            progress_text(at, 1.25),
+            format!(
+                "remesh [{}{}] 3/10 iterations, 12345 faces, 1.2 s",
+                "#".repeat(6),
+                " ".repeat(14)
+            )
+        );
+    }
 }

@@ -330,10 +330,42 @@ pub enum IsotropicError {
     },
 }
 
+/// Where a running [`isotropic_remesh_with_progress`] is, reported after every iteration.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct IsotropicProgress {
+    /// Iterations done: 1 after the first, `iterations` after the last.
+    pub iteration: usize,
+    /// Iterations asked for ([`IsotropicParams::iterations`]).
+    pub iterations: usize,
+    /// Faces of the mesh after this iteration.
+    pub faces: usize,
+}
+
 /// Remeshes `mesh` isotropically; see the [module docs](self).
 pub fn isotropic_remesh(
     mesh: &Mesh,
     params: &IsotropicParams,
 ) -> Result<IsotropicRemesh, IsotropicError> {
-    setup::run(mesh, params)
+    setup::run(mesh, params, &mut |_| {})
+}
+
+/// [`isotropic_remesh`], calling `progress` after every iteration (for a progress bar on
+/// large meshes; the result is the same).
+///
+/// ```
+/// use meshcore::remesh::isotropic::{isotropic_remesh_with_progress, IsotropicParams};
+/// let (v, f) = meshcore::generate::icosphere(2);
+/// let m = meshcore::Mesh::from_triangles(v, &f).unwrap();
+/// let mut p = IsotropicParams::new(0.3);
+/// p.iterations = 3;
+/// let mut seen = Vec::new();
+/// isotropic_remesh_with_progress(&m, &p, &mut |at| seen.push(at.iteration)).unwrap();
+/// assert_eq!(seen, vec![1, 2, 3]);
+/// ```
+pub fn isotropic_remesh_with_progress(
+    mesh: &Mesh,
+    params: &IsotropicParams,
+    progress: &mut dyn FnMut(IsotropicProgress),
+) -> Result<IsotropicRemesh, IsotropicError> {
+    setup::run(mesh, params, progress)
 }

@@ -289,6 +289,7 @@ fn surface_error(e: SpatialError) -> IsotropicError {
 pub(crate) fn run(
     mesh: &Mesh,
     params: &IsotropicParams,
+    progress: &mut dyn FnMut(super::IsotropicProgress),
 ) -> Result<IsotropicRemesh, IsotropicError> {
     check(mesh, params)?;
     let mut work = mesh.clone();
@@ -405,7 +406,7 @@ pub(crate) fn run(
         flips: 0,
         cap_flips: 0,
     };
-    for _ in 0..params.iterations {
+    for iteration in 1..=params.iterations {
         r.split_long();
         r.collapse_short();
         r.flip_valence();
@@ -414,6 +415,11 @@ pub(crate) fn run(
             r.project();
         }
         r.compact();
+        progress(super::IsotropicProgress {
+            iteration,
+            iterations: params.iterations,
+            faces: r.mesh.n_faces(),
+        });
     }
     if params.remove_caps {
         r.remove_caps();

@@ -698,3 +698,28 @@ fn graded_adaptive_sizing_makes_better_triangles_on_a_rough_surface() {
     );
     assert!(graded.band_fraction >= raw.band_fraction);
 }
+
+#[test]
+fn progress_is_reported_after_every_iteration_and_changes_nothing() {
+    let m = mesh(generate::icosphere(3));
+    let mut p = IsotropicParams::new(0.6 * mean_edge(&m));
+    p.iterations = 4;
+    let mut seen = Vec::new();
+    let with = isotropic_remesh_with_progress(&m, &p, &mut |at| seen.push(at)).unwrap();
+    let without = isotropic_remesh(&m, &p).unwrap();
+    assert_eq!(
+        seen.iter()
+            .map(|s| (s.iteration, s.iterations))
+            .collect::<Vec<_>>(),
+        vec![(1, 4), (2, 4), (3, 4), (4, 4)]
+    );
+    // A finer target: the first iteration's splits already multiply the faces.
+    assert!(seen[0].faces > 2 * m.n_faces(), "{seen:?}");
+    assert_eq!(with.mesh.positions(), without.mesh.positions());
+    assert_eq!(with.report.faces_out, without.report.faces_out);
+    // A failing run reports nothing.
+    let mut calls = 0;
+    let bad = isotropic_remesh_with_progress(&m, &IsotropicParams::new(0.0), &mut |_| calls += 1);
+    assert!(bad.is_err());
+    assert_eq!(calls, 0);
+}
