@@ -32,7 +32,9 @@ struct Input {
 
 fn pick<T>(items: Vec<T>, k: u16) -> Option<T> {
     let n = items.len();
-    (n > 0).then(|| items.into_iter().nth(k as usize % n)).flatten()
+    (n > 0)
+        .then(|| items.into_iter().nth(k as usize % n))
+        .flatten()
 }
 
 fuzz_target!(|input: Input| {
@@ -40,7 +42,13 @@ fuzz_target!(|input: Input| {
         Base::Grid(a, b) => generate::grid(1 + a as usize % 8, 1 + b as usize % 8),
         Base::Icosphere(l) => generate::icosphere(l as u32 % 3),
         Base::Torus(a, b) => generate::torus(3 + a as usize % 5, 3 + b as usize % 5),
-        Base::Multi(n) => generate::concat(&[generate::grid(1 + n as usize % 4, 2), generate::icosphere(0)], 5.0),
+        Base::Multi(n) => generate::concat(
+            &[
+                generate::grid(1 + n as usize % 4, 2),
+                generate::icosphere(0),
+            ],
+            5.0,
+        ),
     };
     let mut m = Mesh::from_triangles(v, &f).expect("generated meshes are valid");
     for op in input.ops.iter().take(200) {
@@ -68,7 +76,11 @@ fuzz_target!(|input: Input| {
             }
         };
         if r.is_err() {
-            assert_eq!(format!("{m:?}"), before, "a refused edit changed the mesh: {op:?}");
+            assert_eq!(
+                format!("{m:?}"),
+                before,
+                "a refused edit changed the mesh: {op:?}"
+            );
         }
         if let Err(e) = m.validate() {
             panic!("after {op:?}: {e}");

@@ -7,7 +7,8 @@
 //! error; on `Ok` the mesh passes `validate()`, keeps the input's Euler characteristic,
 //! components and boundary loops, locked vertices stay where they were, and the provenance rows
 //! are non-negative and sum to 1 (continuous, and isotropic with projection: `V_out = P V_in`);
-//! with UV charts, no output face mixes two charts' corner values.
+//! with UV charts, no output face mixes two charts' corner values. The isotropic runs go through
+//! `isotropic_remesh_with_progress`: iterations 1 to N reported in order on `Ok`, none on `Err`.
 //!
 //! Work is bounded: the isotropic target length (and the adaptive minimum) is raised, when
 //! needed, so about `FACE_LIMIT` faces at most are made, and iterations are capped; a continuous
@@ -23,7 +24,7 @@ use meshcore::remesh::continuous::{
     continuous_remesh_step, ContinuousError, ContinuousParams, EdgeLength,
 };
 use meshcore::remesh::isotropic::{
-    isotropic_remesh, AdaptiveSizing, IsotropicError, IsotropicParams, Relaxation,
+    isotropic_remesh_with_progress, AdaptiveSizing, IsotropicError, IsotropicParams, Relaxation,
 };
 use meshcore::{AttributeRule, Mesh};
 use sprs::CsMat;
@@ -267,7 +268,20 @@ fuzz_target!(|input: Input| {
                 bad_gradation = gradation < 0.0;
                 params.adaptive = Some(AdaptiveSizing::new(lo, hi, err).with_gradation(gradation));
             }
-            match isotropic_remesh(&mesh, &params) {
+            let mut reported = Vec::new();
+            let result =
+                isotropic_remesh_with_progress(&mesh, &params, &mut |at| reported.push(at));
+            match &result {
+                Ok(_) => assert!(
+                    reported
+                        .iter()
+                        .map(|at| (at.iteration, at.iterations))
+                        .eq((1..=params.iterations).map(|i| (i, params.iterations))),
+                    "progress {reported:?}"
+                ),
+                Err(_) => assert!(reported.is_empty(), "progress before an error"),
+            }
+            match result {
                 Err(IsotropicError::InvalidTargetEdge(_)) => {
                     assert!(!valid(l), "target {l} refused")
                 }
