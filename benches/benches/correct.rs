@@ -4,6 +4,9 @@
 //!   normals by up to 0.05 with a smoothstep over the lowest 30 % of the scalp's height), the
 //!   rest positions as reference, `max_edge` 0.01. This is the input of the comparison
 //!   with pymeshlab's midpoint subdivision.
+//! - `hair_noise_eps_0.01`: the same plus noise of up to one mean rest edge on every
+//!   coordinate of every vertex (uniform, a fixed seed), as a network predicts early in
+//!   training: about a quarter of the faces fold (repaired before the splits).
 //! - `rest_eps_0.004`: the undeformed head with `max_edge` 0.004 (about 23K splits before the
 //!   in-face flips), no reference.
 //!
@@ -23,7 +26,23 @@ fn correct(c: &mut Criterion) {
         .region("scalp")
         .expect("the built-in head has a scalp region");
     let deformed = meshlam_tests::hair_like_deformation(&rest, &faces, scalp);
-    let hair_mesh = Mesh::from_triangles(deformed, &faces).unwrap();
+    let hair_mesh = Mesh::from_triangles(deformed.clone(), &faces).unwrap();
+    let mean_edge = {
+        let mesh = Mesh::from_triangles(rest.clone(), &faces).unwrap();
+        mesh.edges().map(|e| mesh.edge_length(e)).sum::<f64>() / mesh.n_edges() as f64
+    };
+    let mut state = 0x9e37_79b9_7f4a_7c15u64;
+    let mut uniform = || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    };
+    let noisy: Vec<[f64; 3]> = deformed
+        .iter()
+        .map(|p| p.map(|x| x + mean_edge * uniform()))
+        .collect();
+    let noisy_mesh = Mesh::from_triangles(noisy, &faces).unwrap();
     let mut hair_params = CorrectionParams::new(0.01);
     hair_params.reference = Some(rest.clone());
     let rest_mesh = Mesh::from_triangles(rest, &faces).unwrap();
@@ -33,6 +52,9 @@ fn correct(c: &mut Criterion) {
     group.sample_size(20);
     group.bench_function("hair_eps_0.01", |b| {
         b.iter(|| correct_topology(black_box(&hair_mesh), &hair_params).unwrap())
+    });
+    group.bench_function("hair_noise_eps_0.01", |b| {
+        b.iter(|| correct_topology(black_box(&noisy_mesh), &hair_params).unwrap())
     });
     group.bench_function("rest_eps_0.004", |b| {
         b.iter(|| correct_topology(black_box(&rest_mesh), &rest_params).unwrap())

@@ -513,3 +513,61 @@ fn spiked_meshes_without_a_reference_end_with_no_tiny_face() {
         check_provenance(&deformed, &out).unwrap();
     }
 }
+
+#[test]
+fn noisy_offsets_are_repaired_once_before_the_splits() {
+    // What a network predicts early in training: every vertex offset by noise of one to four
+    // mean edges, on a surface stretched so most edges need splits. A folded face split first
+    // became a fold in every sub-face, each repaired on its own, and every collapse lengthened
+    // edges the next split pass cut again: 6 to 240 repairs per folded input face, folds left.
+    let (v, f) = generate::icosphere(3);
+    let mesh = Mesh::from_triangles(v.clone(), &f).unwrap();
+    let h = mesh.edges().map(|e| mesh.edge_length(e)).sum::<f64>() / mesh.n_edges() as f64;
+    let mut state = 0x2545_f491_4f6c_dd1du64;
+    let mut uniform = || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    };
+    // Repairs per folded input face allowed: at four mean edges almost half the faces fold.
+    for (amplitude, repairs_per_fold) in [(1.0, 2), (2.0, 2), (4.0, 10)] {
+        let deformed: Vec<[f64; 3]> = v
+            .iter()
+            .map(|p| [0, 1, 2].map(|k| 1.5 * p[k] + amplitude * h * uniform()))
+            .collect();
+        let normal = |p: &[[f64; 3]], t: &[u32; 3]| {
+            let [a, b, c] = t.map(|i| p[i as usize]);
+            let (u, w) = (
+                [0, 1, 2].map(|k| b[k] - a[k]),
+                [0, 1, 2].map(|k| c[k] - a[k]),
+            );
+            [
+                u[1] * w[2] - u[2] * w[1],
+                u[2] * w[0] - u[0] * w[2],
+                u[0] * w[1] - u[1] * w[0],
+            ]
+        };
+        let folded_in = f
+            .iter()
+            .filter(|t| {
+                let (n, r) = (normal(&deformed, t), normal(&v, t));
+                n[0] * r[0] + n[1] * r[1] + n[2] * r[2] < 0.0
+            })
+            .count();
+        let mesh = Mesh::from_triangles(deformed.clone(), &f).unwrap();
+        let mut params = CorrectionParams::new(0.5 * h);
+        params.reference = Some(v.clone());
+        let out = correct_topology(&mesh, &params).unwrap();
+        let r = &out.report;
+        let case = format!("amplitude {amplitude}, {folded_in} folded input faces: {r:?}");
+        check_output_invariants(&mesh, &out, &params).unwrap();
+        check_provenance(&deformed, &out).unwrap();
+        assert!(folded_in > 100, "{case}");
+        assert_eq!(r.folds_remaining, 0, "{case}");
+        assert!(
+            r.folds_fixed_by_flip + r.folds_fixed_by_collapse <= repairs_per_fold * folded_in,
+            "{case}"
+        );
+    }
+}

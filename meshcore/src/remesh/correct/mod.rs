@@ -5,13 +5,18 @@
 //! Steps, in order:
 //! 1. Outward orientation: a closed component with negative signed volume is re-wound (all its
 //!    faces; corners and the corner provenance follow their vertex).
-//! 2. Rounds of: splitting every edge longer than `max_edge` at its midpoint, longest first
+//! 2. Before anything is split, the folded and tiny input faces are repaired as in the rounds
+//!    below (flips, then collapses; up to `max_rounds` passes over what the repairs touch). A
+//!    folded face split first leaves every sub-face folded, each then repaired on its own:
+//!    under noise of one to four mean edges on every vertex of the procedural head this did 6
+//!    to 240 times the repairs and left folds; repaired first, none are left.
+//! 3. Rounds of: splitting every edge longer than `max_edge` at its midpoint, longest first
 //!    (with flips inside one input face that shorten an edge instead of splitting it, see
 //!    `refine`); resolving folded faces by a flip when that removes the fold, otherwise by
 //!    collapsing the face's shortest edge to its midpoint; removing tiny faces by collapsing
 //!    their shortest edge (a needle) or flipping their longest edge (a cap). Only faces touched
 //!    by the previous edits are examined again.
-//! 3. Faces still folded or tiny are removed with their neighbourhood (a disk: the patch of
+//! 4. Faces still folded or tiny are removed with their neighbourhood (a disk: the patch of
 //!    invalid faces connected to the face with 0 to 2 rings around it, else the face alone with
 //!    its rings; at the border the border edges stay) and the hole is
 //!    filled by a constrained Delaunay triangulation of its boundary projected on the best-fit
@@ -19,7 +24,7 @@
 //!    face provenance of the invalid face it replaces, and its corner at vertex `v` the corner
 //!    provenance of the removed face whose boundary edge ends at `v`. When no fill is possible the
 //!    face is left and counted in `holes_unfilled`.
-//! 4. A last split pass.
+//! 5. A last split pass.
 //!
 //! Locked vertices are never moved and never part of a flip, a collapse or a removal; an edge
 //! between two locked vertices is never split. Vertices move only through what the provenance
@@ -412,6 +417,54 @@ impl State {
         carry
     }
 
+    /// Repairs the folded and tiny faces among `invalid` (and what the repairs touch) before
+    /// anything is split, a few passes at most; returns the faces still invalid. A folded face
+    /// split first would leave every sub-face folded, each repaired on its own, and each repair
+    /// (a collapse) lengthens edges the next split pass cuts again: on the procedural head
+    /// with Gaussian noise of one mean edge on every vertex, 27K fold repairs for 4K folded
+    /// input faces, and the work grew like the noise to the power 2.6.
+    fn repair_before_splits(
+        &mut self,
+        params: &CorrectionParams,
+        min_area: f64,
+        report: &mut CorrectionReport,
+        invalid: Vec<FaceId>,
+    ) -> Vec<FaceId> {
+        let mut examined = invalid.clone();
+        let mut candidates = invalid;
+        for _ in 0..params.max_rounds.max(1) {
+            let (by_flip, by_collapse) =
+                self.fix_folds(&candidates, min_area, params.max_edge, None);
+            report.folds_fixed_by_flip += by_flip;
+            report.folds_fixed_by_collapse += by_collapse;
+            let fixed = self.take_touched();
+            candidates.extend_from_slice(&fixed);
+            let tiny = self.remove_tiny(&candidates, min_area, params.max_edge);
+            report.removed_faces += tiny;
+            // What both repairs touched is examined in the next pass.
+            for f in fixed {
+                self.touch(f);
+            }
+            candidates = self.take_touched();
+            examined.extend_from_slice(&candidates);
+            if by_flip + by_collapse + tiny == 0 {
+                break;
+            }
+        }
+        // The rounds examine every face still invalid again (and report what they cannot fix).
+        self.unresolved.clear();
+        if self.reference.is_none() {
+            return self.invalid_faces(min_area);
+        }
+        // With a reference only the faces examined or touched here can be invalid (see
+        // `invalid_faces_since_rounds`).
+        examined.sort_unstable();
+        examined.dedup();
+        examined.retain(|&f| self.mesh.is_valid_face(f) && self.is_invalid(f, min_area));
+        debug_assert_eq!(examined, self.invalid_faces(min_area));
+        examined
+    }
+
     /// The faces that are folded or tiny after [`State::rounds`] and a split pass, in slot
     /// order; `carry` is what `rounds` returned. With a reference, whether a face is folded or
     /// tiny depends on its own vertices only, so a face that passed a check and was not touched
@@ -552,7 +605,10 @@ pub fn correct_topology(
         ..Default::default()
     };
     report.rewound_faces = s.orient_outward(inward);
-    let initial = s.invalid_faces(min_area);
+    let mut initial = s.invalid_faces(min_area);
+    if !initial.is_empty() {
+        initial = s.repair_before_splits(params, min_area, &mut report, initial);
+    }
     let mut unsplit = s.rounds(params, min_area, &mut report, initial, None);
     // Then, at most REMOVAL_PASSES times: a last split pass (collapses may have lengthened
     // edges), and the faces still folded or tiny are removed with their neighbourhood and the

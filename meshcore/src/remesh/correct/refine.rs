@@ -143,8 +143,9 @@ impl State {
 
     /// Flips `e` when both faces come from the same input face, nearly coplanar, no vertex is
     /// locked, the new diagonal is shorter and both new faces keep the old orientation (and the
-    /// reference orientation) with an area of at least `min_area`; without a reference, neither
-    /// new face may be folded against its neighbours.
+    /// reference orientation, and are not folded against their own reference normals) with an
+    /// area of at least `min_area`; without a reference, neither new face may be folded against
+    /// its neighbours.
     fn try_refine_flip(&mut self, e: EdgeId, len2: f64, min_area: f64) -> bool {
         let m = &self.mesh;
         let h = e.halfedge(0);
@@ -182,8 +183,11 @@ impl State {
                 return false;
             }
             if let (Some(r), Some(fr)) = (&self.reference, fr) {
+                // Nor folded against its own reference normal: after fold repairs the faces of
+                // one source face are no longer planar, and a flip back of a repair's long edge
+                // would make the fold again (the two took turns until the rounds ran out).
                 let nr = area_vector(t.map(|v| r[v.index()]));
-                if dot(nr, fr) <= 0.0 {
+                if dot(nr, fr) <= 0.0 || dot(n, nr) <= 0.0 {
                     return false;
                 }
             }
