@@ -8,8 +8,8 @@
 //! 2. Before anything is split, the folded and tiny input faces are repaired as in the rounds
 //!    below (flips, then collapses; up to `max_rounds` passes over what the repairs touch). A
 //!    folded face split first leaves every sub-face folded, each then repaired on its own:
-//!    under noise of one to four mean edges on every vertex of the procedural head this did 6
-//!    to 240 times the repairs and left folds; repaired first, none are left.
+//!    under noise of one to four mean edges on every vertex of the procedural head that made 6
+//!    to 140 times the repairs and left folds; repaired first, none were left.
 //! 3. Rounds of: splitting every edge longer than `max_edge` at its midpoint, longest first
 //!    (with flips inside one input face that shorten an edge instead of splitting it, see
 //!    `refine`); resolving folded faces by a flip when that removes the fold, otherwise by
@@ -422,7 +422,7 @@ impl State {
     /// split first would leave every sub-face folded, each repaired on its own, and each repair
     /// (a collapse) lengthens edges the next split pass cuts again: on the procedural head
     /// with Gaussian noise of one mean edge on every vertex, 27K fold repairs for 4K folded
-    /// input faces, and the work grew like the noise to the power 2.6.
+    /// input faces (4.4K when repaired first); at four mean edges, 1.3M for 5.3K (8.9K).
     fn repair_before_splits(
         &mut self,
         params: &CorrectionParams,
