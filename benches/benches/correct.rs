@@ -31,13 +31,7 @@ fn correct(c: &mut Criterion) {
         let mesh = Mesh::from_triangles(rest.clone(), &faces).unwrap();
         mesh.edges().map(|e| mesh.edge_length(e)).sum::<f64>() / mesh.n_edges() as f64
     };
-    let mut state = 0x9e37_79b9_7f4a_7c15u64;
-    let mut uniform = || {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-    };
+    let mut uniform = meshlam_tests::uniform_noise(0x9e37_79b9_7f4a_7c15);
     let noisy: Vec<[f64; 3]> = deformed
         .iter()
         .map(|p| p.map(|x| x + mean_edge * uniform()))

@@ -241,3 +241,22 @@ pub mod json {
             .collect()
     }
 }
+
+/// A deterministic source of noise: each call returns the next number of a xorshift64
+/// sequence from `seed` (not zero), uniform in `[-1, 1)`.
+///
+/// ```
+/// let mut noise = meshlam_tests::uniform_noise(7);
+/// let x: Vec<f64> = (0..1000).map(|_| noise()).collect();
+/// assert!(x.iter().all(|v| (-1.0..1.0).contains(v)));
+/// assert_ne!(x[0], x[1]);
+/// ```
+pub fn uniform_noise(seed: u64) -> impl FnMut() -> f64 {
+    let mut state = seed;
+    move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    }
+}

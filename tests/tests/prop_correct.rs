@@ -523,13 +523,7 @@ fn noisy_offsets_are_repaired_once_before_the_splits() {
     let (v, f) = generate::icosphere(3);
     let mesh = Mesh::from_triangles(v.clone(), &f).unwrap();
     let h = mesh.edges().map(|e| mesh.edge_length(e)).sum::<f64>() / mesh.n_edges() as f64;
-    let mut state = 0x2545_f491_4f6c_dd1du64;
-    let mut uniform = || {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-    };
+    let mut uniform = meshlam_tests::uniform_noise(0x2545_f491_4f6c_dd1d);
     // Repairs per folded input face allowed: at four mean edges almost half the faces fold.
     for (amplitude, repairs_per_fold) in [(1.0, 2), (2.0, 2), (4.0, 10)] {
         let deformed: Vec<[f64; 3]> = v

@@ -397,24 +397,38 @@ impl State {
                 (Some(sus), 0) => Some(sus),
                 _ => None,
             };
-            let (by_flip, by_collapse) =
-                self.fix_folds(&candidates, min_area, params.max_edge, skip_fold);
-            report.folds_fixed_by_flip += by_flip;
-            report.folds_fixed_by_collapse += by_collapse;
-            let fixed = self.take_touched();
-            candidates.extend(fixed.iter().copied());
-            let tiny = self.remove_tiny(&candidates, min_area, params.max_edge);
-            report.removed_faces += tiny;
-            for f in fixed {
-                self.touch(f);
-            }
-            carry = self.take_touched();
+            let repairs;
+            (repairs, carry) = self.repair_pass(candidates, min_area, params, skip_fold, report);
             seed = Some(carry.clone());
-            if by_flip + by_collapse + tiny == 0 {
+            if repairs == 0 {
                 break;
             }
         }
         carry
+    }
+
+    /// One pass of fold repairs then tiny-face repairs over `candidates` (the tiny-face pass
+    /// also looks at what the fold repairs touched); `skip` as in [`State::fix_folds`].
+    /// Returns the number of repairs and every face either pass touched.
+    fn repair_pass(
+        &mut self,
+        mut candidates: Vec<FaceId>,
+        min_area: f64,
+        params: &CorrectionParams,
+        skip: Option<&Vec<bool>>,
+        report: &mut CorrectionReport,
+    ) -> (usize, Vec<FaceId>) {
+        let (by_flip, by_collapse) = self.fix_folds(&candidates, min_area, params.max_edge, skip);
+        report.folds_fixed_by_flip += by_flip;
+        report.folds_fixed_by_collapse += by_collapse;
+        let fixed = self.take_touched();
+        candidates.extend(fixed.iter().copied());
+        let tiny = self.remove_tiny(&candidates, min_area, params.max_edge);
+        report.removed_faces += tiny;
+        for f in fixed {
+            self.touch(f);
+        }
+        (by_flip + by_collapse + tiny, self.take_touched())
     }
 
     /// Repairs the folded and tiny faces among `invalid` (and what the repairs touch) before
@@ -433,21 +447,11 @@ impl State {
         let mut examined = invalid.clone();
         let mut candidates = invalid;
         for _ in 0..params.max_rounds.max(1) {
-            let (by_flip, by_collapse) =
-                self.fix_folds(&candidates, min_area, params.max_edge, None);
-            report.folds_fixed_by_flip += by_flip;
-            report.folds_fixed_by_collapse += by_collapse;
-            let fixed = self.take_touched();
-            candidates.extend_from_slice(&fixed);
-            let tiny = self.remove_tiny(&candidates, min_area, params.max_edge);
-            report.removed_faces += tiny;
-            // What both repairs touched is examined in the next pass.
-            for f in fixed {
-                self.touch(f);
-            }
-            candidates = self.take_touched();
+            // What the pass touched is examined in the next one.
+            let repairs;
+            (repairs, candidates) = self.repair_pass(candidates, min_area, params, None, report);
             examined.extend_from_slice(&candidates);
-            if by_flip + by_collapse + tiny == 0 {
+            if repairs == 0 {
                 break;
             }
         }
