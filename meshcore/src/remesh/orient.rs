@@ -9,18 +9,41 @@ use crate::ops::geometry::{cross, dot};
 /// (deleted faces: `false`); `None` when no face does (the usual case, found without building
 /// the per-face list).
 pub(crate) fn inward_faces(mesh: &Mesh) -> Option<Vec<bool>> {
-    let comps = mesh.connected_components();
-    let mut closed = vec![true; comps.count];
-    for h in mesh.halfedges() {
-        if mesh.is_boundary_halfedge(h) {
-            closed[comps.vertex_labels[mesh.to_vertex(h).index()] as usize] = false;
-        }
-    }
-    let mut volume = vec![0.0f64; comps.count];
+    // Components by a flood fill over the faces across their edges: in a mesh every vertex has
+    // one fan, so these are the vertex-connected components (without the isolated vertices).
+    let mut label = vec![u32::MAX; mesh.face_capacity()];
+    let mut count = 0u32;
+    let mut stack = Vec::new();
     for f in mesh.faces() {
-        let vs = mesh.face_vertices(f);
-        let [a, b, c] = vs.map(|v| mesh.position(v));
-        volume[comps.vertex_labels[vs[0].index()] as usize] += dot(a, cross(b, c)) / 6.0;
+        if label[f.index()] != u32::MAX {
+            continue;
+        }
+        label[f.index()] = count;
+        stack.push(f);
+        while let Some(g) = stack.pop() {
+            for h in mesh.face_corners(g) {
+                if let Some(k) = mesh.face(h.twin()) {
+                    if label[k.index()] == u32::MAX {
+                        label[k.index()] = count;
+                        stack.push(k);
+                    }
+                }
+            }
+        }
+        count += 1;
+    }
+    // Closed: no edge of the component has a side without a face. The volumes are summed in
+    // face order.
+    let mut closed = vec![true; count as usize];
+    let mut volume = vec![0.0f64; count as usize];
+    for f in mesh.faces() {
+        let c = label[f.index()] as usize;
+        let hs = mesh.face_corners(f);
+        if hs.iter().any(|h| mesh.is_boundary_halfedge(h.twin())) {
+            closed[c] = false;
+        }
+        let [a, b, d] = mesh.face_vertices(f).map(|v| mesh.position(v));
+        volume[c] += dot(a, cross(b, d)) / 6.0;
     }
     let inward: Vec<bool> = closed
         .iter()
@@ -32,8 +55,7 @@ pub(crate) fn inward_faces(mesh: &Mesh) -> Option<Vec<bool>> {
     }
     let mut out = vec![false; mesh.face_capacity()];
     for f in mesh.faces() {
-        let label = comps.vertex_labels[mesh.face_vertices(f)[0].index()] as usize;
-        out[f.index()] = inward[label];
+        out[f.index()] = inward[label[f.index()] as usize];
     }
     Some(out)
 }
@@ -49,8 +71,17 @@ mod tests {
         let out = Mesh::from_triangles(v.clone(), &f).unwrap();
         assert!(inward_faces(&out).is_none());
         let rev: Vec<[u32; 3]> = f.iter().map(|t| [t[0], t[2], t[1]]).collect();
-        let inward = Mesh::from_triangles(v, &rev).unwrap();
+        let inward = Mesh::from_triangles(v.clone(), &rev).unwrap();
         assert!(inward_faces(&inward).unwrap().iter().all(|&x| x));
+        // Two closed components, the second inward: only its faces.
+        let n = v.len() as u32;
+        let mut both_v = v.clone();
+        both_v.extend(v.iter().map(|p| [p[0] + 3.0, p[1], p[2]]));
+        let mut both_f = f.clone();
+        both_f.extend(f.iter().map(|t| [t[0] + n, t[2] + n, t[1] + n]));
+        let flags = inward_faces(&Mesh::from_triangles(both_v, &both_f).unwrap()).unwrap();
+        assert!(flags[..f.len()].iter().all(|&x| !x));
+        assert!(flags[f.len()..].iter().all(|&x| x));
         // An open grid is never re-wound, whatever its orientation.
         let (v, f) = generate::grid(3, 3);
         let rev: Vec<[u32; 3]> = f.iter().map(|t| [t[0], t[2], t[1]]).collect();

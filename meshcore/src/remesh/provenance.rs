@@ -181,6 +181,25 @@ impl RowArena {
         );
         let (sa, sb) = (sa as usize, sb as usize);
         let start = self.cols.len();
+        if la == 1 && lb == 1 {
+            // Two single entries (a split of an input edge, or of corners at input vertices):
+            // the common case, without the merge loop.
+            let (ca, cb) = (self.cols[sa], self.cols[sb]);
+            let (xa, xb) = (self.weights[sa] * wa, self.weights[sb] * wb);
+            if ca == cb {
+                self.cols.push(ca);
+                self.weights
+                    .push(self.weights[sa] * wa + self.weights[sb] * wb);
+            } else if ca < cb {
+                self.cols.extend([ca, cb]);
+                self.weights.extend([xa, xb]);
+            } else {
+                self.cols.extend([cb, ca]);
+                self.weights.extend([xb, xa]);
+            }
+            self.span[dst] = (start as u32, (self.cols.len() - start) as u32);
+            return;
+        }
         self.cols.reserve(la + lb);
         self.weights.reserve(la + lb);
         // The merge of two sorted rows, then the rest of whichever is longer.
@@ -322,6 +341,12 @@ mod tests {
         assert_eq!(a.row(3), (&[0u32, 1][..], &[0.75, 0.25][..]));
         assert_eq!(a.row(4), (&[0u32, 1, 2][..], &[0.375, 0.125, 0.5][..]));
         assert_eq!(a.row(0), a.row(3));
+        // Two single entries in either order, and the same entry twice.
+        a.push_mix(2, 1, 0.25);
+        assert_eq!(a.row(5), (&[1u32, 2][..], &[0.25, 0.75][..]));
+        a.push_mix(1, 1, 0.25);
+        assert_eq!(a.row(6), (&[1u32][..], &[1.0][..]));
+        a.span.truncate(5);
         let p = a.to_csr(&[4, 1], 3);
         assert_eq!(
             p.outer_view(0).unwrap().to_dense().to_vec(),
