@@ -17,6 +17,14 @@
 //! - [`ops`]: differential operators (Laplacians, mass matrices, curvature, losses, smoothing).
 //! - [`spatial`]: BVH closest-point and ray queries.
 //!
+//! Calling the editors in a loop (a correction every training step): they allocate and free
+//! arrays of megabytes per call. With glibc's default allocator, freed memory of that size goes
+//! back to the kernel and faults in again, zeroed, on the next call: the topology correction of
+//! the procedural head took 14.4 to 14.8 ms that way against 7.6 to 9.6 ms with
+//! `MALLOC_MMAP_THRESHOLD_` and `MALLOC_TRIM_THRESHOLD_` set to 1e9 (the same binary, 200 calls).
+//! An allocator that keeps freed memory, such as mimalloc with `purge_delay` -1 (what the
+//! `meshlam` binary uses), or those two glibc settings, avoid it.
+//!
 //! ```
 //! use meshcore::Mesh;
 //! let positions = vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [1.0, 1.0, 0.0]];
