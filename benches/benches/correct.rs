@@ -18,6 +18,11 @@ use meshcore::remesh::{correct_topology, CorrectionParams};
 use meshcore::Mesh;
 use std::hint::black_box;
 
+/// As in the `meshlam` binary: the system allocator hands freed megabytes back to the kernel and
+/// faults them in again on the next iteration (the correction bench: 12.8 ms instead of 7.7 ms).
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 fn correct(c: &mut Criterion) {
     let head = rig::procedural::builtin_head();
     let rest = head.template().to_vec();

@@ -14,6 +14,11 @@ use rig::lbs::{Frame, FrameWorkspace, PreparedIdentity};
 use rig::synthetic::{synthetic_model, SplitMix64, SyntheticSize};
 use std::hint::black_box;
 
+/// As in the `meshlam` binary: the system allocator hands freed megabytes back to the kernel and
+/// faults them in again on the next iteration (the correction bench: 12.8 ms instead of 7.7 ms).
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 fn frames(n: usize, e: usize, k: usize, seed: u64) -> Vec<Frame> {
     let mut rng = SplitMix64::new(seed);
     (0..n)

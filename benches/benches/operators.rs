@@ -13,6 +13,11 @@ use meshcore::ops::{self, LaplacianLoss, MassKind};
 use meshcore::spatial::FaceBvh;
 use std::hint::black_box;
 
+/// As in the `meshlam` binary: the system allocator hands freed megabytes back to the kernel and
+/// faults them in again on the next iteration (the correction bench: 12.8 ms instead of 7.7 ms).
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 /// Deterministic points in the padded bounding box.
 fn queries(v: &[[f64; 3]], n: usize) -> Vec<[f64; 3]> {
     let mut lo = [f64::INFINITY; 3];

@@ -9,6 +9,11 @@ use meshcore::remesh::{isotropic_remesh, IsotropicParams};
 use meshcore::{generate, Mesh};
 use std::hint::black_box;
 
+/// As in the `meshlam` binary: the system allocator hands freed megabytes back to the kernel and
+/// faults them in again on the next iteration (the correction bench: 12.8 ms instead of 7.7 ms).
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 fn remesh(c: &mut Criterion) {
     let mut group = c.benchmark_group("isotropic_remesh_5_iterations");
     group.sample_size(10);
