@@ -1,14 +1,43 @@
 """Helpers shared by the oracle scripts (not a script itself): OBJ writing and reading that keep
-every float exact and the file's vertex numbering, pymeshlab's topological measures, and the
-drift comparison of a regenerated fixture with the committed one.
+every float exact and the file's vertex numbering, pymeshlab's topological measures, the
+drift comparison of a regenerated fixture with the committed one, and the cargo commands that
+reuse the build of `cargo test --workspace`.
 """
 
 from __future__ import annotations
 
 import math
+import os
+import subprocess
 from pathlib import Path
 
 import numpy as np
+
+
+ROOT = Path(__file__).resolve().parent.parent.parent
+
+# Cargo resolves the dependencies' features per invocation: `-p PACKAGE` takes that package's
+# features only, and `--bins` alone leaves out the dev-dependencies' ones. Either compiles every
+# dependency again after `cargo test --workspace`; `--workspace` with the tests reuses its build.
+CARGO_TEST_BUILD = ["cargo", "build", "-q", "--workspace", "--profile", "test", "--bins", "--tests"]
+
+
+def cargo_test(test: str) -> list[str]:
+    """`cargo test` of one integration test, on the build of `cargo test --workspace`."""
+    return ["cargo", "test", "-q", "--workspace", "--test", test]
+
+
+def meshlam_binary(binary: str | None = None) -> Path:
+    """BINARY, else $MESHLAM_BIN, else meshlam built in the test profile on the tests' build."""
+    if binary:
+        return Path(binary)
+    if os.environ.get("MESHLAM_BIN"):
+        return Path(os.environ["MESHLAM_BIN"])
+    subprocess.run(CARGO_TEST_BUILD, cwd=ROOT, check=True)
+    target = Path(os.environ.get("CARGO_TARGET_DIR", "target"))
+    if not target.is_absolute():
+        target = ROOT / target
+    return target / "debug" / "meshlam"
 
 
 def fmt_float(x: float) -> str:

@@ -19,8 +19,8 @@ Usage (inside the repo-root .venv, see setup_venv.sh):
                                   to 1) and against the fixture (no more vertices than pymeshlab)
 
 The head input needs `meshlam convert-model builtin OUT.npz`: BIN from --meshlam, else
-$MESHLAM_BIN, else `cargo run --profile test -p netbridge --bin meshlam` (the profile of `cargo
-test`, so CI reuses that build).
+$MESHLAM_BIN, else meshlam built by `cargo build --workspace --profile test --bins --tests` (the
+build of `cargo test --workspace`, reused).
 
 pymeshlab's `meshing_surface_subdivision_midpoint(threshold=PureValue(eps), iterations=k)`, as
 measured here (pymeshlab 2025.7.post1, double precision):
@@ -261,10 +261,7 @@ def synthetic_cases() -> list[Case]:
 
 
 def meshlam_command(binary: str | None) -> list[str]:
-    binary = binary or os.environ.get("MESHLAM_BIN")
-    if binary:
-        return [binary]
-    return ["cargo", "run", "--quiet", "--profile", "test", "-p", "netbridge", "--bin", "meshlam", "--"]
+    return [str(_fixtures.meshlam_binary(binary))]
 
 
 def builtin_head(binary: str | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -21,10 +21,9 @@ builtin` (<= 1e-5).
 tests/tests/flame_parity.rs checks rig::lbs against the written expectations offline
 (MESHLAM_FLAME_PARITY=DIR; DIR/py2_p2.pkl is the model when present). Prints
 'N passed, M failed'. The meshlam binary is $MESHLAM_BIN if set, else built with
-`cargo build -p netbridge --bin meshlam`.
+`cargo build --workspace --profile test --bins --tests` (the build of `cargo test --workspace`).
 """
 import argparse
-import os
 import subprocess
 import sys
 import tempfile
@@ -34,6 +33,9 @@ import numpy as np
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent.parent
+sys.path.insert(0, str(HERE))
+from _fixtures import meshlam_binary  # noqa: E402
+
 SYNTH = ROOT / "tests" / "fixtures" / "flame" / "synthetic"
 TOL_NUMPY = 1e-10
 TOL_BODY_MODELS = 1e-5
@@ -115,16 +117,8 @@ def body_models_batch(model_path, p):
     return np.asarray(out, dtype=np.float64)
 
 
-def meshlam_bin():
-    if os.environ.get("MESHLAM_BIN"):
-        return Path(os.environ["MESHLAM_BIN"])
-    subprocess.run(["cargo", "build", "-q", "-p", "netbridge", "--bin", "meshlam"], cwd=ROOT, check=True)
-    target = Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
-    return target / "debug" / "meshlam"
-
-
 def meshlam_checks(pkl, p, ref, bm, check):
-    exe = meshlam_bin()
+    exe = meshlam_binary()
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         conv = tmp / "model.npz"
@@ -171,7 +165,7 @@ def builtin_head_checks(check):
     """The built-in head through FLAME code: `meshlam convert-model builtin` pads its 24 identity
     components to FLAME's 300 so body-models splits shape and expression right; body-models posing
     that file must match `meshlam pose builtin` within its float32 rounding."""
-    exe = meshlam_bin()
+    exe = meshlam_binary()
     rng = np.random.default_rng(7)
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)

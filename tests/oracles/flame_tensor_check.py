@@ -23,6 +23,8 @@ import scipy.sparse as sp
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent.parent
+sys.path.insert(0, str(HERE))
+from _fixtures import cargo_test  # noqa: E402
 
 # The sparse test matrix (4 x 5), written by both sides.
 DENSE = np.array(
@@ -140,7 +142,7 @@ def main():
         write_fixtures(fix)
         compare_dirs(fix, args.check, case)
         env = dict(os.environ, MESHLAM_TENSOR_FIXTURES=str(args.check.resolve()), MESHLAM_TENSOR_OUT=str(out))
-        cmd = ["cargo", "test", "-q", "-p", "meshlam-tests", "--test", "flame_tensor"]
+        cmd = cargo_test("flame_tensor")
         r = subprocess.run(cmd, cwd=ROOT, env=env)
         case("cargo test --test flame_tensor (writes the Rust files)", r.returncode == 0)
         if r.returncode == 0:
