@@ -188,8 +188,7 @@ impl RowArena {
             let (xa, xb) = (self.weights[sa] * wa, self.weights[sb] * wb);
             if ca == cb {
                 self.cols.push(ca);
-                self.weights
-                    .push(self.weights[sa] * wa + self.weights[sb] * wb);
+                self.weights.push(xa + xb);
             } else if ca < cb {
                 self.cols.extend([ca, cb]);
                 self.weights.extend([xa, xb]);
