@@ -3,6 +3,7 @@
 
 use super::bvh::FaceBvh;
 use super::SpatialError;
+use crate::ops::geometry::{dist2, dot, sub};
 use rayon::prelude::*;
 
 /// The closest point of the mesh to a query.
@@ -24,24 +25,8 @@ pub struct ClosestPoint {
 }
 
 #[inline]
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-#[inline]
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-#[inline]
 fn combo(t: &[[f64; 3]; 3], b: [f64; 3]) -> [f64; 3] {
     [0, 1, 2].map(|d| b[0] * t[0][d] + b[1] * t[1][d] + b[2] * t[2][d])
-}
-
-#[inline]
-fn sqr_dist(a: [f64; 3], b: [f64; 3]) -> f64 {
-    let d = sub(a, b);
-    dot(d, d)
 }
 
 /// Closest point on segment `a b` to `p`, as the parameter `s` of `a + s (b - a)`.
@@ -59,14 +44,14 @@ fn segment_param(p: [f64; 3], a: [f64; 3], b: [f64; 3]) -> f64 {
 /// Fallback for degenerate triangles: the best of the three edges.
 fn closest_on_edges(p: [f64; 3], t: &[[f64; 3]; 3]) -> ([f64; 3], [f64; 3]) {
     let mut best = ([1.0, 0.0, 0.0], t[0]);
-    let mut best_d = sqr_dist(p, t[0]);
+    let mut best_d = dist2(p, t[0]);
     for (i, j) in [(0usize, 1usize), (1, 2), (2, 0)] {
         let s = segment_param(p, t[i], t[j]);
         let mut b = [0.0; 3];
         b[i] = 1.0 - s;
         b[j] = s;
         let q = combo(t, b);
-        let d = sqr_dist(p, q);
+        let d = dist2(p, q);
         if d < best_d {
             best_d = d;
             best = (b, q);
@@ -296,7 +281,7 @@ impl FaceBvh {
                     face: skip,
                     barycentric: b,
                     point: q,
-                    sqr_distance: sqr_dist(p, q),
+                    sqr_distance: dist2(p, q),
                 };
             }
         }
@@ -317,7 +302,7 @@ impl FaceBvh {
                         continue;
                     }
                     let (b, q) = closest_point_on_triangle(p, &self.tris[k]);
-                    let d = sqr_dist(p, q);
+                    let d = dist2(p, q);
                     if d < best.sqr_distance || (d == best.sqr_distance && face < best.face) {
                         best = ClosestPoint {
                             face,

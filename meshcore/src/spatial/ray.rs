@@ -2,6 +2,7 @@
 
 use super::bvh::FaceBvh;
 use super::SpatialError;
+use crate::ops::geometry::{cross, dot, sub};
 use rayon::prelude::*;
 
 /// The first intersection of a ray with the mesh.
@@ -18,25 +19,6 @@ pub struct RayHit {
     pub t: f64,
     /// Barycentric coordinates of the hit in that face.
     pub barycentric: [f64; 3],
-}
-
-#[inline]
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-#[inline]
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-#[inline]
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
 }
 
 /// Ray-triangle intersection: `(t, u, v)` with the hit at `(1-u-v) a + u b + v c`.

@@ -14,11 +14,7 @@ pub(super) fn area_vector(p: [[f64; 3]; 3]) -> [f64; 3] {
     cross(sub(p[1], p[0]), sub(p[2], p[0]))
 }
 
-#[inline]
-pub(super) fn dist2(a: [f64; 3], b: [f64; 3]) -> f64 {
-    let d = sub(a, b);
-    d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
-}
+pub(super) use crate::ops::geometry::dist2;
 
 #[inline]
 pub(super) fn lerp(a: [f64; 3], b: [f64; 3], t: f64) -> [f64; 3] {

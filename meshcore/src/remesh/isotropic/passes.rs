@@ -4,7 +4,7 @@
 use super::surface::{Location, Surface};
 use crate::handles::{EdgeId, FaceId, HalfedgeId, VertexId};
 use crate::mesh::Mesh;
-use crate::ops::geometry::{cross, dot, sub};
+use crate::ops::geometry::{cross, dist2, dot, sub};
 
 /// What a vertex may do.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -52,12 +52,6 @@ pub(crate) fn area_vector(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> [f64; 3] {
 /// An edge longer than this factor times its target is long: split, and never made by a
 /// collapse.
 const LONG: f64 = 4.0 / 3.0;
-
-#[inline]
-fn dist2(a: [f64; 3], b: [f64; 3]) -> f64 {
-    let d = sub(a, b);
-    dot(d, d)
-}
 
 /// Squared distance from `p` to triangle `(a, b, c)`.
 #[inline]
