@@ -477,7 +477,7 @@ pub fn regions_from_masks(
         other => {
             return Err(FlameError::NotADict {
                 found: other.kind(),
-            })
+            });
         }
     };
     let mut out = BTreeMap::new();
@@ -498,7 +498,7 @@ pub fn regions_from_masks(
                     return Err(bad(
                         &name,
                         format!("element {i} = {x} is not a vertex index below {n_vertices}"),
-                    ))
+                    ));
                 }
             }
         }
@@ -524,10 +524,10 @@ pub fn load_flame_masks(
 /// assert!(rig::flame::uvs_from_arrays(&[0.0, 0.0], &[0, 1, 2]).is_err());
 /// ```
 pub fn uvs_from_arrays(vt: &[f64], ft: &[i64]) -> Result<UvLayout, FlameError> {
-    if vt.len() % 2 != 0 {
+    if !vt.len().is_multiple_of(2) {
         return Err(bad("vt", format!("{} values, not pairs", vt.len())));
     }
-    if ft.len() % 3 != 0 {
+    if !ft.len().is_multiple_of(3) {
         return Err(bad("ft", format!("{} values, not triples", ft.len())));
     }
     let coords: Vec<[f64; 2]> = vt.chunks_exact(2).map(|c| [c[0], c[1]]).collect();

@@ -399,15 +399,16 @@ fn check_basis(
             found: b.n_vertices,
         });
     }
-    if let Some(e) = expected_components {
-        if b.n_components != e && b.n_components != 0 {
-            return Err(ModelError::ShapeMismatch {
-                part,
-                what: "components",
-                expected: e,
-                found: b.n_components,
-            });
-        }
+    if let Some(e) = expected_components
+        && b.n_components != e
+        && b.n_components != 0
+    {
+        return Err(ModelError::ShapeMismatch {
+            part,
+            what: "components",
+            expected: e,
+            found: b.n_components,
+        });
     }
     if let Some(i) = b.first_non_finite() {
         return Err(ModelError::NonFinite { part, element: i });
@@ -512,10 +513,10 @@ impl HeadModel {
         check_sparse("joint_regressor", &parts.joint_regressor, k, n)?;
         check_sparse("skin_weights", &parts.skin_weights, n, k)?;
         for (joint, p) in parts.parents.iter().enumerate() {
-            if let Some(parent) = *p {
-                if parent >= joint {
-                    return Err(ModelError::ParentOrder { joint, parent });
-                }
+            if let Some(parent) = *p
+                && parent >= joint
+            {
+                return Err(ModelError::ParentOrder { joint, parent });
             }
         }
         let weights_csr = parts.skin_weights.to_csr();
@@ -548,7 +549,7 @@ impl HeadModel {
             check_triangles("uvs.faces", &uv.faces, uv.coords.len())?;
         }
         for (name, idx) in &parts.regions {
-            if let Some((element, &index)) = idx.iter().enumerate().find(|(_, &i)| i as usize >= n)
+            if let Some((element, &index)) = idx.iter().enumerate().find(|&(_, &i)| i as usize >= n)
             {
                 return Err(ModelError::IndexOutOfRange {
                     part: format!("regions[{name}]"),

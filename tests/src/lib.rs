@@ -153,14 +153,14 @@ pub fn check_provenance_rows(
             input.len()
         ));
     }
-    if let Some(out) = output {
-        if p.rows() != out.len() {
-            return Err(format!(
-                "{} rows for {} output vertices",
-                p.rows(),
-                out.len()
-            ));
-        }
+    if let Some(out) = output
+        && p.rows() != out.len()
+    {
+        return Err(format!(
+            "{} rows for {} output vertices",
+            p.rows(),
+            out.len()
+        ));
     }
     let scale = input
         .iter()

@@ -102,7 +102,9 @@ pub enum ImportError {
     #[error("invalid import options: {0}")]
     InvalidOptions(String),
     /// A face corner names a texture coordinate that does not exist.
-    #[error("face {face} corner {corner} refers to texture coordinate {value}, but there are {n_texcoords}")]
+    #[error(
+        "face {face} corner {corner} refers to texture coordinate {value}, but there are {n_texcoords}"
+    )]
     TexcoordOutOfRange {
         /// The (triangulated) face.
         face: u32,

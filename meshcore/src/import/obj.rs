@@ -151,7 +151,7 @@ pub fn parse_obj(bytes: &[u8]) -> Result<ObjData, ObjError> {
                             })?
                         }
                         None if i == 0 => {
-                            return Err(parse_err(line, "a texture coordinate needs a value"))
+                            return Err(parse_err(line, "a texture coordinate needs a value"));
                         }
                         None => {}
                     }
@@ -171,11 +171,11 @@ pub fn parse_obj(bytes: &[u8]) -> Result<ObjData, ObjError> {
                         Some(s) if !s.is_empty() => Some(resolve(s, d.texcoords.len(), line)?),
                         _ => None,
                     };
-                    if let Some(vn) = parts.next() {
-                        if !vn.is_empty() {
-                            vn.parse::<i64>()
-                                .map_err(|_| parse_err(line, format!("bad normal index {vn:?}")))?;
-                        }
+                    if let Some(vn) = parts.next()
+                        && !vn.is_empty()
+                    {
+                        vn.parse::<i64>()
+                            .map_err(|_| parse_err(line, format!("bad normal index {vn:?}")))?;
                     }
                     if parts.next().is_some() {
                         return Err(parse_err(line, format!("bad face corner {tok:?}")));

@@ -238,10 +238,10 @@ pub(crate) fn repair_arrays(
         .map(|p| p.iter().all(|c| c.is_finite()))
         .collect();
     for (f, t) in a.tris.iter().enumerate() {
-        if a.valid[f] {
-            if let Some(&v) = t.iter().find(|&&v| !finite[v as usize]) {
-                reason[f].get_or_insert(DropReason::NonFiniteVertex { vertex: v });
-            }
+        if a.valid[f]
+            && let Some(&v) = t.iter().find(|&&v| !finite[v as usize])
+        {
+            reason[f].get_or_insert(DropReason::NonFiniteVertex { vertex: v });
         }
     }
     for d in &before.degenerate_faces {

@@ -388,7 +388,7 @@ impl LaplacianLoss {
                 })
             };
         }
-        if len % self.n != 0 {
+        if !len.is_multiple_of(self.n) {
             return Err(OpsError::Shape {
                 what: "batch length (a multiple of the vertex count)",
                 expected: (len / self.n + 1) * self.n,

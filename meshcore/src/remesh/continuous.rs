@@ -460,7 +460,7 @@ pub fn continuous_remesh_step(
     let keep = |map: Vec<u32>| -> Vec<u32> {
         map.iter()
             .enumerate()
-            .filter(|(_, &n)| n != u32::MAX)
+            .filter(|&(_, &n)| n != u32::MAX)
             .map(|(o, _)| o as u32)
             .collect()
     };

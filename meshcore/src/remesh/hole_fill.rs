@@ -318,10 +318,10 @@ pub(crate) fn plan_hole(
     // A diagonal must not exist already outside the region (that would make it non-manifold).
     for t in &fill {
         for k in 0..3 {
-            if let Some(h) = mesh.find_halfedge(t[k], t[(k + 1) % 3]) {
-                if !edges.contains(&h.edge()) {
-                    return None;
-                }
+            if let Some(h) = mesh.find_halfedge(t[k], t[(k + 1) % 3])
+                && !edges.contains(&h.edge())
+            {
+                return None;
             }
         }
     }

@@ -22,11 +22,11 @@ pub(crate) fn inward_faces(mesh: &Mesh) -> Option<Vec<bool>> {
         stack.push(f);
         while let Some(g) = stack.pop() {
             for h in mesh.face_corners(g) {
-                if let Some(k) = mesh.face(h.twin()) {
-                    if label[k.index()] == u32::MAX {
-                        label[k.index()] = count;
-                        stack.push(k);
-                    }
+                if let Some(k) = mesh.face(h.twin())
+                    && label[k.index()] == u32::MAX
+                {
+                    label[k.index()] = count;
+                    stack.push(k);
                 }
             }
         }

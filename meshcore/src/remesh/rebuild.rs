@@ -47,10 +47,10 @@ pub(crate) fn rebuild(old: &Mesh, faces: &[NewFace]) -> Result<Rebuilt, BuildErr
         }
     }
     for h in mesh.halfedges() {
-        if mesh.is_boundary_halfedge(h) {
-            if let Some(k) = old.find_halfedge(mesh.from_vertex(h), mesh.to_vertex(h)) {
-                corner_src[h.index()] = k.0;
-            }
+        if mesh.is_boundary_halfedge(h)
+            && let Some(k) = old.find_halfedge(mesh.from_vertex(h), mesh.to_vertex(h))
+        {
+            corner_src[h.index()] = k.0;
         }
     }
     if old.halfedge_capacity() > 0 {

@@ -273,17 +273,17 @@ impl FaceBvh {
         };
         // The hint face, already measured (`u32::MAX`, never a face index: none).
         let mut skip = u32::MAX;
-        if let Some(&slot) = hint.and_then(|f| self.slot_of.get(f as usize)) {
-            if let Some(t) = self.tris.get(slot as usize) {
-                let (b, q) = closest_point_on_triangle(p, t);
-                skip = self.face_ids[slot as usize];
-                best = ClosestPoint {
-                    face: skip,
-                    barycentric: b,
-                    point: q,
-                    sqr_distance: dist2(p, q),
-                };
-            }
+        if let Some(&slot) = hint.and_then(|f| self.slot_of.get(f as usize))
+            && let Some(t) = self.tris.get(slot as usize)
+        {
+            let (b, q) = closest_point_on_triangle(p, t);
+            skip = self.face_ids[slot as usize];
+            best = ClosestPoint {
+                face: skip,
+                barycentric: b,
+                point: q,
+                sqr_distance: dist2(p, q),
+            };
         }
         let stack = &mut scratch.stack;
         stack.clear();

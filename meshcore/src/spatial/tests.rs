@@ -177,10 +177,10 @@ fn rays_match_brute_force() {
         let mut best: Option<(f64, u32)> = None;
         for (fi, tri) in f.iter().enumerate() {
             let one = FaceBvh::new(&tri.map(|i| v[i as usize]), &[[0, 1, 2]]).unwrap();
-            if let Some(hh) = one.first_hit(*o, *d).unwrap() {
-                if best.is_none_or(|b| hh.t < b.0) {
-                    best = Some((hh.t, fi as u32));
-                }
+            if let Some(hh) = one.first_hit(*o, *d).unwrap()
+                && best.is_none_or(|b| hh.t < b.0)
+            {
+                best = Some((hh.t, fi as u32));
             }
         }
         match (h, best) {

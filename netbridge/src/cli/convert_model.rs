@@ -48,7 +48,11 @@ pub fn run(args: ConvertModelArgs) -> Result<(), CliError> {
         model.n_joints(),
         model.regions().len(),
         if model.uvs().is_some() { ", UVs" } else { "" },
-        if model.eyelids().is_some() { ", eyelids" } else { "" },
+        if model.eyelids().is_some() {
+            ", eyelids"
+        } else {
+            ""
+        },
     );
     Ok(())
 }

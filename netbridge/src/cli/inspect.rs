@@ -153,7 +153,13 @@ pub(crate) fn report_text(name: &str, r: &DefectReport) -> String {
     }
     let mut s = format!(
         "{name}: {} vertices, {} faces ({} valid), {} edges, {} components, {} boundary loops, Euler characteristic {}\n",
-        r.vertices, r.faces, r.valid_faces, r.edges, r.components, r.boundary_loops, r.euler_characteristic
+        r.vertices,
+        r.faces,
+        r.valid_faces,
+        r.edges,
+        r.components,
+        r.boundary_loops,
+        r.euler_characteristic
     );
     let oor: Vec<(u32, u8, i64)> = r
         .out_of_range_indices

@@ -48,7 +48,7 @@ fn rows(z: &crate::tensor::Npz, key: &str, file: &str) -> Result<Rows, CliError>
         s => {
             return Err(CliError::Invalid(format!(
                 "{file}: key {key:?}: shape {s:?}, expected (n,) or (batch, n)"
-            )))
+            )));
         }
     };
     Ok(Some((b, v, w)))
@@ -74,7 +74,7 @@ pub fn read_params(path: &Path) -> Result<(Vec<Params>, bool), CliError> {
                     Some(x) if x != *b => {
                         return Err(CliError::Invalid(format!(
                             "{file}: key {k:?} has batch {b}, another key has {x}"
-                        )))
+                        )));
                     }
                     _ => {}
                 }
@@ -171,14 +171,12 @@ pub fn apply_named(
         }
         _ => {}
     }
-    if builtin {
-        if let Some(i) = rig::procedural::expression_index(name) {
-            if p.frame.expression.len() <= i {
-                p.frame.expression.resize(i + 1, 0.0);
-            }
-            p.frame.expression[i] += w;
-            return Ok(());
+    if builtin && let Some(i) = rig::procedural::expression_index(name) {
+        if p.frame.expression.len() <= i {
+            p.frame.expression.resize(i + 1, 0.0);
         }
+        p.frame.expression[i] += w;
+        return Ok(());
     }
     if name == "blink" && model.eyelids().is_some() {
         p.frame.eyelids[0] += w;

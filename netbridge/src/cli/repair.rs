@@ -59,7 +59,12 @@ pub fn run(args: RepairArgs) -> Result<(), CliError> {
         );
         println!(
             "after: {} vertices, {} faces, {} edges, {} components, {} boundary loops, Euler characteristic {}",
-            a["vertices"], a["faces"], a["edges"], a["components"], a["boundary_loops"], a["euler_characteristic"]
+            a["vertices"],
+            a["faces"],
+            a["edges"],
+            a["components"],
+            a["boundary_loops"],
+            a["euler_characteristic"]
         );
     }
     Ok(())

@@ -314,13 +314,13 @@ pub fn model_from_npz(z: &Npz) -> Result<HeadModel, ModelIoError> {
             ),
         ));
     }
-    if let Some(e) = c.scalar("meshlam_n_expression")? {
-        if offset + e != l {
-            return Err(c.bad(
-                "meshlam_n_expression",
-                format!("{e} components from column {offset} declared, shapedirs has {l}"),
-            ));
-        }
+    if let Some(e) = c.scalar("meshlam_n_expression")?
+        && offset + e != l
+    {
+        return Err(c.bad(
+            "meshlam_n_expression",
+            format!("{e} components from column {offset} declared, shapedirs has {l}"),
+        ));
     }
     let shape_basis = c.basis("shapedirs", sd, n, 0, s)?;
     let expression_basis = c.basis("shapedirs", sd, n, offset, l - offset)?;

@@ -57,7 +57,7 @@ pub fn read_npy_from<R: Read>(mut r: R, name: &str) -> Result<Array, TensorError
             return Err(TensorError::format(
                 name,
                 format!("unsupported .npy format version {major}.{minor}"),
-            ))
+            ));
         }
     };
     if header_len > MAX_HEADER {
@@ -207,7 +207,7 @@ impl Lexer<'_> {
                 return Err(format!(
                     "malformed header: expected a string at byte {}",
                     self.i
-                ))
+                ));
             }
         };
         self.i += 1;

@@ -100,7 +100,7 @@ pub fn npz_to_csr(z: &Npz) -> Result<CsMat<f64>, TensorError> {
                 name: z.entry_name("format"),
                 expected: "\"csr\" or \"csc\"".into(),
                 found: format!("{other:?}"),
-            })
+            });
         }
     };
     let shape = get("shape")?
@@ -154,7 +154,7 @@ pub fn npz_to_csr(z: &Npz) -> Result<CsMat<f64>, TensorError> {
             });
         }
     }
-    if let Some((i, &v)) = indices.iter().enumerate().find(|(_, &v)| v >= inner) {
+    if let Some((i, &v)) = indices.iter().enumerate().find(|&(_, &v)| v >= inner) {
         return Err(TensorError::BadValue {
             name: z.entry_name("indices"),
             index: i,

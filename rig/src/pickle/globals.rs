@@ -318,13 +318,13 @@ impl Machine<'_> {
                         return Err(self.invalid(
                             OP,
                             "ndarray payload is a unicode string (load bytes as latin1)",
-                        ))
+                        ));
                     }
                     V::Obj(_) => {
                         return Err(PickleError::BadObject {
                             context: "ndarray".into(),
                             reason: "object arrays (payload as a list) are not supported".into(),
-                        })
+                        });
                     }
                     _ => return Err(self.invalid(OP, "ndarray payload is not bytes")),
                 };

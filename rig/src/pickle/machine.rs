@@ -401,7 +401,7 @@ impl<'a> Machine<'a> {
                     return Err(PickleError::Truncated {
                         offset: self.pos,
                         what: "the opcode stream (no STOP)",
-                    })
+                    });
                 }
             };
             self.pos += 1;
@@ -555,7 +555,7 @@ impl<'a> Machine<'a> {
                         offset: self.op_offset,
                         opcode: "NEXT_BUFFER".into(),
                         reason: "out-of-band buffers are not available",
-                    })
+                    });
                 }
                 0x98 => {
                     self.top("READONLY_BUFFER")?;
@@ -750,21 +750,21 @@ impl<'a> Machine<'a> {
                         offset: self.op_offset,
                         opcode: if op == b'P' { "PERSID" } else { "BINPERSID" }.into(),
                         reason: "persistent ids are not supported",
-                    })
+                    });
                 }
                 0x82..=0x84 => {
                     return Err(PickleError::Unsupported {
                         offset: self.op_offset,
                         opcode: format!("EXT{}", [1, 2, 4][usize::from(op - 0x82)]),
                         reason: "the extension registry is not supported",
-                    })
+                    });
                 }
                 other => {
                     return Err(PickleError::Unsupported {
                         offset: self.op_offset,
                         opcode: format!("0x{other:02x}"),
                         reason: "unknown opcode",
-                    })
+                    });
                 }
             }
         }
@@ -859,7 +859,7 @@ impl<'a> Machine<'a> {
                 return Err(PickleError::BadObject {
                     context: "ndarray".into(),
                     reason: "array without state (no BUILD), or a reference cycle".into(),
-                })
+                });
             }
             Obj::Array(a) => {
                 self.charge_bytes(a.data.len())?;

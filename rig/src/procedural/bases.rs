@@ -310,10 +310,9 @@ fn lid_motion(b: &Built, side: Side, upper: bool, fraction: f64) -> Vec<V3> {
             ring: 0,
             j,
         } = *t
+            && s == side
         {
-            if s == side {
-                margin[j] = p - c;
-            }
+            margin[j] = p - c;
         }
     }
     let elev: Vec<f64> = margin.iter().map(|q| q.y.atan2(q.z)).collect();

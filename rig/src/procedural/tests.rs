@@ -54,10 +54,10 @@ fn lips_have_volume_in_profile() {
 fn ear_rings(b: &Built, side: Side) -> Vec<Vec<V3>> {
     let mut rings = vec![vec![V3::zeros(); EAR_M]; EAR_K + 1];
     for (p, t) in b.pos.iter().zip(&b.tag) {
-        if let Tag::Ear { side: s, ring, j } = *t {
-            if s == side {
-                rings[ring][j] = *p;
-            }
+        if let Tag::Ear { side: s, ring, j } = *t
+            && s == side
+        {
+            rings[ring][j] = *p;
         }
     }
     // The canal is a single vertex.

@@ -216,14 +216,13 @@ impl State {
             if !self.mesh.is_valid_face(f) {
                 continue;
             }
-            if let Some(sus) = skip {
-                if !sus
+            if let Some(sus) = skip
+                && !sus
                     .get(self.src_face[f.index()] as usize)
                     .copied()
                     .unwrap_or(true)
-                {
-                    continue;
-                }
+            {
+                continue;
             }
             if !self.is_folded(f) {
                 continue;

@@ -292,7 +292,9 @@ pub enum IsotropicError {
     #[error("the feature angle must be in [0, 180] degrees, got {0}")]
     InvalidFeatureAngle(f64),
     /// The adaptive sizing bounds are unusable.
-    #[error("adaptive sizing needs 0 < min_edge <= max_edge and error > 0 (all finite), got min {min_edge}, max {max_edge}, error {error}")]
+    #[error(
+        "adaptive sizing needs 0 < min_edge <= max_edge and error > 0 (all finite), got min {min_edge}, max {max_edge}, error {error}"
+    )]
     InvalidSizing {
         /// The given minimum.
         min_edge: f64,
@@ -319,7 +321,9 @@ pub enum IsotropicError {
     #[error("the mesh has no faces")]
     NoFaces,
     /// The target length is so small that the output would exceed the handle range.
-    #[error("the target edge length {target_edge} would give about {estimated_faces} faces, more than {limit}")]
+    #[error(
+        "the target edge length {target_edge} would give about {estimated_faces} faces, more than {limit}"
+    )]
     TooManyFaces {
         /// The smallest target length in use.
         target_edge: f64,

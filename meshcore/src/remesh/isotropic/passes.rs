@@ -197,10 +197,10 @@ impl Remesher<'_> {
             let level = |l2: f64| l2.to_bits() >> 50;
             long.sort_unstable_by(|x, y| level(y.0).cmp(&level(x.0)).then(x.1.cmp(&y.1)));
             for &(_, e) in &long {
-                if let Some(l2) = self.split_candidate(e) {
-                    if self.split_shortens(e, l2) {
-                        self.split(e);
-                    }
+                if let Some(l2) = self.split_candidate(e)
+                    && self.split_shortens(e, l2)
+                {
+                    self.split(e);
                 }
             }
         }

@@ -21,10 +21,10 @@ fn check(mesh: &Mesh, params: &IsotropicParams) -> Result<(), IsotropicError> {
     if !(l.is_finite() && l > 0.0) {
         return Err(IsotropicError::InvalidTargetEdge(l));
     }
-    if let Some(a) = params.feature_angle_deg {
-        if !(0.0..=180.0).contains(&a) {
-            return Err(IsotropicError::InvalidFeatureAngle(a));
-        }
+    if let Some(a) = params.feature_angle_deg
+        && !(0.0..=180.0).contains(&a)
+    {
+        return Err(IsotropicError::InvalidFeatureAngle(a));
     }
     if let Some(s) = params.adaptive {
         let ok = [s.min_edge, s.max_edge, s.error]

@@ -96,15 +96,15 @@ fn locked_vertices_do_not_move() {
     out.mesh.validate().unwrap();
     let mut kept = 0;
     for (r, row) in out.provenance.outer_iterator().enumerate() {
-        if let [(c, &w)] = row.iter().collect::<Vec<_>>()[..] {
-            if c % 7 == 0 {
-                assert_eq!(w, 1.0);
-                assert_eq!(
-                    out.mesh.position(VertexId(r as u32)),
-                    m.position(VertexId(c as u32))
-                );
-                kept += 1;
-            }
+        if let [(c, &w)] = row.iter().collect::<Vec<_>>()[..]
+            && c % 7 == 0
+        {
+            assert_eq!(w, 1.0);
+            assert_eq!(
+                out.mesh.position(VertexId(r as u32)),
+                m.position(VertexId(c as u32))
+            );
+            kept += 1;
         }
     }
     assert_eq!(kept, p.locked.iter().filter(|&&l| l).count());
