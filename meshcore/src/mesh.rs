@@ -209,14 +209,14 @@ impl Mesh {
         self.f_halfedge[f.index()]
     }
     /// The three corner halfedges of `f`, in the order of [`Mesh::face_vertices`].
-    #[inline]
+    #[inline(always)]
     pub fn face_corners(&self, f: FaceId) -> [HalfedgeId; 3] {
         let h0 = self.f_halfedge[f.index()];
         let h1 = self.next(h0);
         [h0, h1, self.next(h1)]
     }
     /// The three vertices of `f` in winding order.
-    #[inline]
+    #[inline(always)]
     pub fn face_vertices(&self, f: FaceId) -> [VertexId; 3] {
         let [a, b, c] = self.face_corners(f);
         [self.to_vertex(a), self.to_vertex(b), self.to_vertex(c)]

@@ -360,9 +360,15 @@ impl State {
     }
 
     /// Rounds of split / fold / tiny passes until nothing changes. The faces examined are
-    /// `initial` plus every face an edit touched; in the first round with a reference, a face cut
-    /// by the splits from an input face that was not folded is not folded either (midpoint
-    /// sub-triangles keep the orientation in both positions), so only its area is checked.
+    /// `initial` plus every face an edit touched. In the first round with a reference, a face
+    /// that a fold repair of the same pass has already touched is left to the next round (which
+    /// examines everything the pass touched) unless its source face had an invalid face in
+    /// `initial`: repairs then do not chase the effects of the repairs before them within one
+    /// pass (on the noisy test's sphere at four mean edges, chasing them left 6 folds instead
+    /// of 0). Every other face is checked: a face cut by midpoint splits from a face that is
+    /// not folded keeps its orientation only in exact arithmetic, and where the reference
+    /// triangle is degenerate (the fuzzer found a repair that made a face over three collinear
+    /// reference points) the sub-faces' signs are rounding noise.
     /// The first split pass looks at the edges of `refine_seed` only (all edges when `None`),
     /// later ones at the edges of the faces touched since the pass before. Returns the faces
     /// touched after the last split pass.
@@ -393,12 +399,9 @@ impl State {
             report.refine_flips += f;
             let mut candidates = self.take_touched();
             candidates.append(&mut carry);
-            let skip_fold = match (&suspect, round) {
-                (Some(sus), 0) => Some(sus),
-                _ => None,
-            };
+            let defer = suspect.as_ref().filter(|_| round == 0);
             let repairs;
-            (repairs, carry) = self.repair_pass(candidates, min_area, params, skip_fold, report);
+            (repairs, carry) = self.repair_pass(candidates, min_area, params, defer, report);
             seed = Some(carry.clone());
             if repairs == 0 {
                 break;
@@ -408,17 +411,17 @@ impl State {
     }
 
     /// One pass of fold repairs then tiny-face repairs over `candidates` (the tiny-face pass
-    /// also looks at what the fold repairs touched); `skip` as in [`State::fix_folds`].
+    /// also looks at what the fold repairs touched); `defer` as in [`State::fix_folds`].
     /// Returns the number of repairs and every face either pass touched.
     fn repair_pass(
         &mut self,
         mut candidates: Vec<FaceId>,
         min_area: f64,
         params: &CorrectionParams,
-        skip: Option<&Vec<bool>>,
+        defer: Option<&Vec<bool>>,
         report: &mut CorrectionReport,
     ) -> (usize, Vec<FaceId>) {
-        let (by_flip, by_collapse) = self.fix_folds(&candidates, min_area, params.max_edge, skip);
+        let (by_flip, by_collapse) = self.fix_folds(&candidates, min_area, params.max_edge, defer);
         report.folds_fixed_by_flip += by_flip;
         report.folds_fixed_by_collapse += by_collapse;
         let fixed = self.take_touched();
@@ -873,5 +876,65 @@ mod tests {
         );
         // A max_edge that needs a few thousand splits runs.
         assert!(correct_topology(&mesh, &CorrectionParams::new(0.05)).is_ok());
+    }
+
+    #[test]
+    fn sub_faces_over_collinear_reference_points_are_checked_for_folds() {
+        // Found by the fuzzer: a 4 x 3 grid, scaled by 2^18.5 and stretched, one vertex
+        // pushed 6.5 mean edges away. A repair before the splits made a face over three
+        // collinear reference points (the grid's diagonal), whose reference normal is rounding
+        // noise, and so is that of every face cut from it. The first round used to skip the fold
+        // check on those sub-faces (a sub-face of a face that is not folded was taken for not
+        // folded), and 16 of them then tested folded where no later check looked.
+        let (v, f) = generate::grid(4, 3);
+        let scale = 2f64.powf(74.0 / 4.0);
+        let stretch = [3.0, 2.0, 1.0 + 241.0 / 32.0];
+        let rest: Vec<[f64; 3]> = v
+            .iter()
+            .map(|p| [0, 1, 2].map(|k| p[k] * scale * stretch[k]))
+            .collect();
+        let mut mesh = Mesh::from_triangles(rest.clone(), &f).unwrap();
+        let h = mesh.edges().map(|e| mesh.edge_length(e)).sum::<f64>() / mesh.n_edges() as f64;
+        let dir = [0.0, 2.0 / 5f64.sqrt(), 1.0 / 5f64.sqrt()];
+        let p = &mut mesh.positions_mut()[8];
+        *p = [0, 1, 2].map(|k| p[k] + dir[k] * h * 6.5);
+        let mut params = CorrectionParams::new(74.0 / 64.0 * h);
+        params.area_tolerance = 74.0 / 255.0 * 1e-3;
+        params.max_rounds = 10;
+        params.reference = Some(rest.clone());
+        let out = correct_topology(&mesh, &params).unwrap();
+        let m = &out.mesh;
+        m.validate().unwrap();
+        // The reference positions of the output vertices, through P.
+        let reference: Vec<[f64; 3]> = out
+            .provenance
+            .outer_iterator()
+            .map(|row| {
+                let mut p = [0.0; 3];
+                for (c, &w) in row.iter() {
+                    for k in 0..3 {
+                        p[k] += w * rest[c][k];
+                    }
+                }
+                p
+            })
+            .collect();
+        // In debug builds `correct_topology` itself compares its last restricted check with a
+        // scan of every face (that comparison failed here). Over the faces whose reference
+        // triangle is not degenerate, whose orientation rounding cannot flip, the report counts
+        // every fold left.
+        let folded = m
+            .faces()
+            .filter(|&g| {
+                let vs = m.face_vertices(g);
+                let n = area_vector(vs.map(|v| m.position(v)));
+                let nr = area_vector(vs.map(|v| reference[v.index()]));
+                let [a, b, c] = vs.map(|v| reference[v.index()]);
+                let scale = state::dist2(a, b) + state::dist2(b, c) + state::dist2(c, a);
+                dot(nr, nr).sqrt() > 1e-9 * scale && dot(n, nr) < 0.0
+            })
+            .count();
+        assert!(out.report.folds_fixed_by_flip + out.report.folds_fixed_by_collapse > 0);
+        assert!(folded <= out.report.folds_remaining);
     }
 }

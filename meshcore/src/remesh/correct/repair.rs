@@ -40,6 +40,12 @@ impl State {
     }
 
     pub fn is_folded(&self, f: FaceId) -> bool {
+        if let Some(r) = &self.reference {
+            // The face's vertices read once for both normals (the same values as below).
+            let vs = self.mesh.face_vertices(f);
+            let n = area_vector(vs.map(|v| self.position(v)));
+            return dot(n, area_vector(vs.map(|v| r[v.index()]))) < 0.0;
+        }
         dot(self.face_area_vector(f), self.expected_normal(f)) < 0.0
     }
 
@@ -203,21 +209,23 @@ impl State {
     /// Resolves the folded faces among `candidates`; returns `(by flip, by collapse)`. A
     /// repair may make no face below `min_area` and, without a reference, no new edge longer
     /// than `max_edge`.
-    /// With `skip`, a face whose source face is not flagged in it is known not to be folded.
+    /// With `defer`, a face that a repair of this call has touched is left for the caller's
+    /// next pass unless its source face is flagged in `defer`.
     pub fn fix_folds(
         &mut self,
         candidates: &[FaceId],
         min_area: f64,
         max_edge: f64,
-        skip: Option<&Vec<bool>>,
+        defer: Option<&Vec<bool>>,
     ) -> (usize, usize) {
         let (mut by_flip, mut by_collapse) = (0, 0);
         for &f in candidates {
             if !self.mesh.is_valid_face(f) {
                 continue;
             }
-            if let Some(sus) = skip
-                && !sus
+            if let Some(flagged) = defer
+                && self.is_touched(f)
+                && !flagged
                     .get(self.src_face[f.index()] as usize)
                     .copied()
                     .unwrap_or(true)

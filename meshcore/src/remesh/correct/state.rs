@@ -274,6 +274,11 @@ impl State {
         }
     }
 
+    /// Whether `f` was touched since the last `take_touched`.
+    pub fn is_touched(&self, f: FaceId) -> bool {
+        self.touched_mark.get(f.index()).copied().unwrap_or(false)
+    }
+
     /// The faces touched since the last call, in the order they were first touched.
     pub fn take_touched(&mut self) -> Vec<FaceId> {
         let t = std::mem::take(&mut self.touched);
