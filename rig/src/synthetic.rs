@@ -146,3 +146,166 @@ pub fn synthetic_model(size: SyntheticSize, seed: u64, f32_bases: bool) -> HeadM
     })
     .expect("the synthetic parts satisfy every check")
 }
+
+/// Area-weighted vertex normals of a triangle mesh (zero for a vertex in no face).
+fn vertex_normals(positions: &[[f64; 3]], faces: &[[u32; 3]]) -> Vec<[f64; 3]> {
+    let mut n = vec![[0.0f64; 3]; positions.len()];
+    for t in faces {
+        let [a, b, c] = t.map(|i| positions[i as usize]);
+        let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+        let w = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
+        let x = [
+            u[1] * w[2] - u[2] * w[1],
+            u[2] * w[0] - u[0] * w[2],
+            u[0] * w[1] - u[1] * w[0],
+        ];
+        for &i in t {
+            for k in 0..3 {
+                n[i as usize][k] += x[k];
+            }
+        }
+    }
+    for v in n.iter_mut() {
+        let len = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        if len > 0.0 {
+            *v = v.map(|x| x / len);
+        }
+    }
+    n
+}
+
+fn smoothstep01(t: f64) -> f64 {
+    let t = t.clamp(0.0, 1.0);
+    t * t * (3.0 - 2.0 * t)
+}
+
+/// A hair-like offset field on `model`: every vertex of the `scalp` region (without one, the
+/// vertices in the top 40 % of the template's height) moves along its rest normal by up to
+/// `amplitude`, fading in over the lowest 30 % of the scalp's height and growing from half the
+/// amplitude at the front to the full amplitude at the back; the other vertices stay. Smooth,
+/// outward, and with an amplitude several times the edge length it stretches edges far past a
+/// correction's `max_edge`.
+///
+/// ```
+/// let head = rig::procedural::builtin_head();
+/// let d = rig::synthetic::hair_offsets(head, 0.05);
+/// let longest = d.iter().map(|v| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()).fold(0.0, f64::max);
+/// assert!(longest > 0.04 && longest <= 0.05 + 1e-12);
+/// let eye = head.region("left_eyeball").unwrap()[0] as usize;
+/// assert_eq!(d[eye], [0.0; 3]);
+/// ```
+pub fn hair_offsets(model: &HeadModel, amplitude: f64) -> Vec<[f64; 3]> {
+    let t = model.template();
+    let normals = vertex_normals(t, model.faces());
+    let scalp: Vec<usize> = match model.region("scalp") {
+        Some(r) if !r.is_empty() => r.iter().map(|&v| v as usize).collect(),
+        _ => {
+            let (lo, hi) = t
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+                    (a.min(p[1]), b.max(p[1]))
+                });
+            (0..t.len())
+                .filter(|&v| t[v][1] >= hi - 0.4 * (hi - lo))
+                .collect()
+        }
+    };
+    let range = |axis: usize| {
+        scalp
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+                (a.min(t[v][axis]), b.max(t[v][axis]))
+            })
+    };
+    let (y0, y1) = range(1);
+    let (z0, z1) = range(2);
+    let mut out = vec![[0.0; 3]; t.len()];
+    for &v in &scalp {
+        let rise = smoothstep01((t[v][1] - y0) / (0.3 * (y1 - y0)).max(f64::MIN_POSITIVE));
+        let back = (z1 - t[v][2]) / (z1 - z0).max(f64::MIN_POSITIVE);
+        let s = amplitude * rise * (0.5 + 0.5 * back.clamp(0.0, 1.0));
+        out[v] = normals[v].map(|x| s * x);
+    }
+    out
+}
+
+/// How [`flame_size_head`] fills the components beyond the built-in head's own.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ExtraBases {
+    /// Independent values per vertex, uniform in `+-1 mm` (full rank on any support).
+    Noise,
+    /// Smooth fields: per component and axis a sum of three sinusoids of the rest position with
+    /// wavelengths of 3 to 30 cm and amplitudes up to 1 mm (locally of low numerical rank, like
+    /// the leading components of a shape space).
+    Smooth,
+}
+
+/// The built-in head with FLAME's counts: 300 identity and 100 expression components (the head's
+/// own components first, then [`ExtraBases`] from a seeded stream), the head's 36 pose
+/// correctives, joints, weights, UVs, regions and eyelids. A stand-in for the licensed FLAME
+/// model on a real head surface, for tests and benchmarks.
+///
+/// ```
+/// use rig::synthetic::{flame_size_head, ExtraBases};
+/// let m = flame_size_head(1, ExtraBases::Noise);
+/// assert_eq!((m.n_shape(), m.n_expression()), (300, 100));
+/// assert_eq!(m.n_vertices(), rig::procedural::builtin_head().n_vertices());
+/// ```
+pub fn flame_size_head(seed: u64, extra: ExtraBases) -> HeadModel {
+    let head = crate::procedural::builtin_head();
+    let n = head.n_vertices();
+    let mut rng = SplitMix64::new(seed);
+    let mut grow = |b: &Basis, want: usize| {
+        let have = b.n_components();
+        let own = b.to_f64_vec();
+        let added = want.saturating_sub(have);
+        let l = have + added;
+        let mut d = vec![0.0; 3 * n * l];
+        for r in 0..3 * n {
+            d[r * l..r * l + have].copy_from_slice(&own[r * have..(r + 1) * have]);
+        }
+        match extra {
+            ExtraBases::Noise => {
+                for r in 0..3 * n {
+                    for x in &mut d[r * l + have..(r + 1) * l] {
+                        *x = rng.symmetric(1e-3);
+                    }
+                }
+            }
+            ExtraBases::Smooth => {
+                for c in 0..added {
+                    // Three waves: frequency vector, phase, amplitude per axis.
+                    let waves: [([f64; 3], f64, [f64; 3]); 3] = std::array::from_fn(|_| {
+                        let k = 2.0 * std::f64::consts::PI / (0.03 + 0.27 * rng.uniform());
+                        let dir = [rng.symmetric(1.0), rng.symmetric(1.0), rng.symmetric(1.0)];
+                        let len = (dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2])
+                            .sqrt()
+                            .max(1e-9);
+                        let phase = rng.symmetric(std::f64::consts::PI);
+                        let amp = [
+                            rng.symmetric(1e-3),
+                            rng.symmetric(1e-3),
+                            rng.symmetric(1e-3),
+                        ];
+                        (dir.map(|x| k * x / len), phase, amp)
+                    });
+                    for (v, p) in head.template().iter().enumerate() {
+                        for a in 0..3 {
+                            d[(3 * v + a) * l + have + c] = waves
+                                .iter()
+                                .map(|(w, phase, amp)| {
+                                    amp[a] * (w[0] * p[0] + w[1] * p[1] + w[2] * p[2] + phase).sin()
+                                })
+                                .sum();
+                        }
+                    }
+                }
+            }
+        }
+        Basis::from_f64(n, l, d).expect("sized by construction")
+    };
+    let mut parts = head.parts().clone();
+    parts.shape_basis = grow(head.shape_basis(), 300);
+    parts.expression_basis = grow(head.expression_basis(), 100);
+    HeadModel::new(parts).expect("the built-in head's parts with larger bases stay valid")
+}
