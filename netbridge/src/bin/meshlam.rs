@@ -59,6 +59,8 @@ enum Command {
     Remesh(cli::remesh::RemeshArgs),
     /// Repairs a mesh file (OBJ) into a valid mesh and reports every repair.
     Repair(cli::repair::RepairArgs),
+    /// Offsets in, rig out: clip, deform, correct the topology, carry the rig, refit the joints.
+    Rerig(cli::rerig::RerigArgs),
 }
 
 fn run(cli: Cli) -> Result<(), CliError> {
@@ -73,6 +75,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
         Command::Pose(args) => cli::pose::run(args),
         Command::Remesh(args) => cli::remesh::run(args),
         Command::Repair(args) => cli::repair::run(args),
+        Command::Rerig(args) => cli::rerig::run(args),
     }
 }
 

@@ -74,6 +74,8 @@ enum BenchOp {
     Mass(super::operator::BenchMeshArgs),
     /// Isotropic remeshing (import not timed).
     Remesh(super::remesh::BenchRemeshArgs),
+    /// The refinement loop on a rig: clip, correct, carry, refit the regressor.
+    Rerig(super::rerig::BenchRerigArgs),
 }
 
 /// Arguments of `meshlam bench build`.
@@ -98,6 +100,7 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
         BenchOp::Lbs(a) => super::pose::bench_lbs(a)?,
         BenchOp::Mass(a) => super::operator::bench_mass(a)?,
         BenchOp::Remesh(a) => super::remesh::bench_remesh(a)?,
+        BenchOp::Rerig(a) => super::rerig::bench_rerig(a)?,
     };
     println!(
         "{}",

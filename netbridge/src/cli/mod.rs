@@ -10,6 +10,7 @@ pub mod operator;
 pub mod pose;
 pub mod remesh;
 pub mod repair;
+pub mod rerig;
 mod shared;
 
 /// An error of a subcommand, printed to stderr by `main`.

@@ -203,14 +203,24 @@ pub fn model_to_npz(m: &HeadModel, name: &str) -> Npz {
 pub fn write_model_npz(path: impl AsRef<Path>, m: &HeadModel) -> Result<(), ModelIoError> {
     let path = path.as_ref();
     let z = model_to_npz(m, &path.display().to_string());
-    // The zero padding of a small model compresses to almost nothing; a full-size FLAME model's
-    // bases do not compress, so it is stored as is (faster to write and to read).
-    let compression = if expression_offset(m) > m.n_shape() {
+    Ok(write_npz(path, &z, npz_compression_for(m))?)
+}
+
+/// How [`write_model_npz`] stores a model's entries: deflated when `shapedirs` carries zero
+/// padding up to FLAME's 300 identity columns (it compresses to almost nothing), stored as they
+/// are otherwise (a full-size model's bases do not compress; stored is faster to write and read).
+///
+/// ```
+/// use netbridge::tensor::Compression;
+/// let c = netbridge::model_io::npz_compression_for(rig::procedural::builtin_head());
+/// assert_eq!(c, Compression::Deflated);
+/// ```
+pub fn npz_compression_for(m: &HeadModel) -> Compression {
+    if expression_offset(m) > m.n_shape() {
         Compression::Deflated
     } else {
         Compression::Stored
-    };
-    Ok(write_npz(path, &z, compression)?)
+    }
 }
 
 /// Reads an open-layout (or FLAME-style) `.npz` model.

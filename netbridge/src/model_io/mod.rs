@@ -10,7 +10,10 @@
 mod layout;
 mod side;
 
-pub use layout::{model_from_npz, model_to_npz, read_model_npz, write_model_npz, LAYOUT_VERSION};
+pub use layout::{
+    model_from_npz, model_to_npz, npz_compression_for, read_model_npz, write_model_npz,
+    LAYOUT_VERSION,
+};
 pub use side::{apply_eyelids, apply_masks, apply_texture, SideFiles};
 
 use crate::tensor::TensorError;

@@ -1,0 +1,588 @@
+//! `meshlam rerig MODEL --offsets D.npy|D.npz [--iterations N] [--max-edge EPS] [--limits FILE]
+//! [--prune-weights K] --out RIG.npz [--mesh OUT.obj] [--json]`: the paper's refinement loop on a
+//! rig (clip the offsets per part, deform, correct the topology, carry every rig channel, refit
+//! the joint regressor; see [`rig::rerig`]), and `meshlam bench rerig`.
+//!
+//! The offsets:
+//! - an `.npy` of shape `(N, 3)`: one field; with `--iterations N` it is applied in `N` equal
+//!   steps on the original vertices (each step's share clipped on its own), so the total is the
+//!   field wherever no limit binds;
+//! - an `.npy` of shape `(I, N, 3)`: one field per iteration, on the original vertices;
+//! - an `.npz` with `offsets` (one field), or `offsets_1`, `offsets_2`, ... (one per
+//!   iteration), or a single entry of any name. A field of iteration `t > 1` may instead have one
+//!   row per vertex of that iteration's input mesh; a field with as many rows as the original
+//!   model is read as on the original vertices (carried by the composed provenance).
+//!
+//! Any float dtype is accepted and widened to f64. `--iterations` defaults to the number of
+//! fields given.
+//!
+//! The limits file (JSON; every key optional, unknown keys refused):
+//! `{"mode": "per-axis" | "norm", "default": 0.003, "groups": [{"name": "hair", "regions":
+//! ["scalp"], "limit": 0.08, "locked": false}, ...]}`; without `groups`, the paper's groups of
+//! [`rig::clip::OffsetLimits::meshlam`].
+//!
+//! The output is the open npz layout of [`crate::model_io`] (so `meshlam pose` and FLAME code
+//! animate it) plus `provenance_data`, `provenance_indices`, `provenance_indptr`,
+//! `provenance_shape` (the composed `P`, scipy CSR parts, `N_out x N_in` over the input model's
+//! vertices) and `clipped_offsets` (`N_in x 3`, the offsets applied in iteration 1),
+//! `clipped_offsets_2`, ... (later iterations, on that iteration's input mesh).
+//!
+//! ```no_run
+//! use netbridge::cli::rerig::{rerig_files, RerigOptions};
+//! use std::path::Path;
+//! let opts = RerigOptions::default();
+//! let report = rerig_files("builtin", Path::new("d.npy"), Path::new("rig.npz"), None, &opts).unwrap();
+//! assert!(report["regressor_exact"].as_bool().unwrap());
+//! ```
+
+use super::bench::{time_op, BenchReport};
+use super::pose::write_posed_obj;
+use super::CliError;
+use crate::model_io::{load_model, model_to_npz, npz_compression_for};
+use crate::tensor::{csr_to_npz, read_npy, read_npz, write_npz, Array, Npz};
+use rig::clip::{ClipMode, LimitGroup, OffsetLimits};
+use rig::model::HeadModel;
+use rig::rerig::{rerig_loop, IterationOffsets, Rerig, RerigParams, StepReport};
+use serde_json::{json, Value};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Arguments of `meshlam rerig`.
+#[derive(Debug, clap::Args)]
+pub struct RerigArgs {
+    /// The model: `builtin`, a FLAME `.pkl` or an open-layout `.npz`.
+    model: String,
+    /// Per-vertex offsets (`.npy` or `.npz`, see the module docs).
+    #[arg(long)]
+    offsets: PathBuf,
+    /// Refinement iterations (default: the number of offset fields in the file).
+    #[arg(long)]
+    iterations: Option<usize>,
+    /// The longest edge allowed after each correction (the paper's eps), model units.
+    #[arg(long, default_value_t = 0.01)]
+    max_edge: f64,
+    /// Per-part offset limits (JSON, see the module docs); default: the paper's.
+    #[arg(long)]
+    limits: Option<PathBuf>,
+    /// Keep only the K largest skin weights per vertex (default: all of P W).
+    #[arg(long, value_name = "K")]
+    prune_weights: Option<usize>,
+    /// The carried rig (open npz layout plus the provenance and the clipped offsets).
+    #[arg(long)]
+    out: PathBuf,
+    /// Also write the final template mesh with UVs (OBJ).
+    #[arg(long)]
+    mesh: Option<PathBuf>,
+    /// Print one JSON report instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Arguments of `meshlam bench rerig`.
+#[derive(Debug, clap::Args)]
+pub struct BenchRerigArgs {
+    /// The model: `builtin`, a FLAME `.pkl` or an open-layout `.npz`.
+    model: String,
+    /// Per-vertex offsets (as for `meshlam rerig`); default: a hair-like field of 5 cm over the
+    /// scalp ([`rig::synthetic::hair_offsets`]).
+    #[arg(long)]
+    offsets: Option<PathBuf>,
+    /// Refinement iterations.
+    #[arg(long, default_value_t = 1)]
+    iterations: usize,
+    /// The longest edge allowed after each correction.
+    #[arg(long, default_value_t = 0.01)]
+    max_edge: f64,
+    /// Timed repetitions.
+    #[arg(long, default_value_t = 10)]
+    repeat: usize,
+}
+
+/// What `rerig` needs besides the files.
+#[derive(Debug, Clone, Default)]
+pub struct RerigOptions {
+    /// Iterations (`None`: one per offset field).
+    pub iterations: Option<usize>,
+    /// Loop parameters (eps, limits, pruning, regressor).
+    pub params: RerigParams,
+}
+
+/// The offset fields of a file, in iteration order.
+pub fn read_offsets(path: &Path) -> Result<Vec<Vec<[f64; 3]>>, CliError> {
+    let name = path.display().to_string();
+    let bad = |m: String| CliError::Invalid(format!("{name}: {m}"));
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    let rows3 = |key: &str, a: &Array| -> Result<Vec<Vec<[f64; 3]>>, CliError> {
+        let what = if key.is_empty() {
+            String::new()
+        } else {
+            format!("key {key:?}: ")
+        };
+        let s = a.shape().to_vec();
+        let fields = match s.as_slice() {
+            [_, 3] => 1,
+            [i, _, 3] => *i,
+            _ => {
+                return Err(bad(format!(
+                    "{what}expected an (N, 3) or (I, N, 3) array, got shape {s:?}"
+                )));
+            }
+        };
+        let v = a.to_f64_vec().map_err(|e| bad(format!("{what}{e}")))?;
+        if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+            return Err(bad(format!(
+                "{what}the offset of vertex {} is not finite",
+                (i / 3) % s[s.len() - 2].max(1)
+            )));
+        }
+        let n = s[s.len() - 2];
+        if n == 0 || fields == 0 {
+            return Err(bad(format!(
+                "{what}the array of shape {s:?} holds no offsets"
+            )));
+        }
+        Ok(v.chunks_exact(3 * n)
+            .map(|f| f.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect())
+            .collect())
+    };
+    match ext.as_deref() {
+        Some("npy") => rows3("", &read_npy(path).map_err(CliError::other)?),
+        Some("npz") => {
+            let z = read_npz(path).map_err(CliError::other)?;
+            if let Some(a) = z.get("offsets") {
+                return rows3("offsets", a);
+            }
+            let mut numbered = Vec::new();
+            for t in 1.. {
+                match z.get(&format!("offsets_{t}")) {
+                    Some(a) => {
+                        let mut f = rows3(&format!("offsets_{t}"), a)?;
+                        if f.len() != 1 {
+                            return Err(bad(format!(
+                                "key \"offsets_{t}\" must hold one (N, 3) field"
+                            )));
+                        }
+                        numbered.push(f.remove(0));
+                    }
+                    None => break,
+                }
+            }
+            if !numbered.is_empty() {
+                return Ok(numbered);
+            }
+            let keys: Vec<&str> = z.keys().collect();
+            match keys.as_slice() {
+                [k] => rows3(k, z.require(k).map_err(CliError::other)?),
+                _ => Err(bad(format!(
+                    "no key \"offsets\" or \"offsets_1\", and {} entries ({}) to choose from",
+                    keys.len(),
+                    keys.join(", ")
+                ))),
+            }
+        }
+        _ => Err(bad(
+            "offsets must be an .npy or .npz file (safetensors is not supported yet)".into(),
+        )),
+    }
+}
+
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct LimitsFile {
+    mode: Option<String>,
+    default: Option<f64>,
+    groups: Option<Vec<GroupFile>>,
+}
+
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct GroupFile {
+    name: String,
+    regions: Vec<String>,
+    limit: f64,
+    #[serde(default)]
+    locked: bool,
+}
+
+/// Reads a limits file (see the module docs).
+pub fn read_limits(path: &Path) -> Result<OffsetLimits, CliError> {
+    let name = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|source| CliError::Io {
+        path: name.clone(),
+        source,
+    })?;
+    let f: LimitsFile =
+        serde_json::from_str(&text).map_err(|e| CliError::Invalid(format!("{name}: {e}")))?;
+    let mut l = OffsetLimits::meshlam();
+    if let Some(m) = f.mode {
+        l.mode = match m.as_str() {
+            "per-axis" => ClipMode::PerAxis,
+            "norm" => ClipMode::Norm,
+            other => {
+                return Err(CliError::Invalid(format!(
+                    "{name}: mode {other:?}: expected \"per-axis\" or \"norm\""
+                )));
+            }
+        };
+    }
+    if let Some(d) = f.default {
+        l.default_limit = d;
+    }
+    if let Some(g) = f.groups {
+        l.groups = g
+            .into_iter()
+            .map(|g| LimitGroup {
+                name: g.name,
+                regions: g.regions,
+                limit: g.limit,
+                locked: g.locked,
+            })
+            .collect();
+    }
+    l.check()
+        .map_err(|e| CliError::Invalid(format!("{name}: {e}")))?;
+    Ok(l)
+}
+
+/// Runs the loop on `model` with the fields of an offsets file (see the module docs).
+pub fn run_loop(
+    model: &HeadModel,
+    fields: &[Vec<[f64; 3]>],
+    opts: &RerigOptions,
+) -> Result<Rerig, CliError> {
+    if fields.is_empty() {
+        return Err(CliError::Invalid("the offsets file holds no field".into()));
+    }
+    let iterations = opts.iterations.unwrap_or(fields.len());
+    if iterations == 0 {
+        return Err(CliError::Invalid("--iterations must be at least 1".into()));
+    }
+    let split = fields.len() == 1 && iterations > 1;
+    if !split && fields.len() != iterations {
+        return Err(CliError::Invalid(format!(
+            "{iterations} iterations asked for, but the offsets file holds {} fields",
+            fields.len()
+        )));
+    }
+    let n0 = model.n_vertices();
+    if fields[0].len() != n0 {
+        return Err(CliError::Invalid(format!(
+            "the offsets of iteration 1 have {} rows, the model has {n0} vertices",
+            fields[0].len()
+        )));
+    }
+    let share = 1.0 / iterations as f64;
+    rerig_loop(model, iterations, &opts.params, |input| {
+        let t = input.iteration;
+        if split {
+            let d = fields[0].iter().map(|v| v.map(|x| x * share)).collect();
+            return Ok::<_, String>(IterationOffsets::Original(d));
+        }
+        let d = fields[t - 1].clone();
+        Ok(if d.len() == n0 {
+            IterationOffsets::Original(d)
+        } else {
+            IterationOffsets::Current(d)
+        })
+    })
+    .map_err(|e| CliError::Invalid(e.to_string()))
+}
+
+fn step_json(s: &StepReport) -> Value {
+    let c = &s.correction;
+    let r = &s.regressor;
+    json!({
+        "iteration": s.iteration,
+        "vertices_in": s.vertices_in,
+        "faces_in": s.faces_in,
+        "vertices_out": s.vertices_out,
+        "faces_out": s.faces_out,
+        "clipped": s.clip.clipped,
+        "locked": s.clip.locked,
+        "clip": s.clip.groups.iter().map(|g| json!({
+            "name": g.name,
+            "limit": g.limit,
+            "vertices": g.vertices,
+            "clipped": g.clipped,
+            "max_clipped_input": g.max_clipped_input,
+            "max_removed": g.max_removed,
+        })).collect::<Vec<_>>(),
+        "correction": {
+            "splits": c.splits,
+            "folds_fixed_by_flip": c.folds_fixed_by_flip,
+            "folds_fixed_by_collapse": c.folds_fixed_by_collapse,
+            "folds_remaining": c.folds_remaining,
+            "removed_faces": c.removed_faces,
+            "tiny_faces_remaining": c.tiny_faces_remaining,
+            "holes_filled": c.holes_filled,
+            "pinned_long_edges": c.pinned_long_edges,
+            "max_edge_out": c.max_edge_out,
+            "max_unpinned_edge_out": c.max_unlocked_edge_out,
+        },
+        "weights": {
+            "max_influences": s.weights.max_influences,
+            "pruned_vertices": s.weights.pruned_vertices,
+            "max_prune_deviation": s.weights.max_prune_deviation,
+        },
+        "regressor": {
+            "exact": r.exact,
+            "max_residual": r.max_residual,
+            "nonzeros": r.nonzeros,
+            "negative_entries": r.negative_entries,
+            "joints": r.joints.iter().map(|j| json!({
+                "joint": j.joint,
+                "base_residual": j.base_residual,
+                "residual": j.residual,
+                "exact": j.exact,
+                "support": j.support,
+                "nonzeros": j.nonzeros,
+                "negative": j.negative,
+                "min_entry": j.min_entry,
+                "dependent_constraints": j.dependent_constraints,
+            })).collect::<Vec<_>>(),
+        },
+        "seconds": {
+            "clip": s.seconds.clip,
+            "correct": s.seconds.correct,
+            "carry": s.seconds.carry,
+            "regressor": s.seconds.regressor,
+            "assemble": s.seconds.assemble,
+            "total": s.seconds.total,
+        },
+    })
+}
+
+/// The archive `meshlam rerig` writes: the open layout of the final model, the composed
+/// provenance under `provenance_*` and the clipped offsets of every iteration.
+pub fn rerig_npz(out: &Rerig, name: &str) -> Npz {
+    let mut z = model_to_npz(&out.model, name);
+    for (key, a) in csr_to_npz(&out.provenance, name).iter() {
+        if key != "format" {
+            z.insert(&format!("provenance_{key}"), a.clone());
+        }
+    }
+    for (t, d) in out.clipped_offsets.iter().enumerate() {
+        let key = if t == 0 {
+            "clipped_offsets".to_string()
+        } else {
+            format!("clipped_offsets_{}", t + 1)
+        };
+        let flat: Vec<f64> = d.iter().flatten().copied().collect();
+        if let Ok(a) = Array::from_vec(&[d.len(), 3], flat) {
+            z.insert(&key, a);
+        }
+    }
+    z
+}
+
+/// Runs `rerig` on files and returns the JSON report.
+pub fn rerig_files(
+    model_spec: &str,
+    offsets: &Path,
+    out: &Path,
+    mesh: Option<&Path>,
+    opts: &RerigOptions,
+) -> Result<Value, CliError> {
+    let model = load_model(model_spec).map_err(|e| CliError::Invalid(e.to_string()))?;
+    let fields = read_offsets(offsets)?;
+    let start = Instant::now();
+    let result = run_loop(&model, &fields, opts)?;
+    let seconds = start.elapsed().as_secs_f64();
+    let name = out.display().to_string();
+    let z = rerig_npz(&result, &name);
+    write_npz(out, &z, npz_compression_for(&result.model))
+        .map_err(|e| CliError::Invalid(format!("{name}: {e}")))?;
+    if let Some(m) = mesh {
+        write_posed_obj(&result.model, result.model.template(), m)?;
+    }
+    let last = result.steps.last();
+    Ok(json!({
+        "model": model_spec,
+        "vertices_in": model.n_vertices(),
+        "faces_in": model.faces().len(),
+        "vertices_out": result.model.n_vertices(),
+        "faces_out": result.model.faces().len(),
+        "iterations": result.steps.len(),
+        "clipped": result.steps.iter().map(|s| s.clip.clipped).sum::<usize>(),
+        "regressor_exact": result.steps.iter().all(|s| s.regressor.exact),
+        "regressor_max_residual": result.steps.iter().map(|s| s.regressor.max_residual).fold(0.0, f64::max),
+        "max_edge_out": last.map(|s| s.correction.max_edge_out),
+        "steps": result.steps.iter().map(step_json).collect::<Vec<_>>(),
+        "seconds": seconds,
+    }))
+}
+
+/// Runs `meshlam rerig`.
+pub fn run(args: RerigArgs) -> Result<(), CliError> {
+    let mut params = RerigParams {
+        max_edge: args.max_edge,
+        prune_weights: args.prune_weights,
+        ..RerigParams::default()
+    };
+    if let Some(l) = &args.limits {
+        params.limits = read_limits(l)?;
+    }
+    let opts = RerigOptions {
+        iterations: args.iterations,
+        params,
+    };
+    let v = rerig_files(
+        &args.model,
+        &args.offsets,
+        &args.out,
+        args.mesh.as_deref(),
+        &opts,
+    )?;
+    if args.json {
+        println!("{}", serde_json::to_string(&v).map_err(CliError::other)?);
+    } else {
+        println!(
+            "{} -> {}: {} -> {} vertices in {} iteration(s), {} offsets clipped, regressor {} \
+             (residual {:.3e} m) ({:.3} s)",
+            args.model,
+            args.out.display(),
+            v["vertices_in"],
+            v["vertices_out"],
+            v["iterations"],
+            v["clipped"],
+            if v["regressor_exact"].as_bool() == Some(true) {
+                "exact"
+            } else {
+                "least squares"
+            },
+            v["regressor_max_residual"].as_f64().unwrap_or(f64::NAN),
+            v["seconds"].as_f64().unwrap_or(f64::NAN),
+        );
+    }
+    Ok(())
+}
+
+/// Runs `meshlam bench rerig`: times the whole loop (clip, correct, carry, regressor per
+/// iteration); loading the model and the offsets happens once, before.
+pub fn bench_rerig(args: BenchRerigArgs) -> Result<BenchReport, CliError> {
+    let model = load_model(&args.model).map_err(|e| CliError::Invalid(e.to_string()))?;
+    let fields = match &args.offsets {
+        Some(p) => read_offsets(p)?,
+        None => vec![rig::synthetic::hair_offsets(&model, 0.05)],
+    };
+    let opts = RerigOptions {
+        iterations: Some(args.iterations),
+        params: RerigParams {
+            max_edge: args.max_edge,
+            ..RerigParams::default()
+        },
+    };
+    time_op("rerig", args.repeat, || run_loop(&model, &fields, &opts))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model_io::read_model_npz;
+    use crate::tensor::{read_csr_npz, write_npy, write_npz, Compression};
+
+    fn temp(name: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("meshlam-rerig-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        dir.join(name)
+    }
+
+    #[test]
+    fn the_builtin_head_is_rerigged_into_a_model_meshlam_can_read_back() {
+        let head = rig::procedural::builtin_head();
+        let d = rig::synthetic::hair_offsets(head, 0.04);
+        let offsets = temp("d.npy");
+        let flat: Vec<f32> = d.iter().flatten().map(|&x| x as f32).collect();
+        write_npy(&offsets, &Array::from_vec(&[d.len(), 3], flat).unwrap()).unwrap();
+        let out = temp("rig.npz");
+        let mesh = temp("rig.obj");
+        let opts = RerigOptions {
+            iterations: Some(2),
+            ..Default::default()
+        };
+        let v = rerig_files("builtin", &offsets, &out, Some(&mesh), &opts).unwrap();
+        assert_eq!(v["iterations"], 2);
+        assert_eq!(v["regressor_exact"], true);
+        let back = read_model_npz(&out).unwrap();
+        assert_eq!(
+            back.n_vertices(),
+            v["vertices_out"].as_u64().unwrap() as usize
+        );
+        assert!(back.n_vertices() > head.n_vertices());
+        assert_eq!(back.n_joints(), 5);
+        // The provenance parts read as a scipy CSR matrix over the input model's vertices.
+        let z = read_npz(&out).unwrap();
+        let mut pz = Npz::new("p");
+        for k in ["data", "indices", "indptr", "shape"] {
+            pz.insert(k, z.require(&format!("provenance_{k}")).unwrap().clone());
+        }
+        pz.insert("format", Array::bytes_scalar(b"csr"));
+        let pfile = temp("p.npz");
+        write_npz(&pfile, &pz, Compression::Stored).unwrap();
+        let p = read_csr_npz(&pfile).unwrap();
+        assert_eq!((p.rows(), p.cols()), (back.n_vertices(), head.n_vertices()));
+        assert_eq!(
+            z.require("clipped_offsets").unwrap().shape(),
+            &[head.n_vertices(), 3]
+        );
+        let second = z.require("clipped_offsets_2").unwrap().shape().to_vec();
+        assert_eq!(second[1], 3);
+        assert!(second[0] > head.n_vertices());
+        // The OBJ holds the final template with UVs.
+        let data = meshcore::import::read_obj(&mesh).unwrap();
+        assert_eq!(data.positions.len(), back.n_vertices());
+        assert!(data.texcoord_faces.is_some() && !data.texcoords.is_empty());
+    }
+
+    #[test]
+    fn offsets_and_limits_that_do_not_fit_are_errors_naming_the_problem() {
+        let head = rig::procedural::builtin_head();
+        let n = head.n_vertices();
+        let bad = temp("bad.npy");
+        write_npy(
+            &bad,
+            &Array::from_vec(&[n, 2], vec![0.0f64; 2 * n]).unwrap(),
+        )
+        .unwrap();
+        let e = read_offsets(&bad).unwrap_err().to_string();
+        assert!(e.contains("(N, 3)") && e.contains("bad.npy"), "{e}");
+        let short = temp("short.npy");
+        write_npy(&short, &Array::from_vec(&[5, 3], vec![0.0f64; 15]).unwrap()).unwrap();
+        let fields = read_offsets(&short).unwrap();
+        let e = run_loop(head, &fields, &RerigOptions::default())
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("5 rows"), "{e}");
+        let mut nan = vec![0.0f64; 3 * n];
+        nan[3 * 7 + 1] = f64::NAN;
+        let nanf = temp("nan.npy");
+        write_npy(&nanf, &Array::from_vec(&[n, 3], nan).unwrap()).unwrap();
+        let e = read_offsets(&nanf).unwrap_err().to_string();
+        assert!(e.contains("vertex 7"), "{e}");
+        let lim = temp("limits.json");
+        std::fs::write(
+            &lim,
+            r#"{"groups": [{"name": "hair", "regions": ["scalp"], "limit": -1}]}"#,
+        )
+        .unwrap();
+        let e = read_limits(&lim).unwrap_err().to_string();
+        assert!(e.contains("hair"), "{e}");
+        std::fs::write(&lim, r#"{"defualt": 0.01}"#).unwrap();
+        let e = read_limits(&lim).unwrap_err().to_string();
+        assert!(e.contains("defualt"), "{e}");
+        std::fs::write(&lim, r#"{"mode": "norm", "default": 0.01}"#).unwrap();
+        let l = read_limits(&lim).unwrap();
+        assert_eq!((l.mode, l.default_limit), (ClipMode::Norm, 0.01));
+        assert_eq!(l.groups, OffsetLimits::meshlam().groups);
+        let two = vec![vec![[0.0; 3]; n], vec![[0.0; 3]; n]];
+        let opts = RerigOptions {
+            iterations: Some(3),
+            ..Default::default()
+        };
+        let e = run_loop(head, &two, &opts).unwrap_err().to_string();
+        assert!(e.contains("2 fields"), "{e}");
+    }
+}
