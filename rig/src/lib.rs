@@ -4,7 +4,8 @@
 //! a built-in procedural head for everyone without a FLAME licence, batched linear blend skinning,
 //! part-aware clipping of offsets ([`clip`]), carrying a rig through a remeshing's provenance
 //! ([`carry`]), a joint regressor refitted so the skeleton stays put ([`regressor`]) and the
-//! refinement loop that ties them to the topology correction ([`rerig`]).
+//! refinement loop that ties them to the topology correction ([`rerig`]); for meshes without a
+//! provenance, robust skin-weight transfer of every channel ([`transfer`]).
 #![forbid(unsafe_code)]
 // Index loops over x/y/z and small fixed matrices read more clearly than iterator chains.
 #![allow(clippy::needless_range_loop)]
@@ -20,3 +21,4 @@ pub mod procedural;
 pub mod regressor;
 pub mod rerig;
 pub mod synthetic;
+pub mod transfer;

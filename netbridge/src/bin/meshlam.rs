@@ -61,6 +61,8 @@ enum Command {
     Repair(cli::repair::RepairArgs),
     /// Offsets in, rig out: clip, deform, correct the topology, carry the rig, refit the joints.
     Rerig(cli::rerig::RerigArgs),
+    /// Carries a rig onto a mesh of any topology (robust skin-weight transfer of every channel).
+    Transfer(cli::transfer::TransferArgs),
 }
 
 fn run(cli: Cli) -> Result<(), CliError> {
@@ -76,6 +78,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
         Command::Remesh(args) => cli::remesh::run(args),
         Command::Repair(args) => cli::repair::run(args),
         Command::Rerig(args) => cli::rerig::run(args),
+        Command::Transfer(args) => cli::transfer::run(args),
     }
 }
 

@@ -12,6 +12,7 @@ pub mod remesh;
 pub mod repair;
 pub mod rerig;
 mod shared;
+pub mod transfer;
 
 /// An error of a subcommand, printed to stderr by `main`.
 #[derive(Debug, thiserror::Error)]
