@@ -32,7 +32,7 @@
 use crate::model::{Basis, BasisData, Eyelids, ModelError, UvLayout};
 use rayon::prelude::*;
 use sprs::{CsMat, TriMat};
-use std::collections::{BTreeMap, HashMap};
+use std::collections::BTreeMap;
 
 /// Why a channel could not be carried.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -321,20 +321,39 @@ pub fn carry_uvs(
         .collect();
     let flat: Vec<f64> = corner_in.iter().flatten().copied().collect();
     let values = carry_rows(cp, &flat, 2);
-    let mut coords: Vec<[f64; 2]> = Vec::new();
-    let mut index: HashMap<(u32, u64, u64), u32> = HashMap::new();
+    // One UV index per distinct (vertex, value): per vertex, a chain of the indices made for it
+    // (`first` per vertex, `next` per index), compared bit for bit.
+    let n_vertices = faces_out
+        .iter()
+        .flatten()
+        .map(|&v| v as usize + 1)
+        .max()
+        .unwrap_or(0);
+    let mut first = vec![u32::MAX; n_vertices];
+    let mut next: Vec<u32> = Vec::with_capacity(faces_out.len() * 2);
+    let mut coords: Vec<[f64; 2]> = Vec::with_capacity(faces_out.len() * 2);
     let mut faces = Vec::with_capacity(faces_out.len());
     for (f, t) in faces_out.iter().enumerate() {
         let mut ft = [0u32; 3];
         for k in 0..3 {
             let c = 3 * f + k;
             let uv = [values[2 * c], values[2 * c + 1]];
-            let key = (t[k], uv[0].to_bits(), uv[1].to_bits());
-            let next = coords.len() as u32;
-            ft[k] = *index.entry(key).or_insert_with(|| {
+            let v = t[k] as usize;
+            let mut at = first[v];
+            while at != u32::MAX {
+                let q = coords[at as usize];
+                if q[0].to_bits() == uv[0].to_bits() && q[1].to_bits() == uv[1].to_bits() {
+                    break;
+                }
+                at = next[at as usize];
+            }
+            if at == u32::MAX {
+                at = coords.len() as u32;
                 coords.push(uv);
-                next
-            });
+                next.push(first[v]);
+                first[v] = at;
+            }
+            ft[k] = at;
         }
         faces.push(ft);
     }

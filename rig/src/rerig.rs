@@ -37,7 +37,8 @@ use crate::carry::{
 use crate::clip::{clip_offsets, ClipError, ClipReport, OffsetLimits};
 use crate::model::{HeadModel, HeadModelParts, ModelError};
 use crate::regressor::{
-    carry_regressor, fit_regressor, JointTargets, RegressorError, RegressorParams, RegressorReport,
+    carry_regressor, fit_regressor, fit_regressor_cached, JointTargets, RegressorCache,
+    RegressorError, RegressorParams, RegressorReport,
 };
 use meshcore::remesh::{correct_topology, CorrectionError, CorrectionParams, CorrectionReport};
 use meshcore::{BuildError, Mesh};
@@ -131,8 +132,24 @@ pub struct RerigStep {
     pub face_provenance: Vec<u32>,
     /// The offsets actually applied, one per input vertex.
     pub clipped_offsets: Vec<[f64; 3]>,
+    /// With a [`Lineage`]: the composed provenance from its original model to the output
+    /// (`P` times the lineage's provenance).
+    pub composed_provenance: Option<CsMat<f64>>,
     /// What was done.
     pub report: StepReport,
+}
+
+/// Where a rig came from, for [`rerig_step_in`]: the original model, the composed provenance
+/// from it to the step's input (`N_in x N_0`), and the regressor factorisations of the original
+/// (kept across steps and calls).
+#[derive(Debug)]
+pub struct Lineage<'a> {
+    /// The original model.
+    pub original: &'a HeadModel,
+    /// `N_in x N_0`.
+    pub provenance: &'a CsMat<f64>,
+    /// The original model's regressor factorisations.
+    pub cache: &'a mut RegressorCache,
 }
 
 /// Why a step could not run.
@@ -189,7 +206,36 @@ pub fn rerig_step<T: Copy + Into<f64>>(
     targets: &JointTargets,
     params: &RerigParams,
 ) -> Result<RerigStep, RerigError> {
-    rerig_step_numbered(model, offsets, targets, params, 1)
+    rerig_step_numbered(model, offsets, targets, params, 1, None)
+}
+
+/// [`rerig_step`] for a rig carried from `lineage.original`: the regressor is fitted through the
+/// original's cached factorisations where they apply ([`fit_regressor_cached`]), which makes
+/// repeated steps (a loop, a training step after another) much cheaper, and the composed
+/// provenance is returned. The result is the same constraints met to the same tolerance.
+///
+/// ```
+/// use rig::regressor::{JointTargets, RegressorCache};
+/// use rig::rerig::{rerig_step_in, Lineage, RerigParams};
+/// let head = rig::procedural::builtin_head();
+/// let mut cache = RegressorCache::new();
+/// let identity = rig::carry::identity(head.n_vertices());
+/// let d = rig::synthetic::hair_offsets(head, 0.05);
+/// for _ in 0..2 {
+///     let lineage = Lineage { original: head, provenance: &identity, cache: &mut cache };
+///     let step = rerig_step_in(head, &d, &JointTargets::of(head), &RerigParams::default(), lineage).unwrap();
+///     assert!(step.report.regressor.exact);
+/// }
+/// assert!(cache.factored_joints() > 0);
+/// ```
+pub fn rerig_step_in<T: Copy + Into<f64>>(
+    model: &HeadModel,
+    offsets: &[[T; 3]],
+    targets: &JointTargets,
+    params: &RerigParams,
+    lineage: Lineage<'_>,
+) -> Result<RerigStep, RerigError> {
+    rerig_step_numbered(model, offsets, targets, params, 1, Some(lineage))
 }
 
 fn rerig_step_numbered<T: Copy + Into<f64>>(
@@ -198,6 +244,7 @@ fn rerig_step_numbered<T: Copy + Into<f64>>(
     targets: &JointTargets,
     params: &RerigParams,
     iteration: usize,
+    lineage: Option<Lineage<'_>>,
 ) -> Result<RerigStep, RerigError> {
     let start = Instant::now();
     let mut seconds = StepTimings::default();
@@ -243,14 +290,33 @@ fn rerig_step_numbered<T: Copy + Into<f64>>(
 
     let t = Instant::now();
     let base = carry_regressor(p, model.joint_regressor())?;
-    let (joint_regressor, regressor) = fit_regressor(
-        &base,
-        &template,
-        &shape_basis,
-        &expression_basis,
-        targets,
-        &params.regressor,
-    )?;
+    let mut composed_provenance = None;
+    let (joint_regressor, regressor) = match lineage {
+        None => fit_regressor(
+            &base,
+            &template,
+            &shape_basis,
+            &expression_basis,
+            targets,
+            &params.regressor,
+        )?,
+        Some(l) => {
+            let total = compose(p, l.provenance)?;
+            let fit = fit_regressor_cached(
+                l.cache,
+                l.original,
+                &total,
+                &base,
+                &template,
+                &shape_basis,
+                &expression_basis,
+                targets,
+                &params.regressor,
+            )?;
+            composed_provenance = Some(total);
+            fit
+        }
+    };
     seconds.regressor = t.elapsed().as_secs_f64();
 
     let t = Instant::now();
@@ -288,6 +354,7 @@ fn rerig_step_numbered<T: Copy + Into<f64>>(
         corner_provenance: corr.corner_provenance,
         face_provenance: corr.face_provenance,
         clipped_offsets: clipped.offsets,
+        composed_provenance,
     })
 }
 
@@ -346,18 +413,37 @@ pub fn rerig_loop<E: std::fmt::Display>(
     model: &HeadModel,
     iterations: usize,
     params: &RerigParams,
+    offsets_for: impl FnMut(IterationInput<'_>) -> Result<IterationOffsets, E>,
+) -> Result<Rerig, RerigError> {
+    rerig_loop_cached(
+        model,
+        iterations,
+        params,
+        &mut RegressorCache::new(),
+        offsets_for,
+    )
+}
+
+/// [`rerig_loop`] with the regressor factorisations of `model` kept in `cache`, so calls after
+/// the first (a training loop) reuse them.
+pub fn rerig_loop_cached<E: std::fmt::Display>(
+    model: &HeadModel,
+    iterations: usize,
+    params: &RerigParams,
+    cache: &mut RegressorCache,
     mut offsets_for: impl FnMut(IterationInput<'_>) -> Result<IterationOffsets, E>,
 ) -> Result<Rerig, RerigError> {
     let targets = JointTargets::of(model);
     let n0 = model.n_vertices();
-    let mut current = model.clone();
+    let mut owned: Option<HeadModel> = None;
     let mut total = crate::carry::identity(n0);
     let mut clipped_offsets = Vec::with_capacity(iterations);
     let mut steps = Vec::with_capacity(iterations);
     for iteration in 1..=iterations {
+        let current = owned.as_ref().unwrap_or(model);
         let given = offsets_for(IterationInput {
             iteration,
-            model: &current,
+            model: current,
             provenance: &total,
         })
         .map_err(|e| RerigError::Callback {
@@ -378,14 +464,29 @@ pub fn rerig_loop<E: std::fmt::Display>(
                 });
             }
         };
-        let step = rerig_step_numbered(&current, &offsets, &targets, params, iteration)?;
-        total = compose(&step.provenance, &total)?;
+        let lineage = Lineage {
+            original: model,
+            provenance: &total,
+            cache: &mut *cache,
+        };
+        let step = rerig_step_numbered(
+            current,
+            &offsets,
+            &targets,
+            params,
+            iteration,
+            Some(lineage),
+        )?;
+        total = match step.composed_provenance {
+            Some(p) => p,
+            None => compose(&step.provenance, &total)?,
+        };
         clipped_offsets.push(step.clipped_offsets);
         steps.push(step.report);
-        current = step.model;
+        owned = Some(step.model);
     }
     Ok(Rerig {
-        model: current,
+        model: owned.unwrap_or_else(|| model.clone()),
         provenance: total,
         clipped_offsets,
         steps,

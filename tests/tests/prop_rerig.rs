@@ -406,3 +406,54 @@ fn corrections_with_collapses_are_measured_and_bounded() {
         c.folds_fixed_by_collapse, c.removed_faces, r.max_residual, m.joints, m.pose_gap
     );
 }
+
+#[test]
+fn the_cached_fit_of_a_later_call_meets_the_same_constraints() {
+    use rig::regressor::RegressorCache;
+    use rig::rerig::{rerig_step_in, Lineage};
+    let model = flame_noise();
+    let identity = rig::carry::identity(model.n_vertices());
+    let mut cache = RegressorCache::new();
+    let targets = JointTargets::of(model);
+    for (call, amplitude) in [0.05, 0.03].into_iter().enumerate() {
+        let lineage = Lineage {
+            original: model,
+            provenance: &identity,
+            cache: &mut cache,
+        };
+        let d = hair_offsets(model, amplitude);
+        let step = rerig_step_in(model, &d, &targets, &RerigParams::default(), lineage).unwrap();
+        let r = &step.report.regressor;
+        assert!(r.exact, "call {call}: {r:?}");
+        // Every moved joint went through the cached factorisation (the others keep their base).
+        for j in &r.joints {
+            assert!(
+                j.cached || j.solves == 0,
+                "call {call}: joint {} took the general path",
+                j.joint
+            );
+        }
+        assert!(r.joints.iter().any(|j| j.cached && j.base_residual > 1e-6));
+        assert_eq!(
+            step.composed_provenance.as_ref().map(|p| p.shape()),
+            Some(step.provenance.shape())
+        );
+        let m = measure(model, model, &step, &[51 + call as u64]);
+        assert!(
+            m.joints <= 1e-9,
+            "call {call}: joints moved by {}",
+            m.joints
+        );
+        assert!(
+            m.carried <= 1e-9,
+            "call {call}: carried skinning differs by {}",
+            m.carried
+        );
+        assert!(
+            m.survivors <= 1e-9,
+            "call {call}: survivors moved by {}",
+            m.survivors
+        );
+    }
+    assert!(cache.factored_joints() >= 1 && cache.bytes() > 0);
+}

@@ -50,6 +50,9 @@ use nalgebra::{DMatrix, DVector};
 use rayon::prelude::*;
 use sprs::{CsMat, TriMat};
 
+pub mod cached;
+pub use cached::{fit_regressor_cached, RegressorCache};
+
 /// The right-hand sides of the regressor constraints: the joints (and their linear dependence on
 /// the coefficients) that the fitted regressor must reproduce.
 #[derive(Debug, Clone, PartialEq)]
@@ -116,6 +119,8 @@ pub struct JointFit {
     /// Constraints of the kept solve that were numerically dependent on the others on its
     /// support and so not enforced (their residual is part of `residual`).
     pub dependent_constraints: usize,
+    /// Whether the row came from a [`RegressorCache`] factorisation (see [`cached`]).
+    pub cached: bool,
 }
 
 /// What [`fit_regressor`] did, per joint and overall.
@@ -432,6 +437,7 @@ fn fit_joint(
         min_entry: 0.0,
         solves: 0,
         dependent_constraints: 0,
+        cached: false,
     };
     let finish = |x: Vec<(usize, f64)>, mut fit: JointFit| {
         fit.nonzeros = x.len();
@@ -500,18 +506,9 @@ fn fit_joint(
     finish(best.row, fit)
 }
 
-/// Fits a regressor for a rig with `template` and bases `shape`, `expression` (`N` vertices)
-/// starting from `base` (`K x N`, e.g. [`carry_regressor`]'s), meeting `targets` (see the
-/// module docs).
-pub fn fit_regressor(
-    base: &CsMat<f64>,
-    template: &[[f64; 3]],
-    shape: &Basis,
-    expression: &Basis,
-    targets: &JointTargets,
-    params: &RegressorParams,
-) -> Result<(CsMat<f64>, RegressorReport), RegressorError> {
-    let n = template.len();
+/// Checks the sizes and values of a fit's inputs.
+fn check_inputs(base: &CsMat<f64>, c: &Constraints<'_>) -> Result<(), RegressorError> {
+    let n = c.template.len();
     let k = base.rows();
     let size = |what, expected, found| {
         if expected == found {
@@ -525,20 +522,21 @@ pub fn fit_regressor(
         }
     };
     size("regressor columns", n, base.cols())?;
-    size("shape basis vertices", n, shape.n_vertices())?;
-    size("expression basis vertices", n, expression.n_vertices())?;
-    size("target joints", k, targets.rest.len())?;
+    size("shape basis vertices", n, c.shape.n_vertices())?;
+    size("expression basis vertices", n, c.expression.n_vertices())?;
+    size("target joints", k, c.targets.rest.len())?;
     size(
         "target shape dirs",
-        3 * k * shape.n_components(),
-        targets.shape_dirs.len(),
+        3 * k * c.shape.n_components(),
+        c.targets.shape_dirs.len(),
     )?;
     size(
         "target expression dirs",
-        3 * k * expression.n_components(),
-        targets.expression_dirs.len(),
+        3 * k * c.expression.n_components(),
+        c.targets.expression_dirs.len(),
     )?;
-    if let Some(i) = template
+    if let Some(i) = c
+        .template
         .iter()
         .position(|p| !p.iter().all(|x| x.is_finite()))
     {
@@ -547,24 +545,29 @@ pub fn fit_regressor(
             index: i,
         });
     }
-    let all_targets = targets
+    let all_targets = c
+        .targets
         .rest
         .iter()
         .flatten()
-        .chain(&targets.shape_dirs)
-        .chain(&targets.expression_dirs);
+        .chain(&c.targets.shape_dirs)
+        .chain(&c.targets.expression_dirs);
     if let Some(i) = all_targets.clone().position(|x| !x.is_finite()) {
         return Err(RegressorError::NonFinite {
             what: "target value",
             index: i,
         });
     }
-    let c = Constraints {
-        template,
-        shape,
-        expression,
-        targets,
-    };
+    Ok(())
+}
+
+/// Runs `fit` for every joint's base row (in parallel) and assembles the regressor and report.
+fn fit_rows(
+    base: &CsMat<f64>,
+    n: usize,
+    fit: impl Fn(usize, Vec<(usize, f64)>) -> (Vec<(usize, f64)>, JointFit) + Sync,
+) -> (CsMat<f64>, RegressorReport) {
+    let k = base.rows();
     let base = base.to_csr();
     let rows: Vec<Vec<(usize, f64)>> = base
         .outer_iterator()
@@ -578,7 +581,7 @@ pub fn fit_regressor(
     let fitted: Vec<(Vec<(usize, f64)>, JointFit)> = rows
         .into_par_iter()
         .enumerate()
-        .map(|(j, row)| fit_joint(&c, j, row, params))
+        .map(|(j, row)| fit(j, row))
         .collect();
     let mut t = TriMat::new((k, n));
     let mut joints = Vec::with_capacity(k);
@@ -595,7 +598,30 @@ pub fn fit_regressor(
         exact: joints.iter().all(|f| f.exact),
         joints,
     };
-    Ok((t.to_csr(), report))
+    (t.to_csr(), report)
+}
+
+/// Fits a regressor for a rig with `template` and bases `shape`, `expression` (`N` vertices)
+/// starting from `base` (`K x N`, e.g. [`carry_regressor`]'s), meeting `targets` (see the
+/// module docs).
+pub fn fit_regressor(
+    base: &CsMat<f64>,
+    template: &[[f64; 3]],
+    shape: &Basis,
+    expression: &Basis,
+    targets: &JointTargets,
+    params: &RegressorParams,
+) -> Result<(CsMat<f64>, RegressorReport), RegressorError> {
+    let c = Constraints {
+        template,
+        shape,
+        expression,
+        targets,
+    };
+    check_inputs(base, &c)?;
+    Ok(fit_rows(base, template.len(), |j, row| {
+        fit_joint(&c, j, row, params)
+    }))
 }
 
 #[cfg(test)]
