@@ -192,7 +192,7 @@ def builtin_case(exe: Path, tmp: Path) -> dict:
     return z
 
 
-def flame_pickle_case(exe: Path, tmp: Path, builtin: dict) -> None:
+def flame_pickle_case(exe: Path, tmp: Path, builtin: dict) -> tuple | None:
     rng = np.random.default_rng(5)
     n = builtin["v_template"].shape[0]
     s, e = int(builtin["meshlam_n_shape"]), int(builtin["meshlam_n_expression"])
@@ -225,45 +225,54 @@ def flame_pickle_case(exe: Path, tmp: Path, builtin: dict) -> None:
     out = tmp / "flame-rig.npz"
     r = run(exe, "rerig", str(pkl), "--offsets", str(offsets), "--limits", str(limits), "--out", str(out), "--json")
     check("rerig of a synthetic FLAME pickle (400 components)", r.returncode == 0, r.stderr.strip())
+    old = {k: (v.toarray() if sp.issparse(v) else np.asarray(v)) for k, v in model.items() if k not in ("bs_style", "bs_type")}
     if r.returncode != 0:
-        return
+        return pkl, old
     rep = json.loads(r.stdout)
     check("rerig FLAME pickle: offsets clipped to 3 cm, splits made, regressor exact",
           rep["clipped"] > 0 and rep["steps"][0]["correction"]["splits"] > 0 and rep["regressor_exact"],
           f"clipped {rep['clipped']}, vertices {rep['vertices_in']} -> {rep['vertices_out']}, "
           f"residual {rep['regressor_max_residual']:.2e} m, {rep['seconds']:.2f} s")
-    old = {k: (v.toarray() if sp.issparse(v) else np.asarray(v)) for k, v in model.items() if k not in ("bs_style", "bs_type")}
     verify_rerig("flame-pickle", exe, old, out, None, tmp)
+    return pkl, old
 
 
-def transfer_case(exe: Path, tmp: Path, builtin: dict) -> None:
+def transfer_check(tag: str, exe: Path, source: str, old: dict, n_shape: int, target: Path, tmp: Path) -> None:
+    out = tmp / f"{tag}-transferred.npz"
+    r = run(exe, "transfer", source, str(target), "--out", str(out), "--json")
+    check(f"{tag}: transfer onto the remeshed template", r.returncode == 0, r.stderr.strip())
+    if r.returncode != 0:
+        return
+    rep = json.loads(r.stdout)
+    check(f"{tag}: transfer: most vertices matched, regressor exact",
+          rep["matched"] >= 0.9 * rep["vertices"] and rep["regressor_exact"],
+          f"{rep['matched']} of {rep['vertices']} matched, {rep['inpainted']} inpainted, "
+          f"residual {rep['regressor_max_residual']:.2e} m, {rep['seconds']:.2f} s")
+    new = model_arrays(np.load(out))
+    rng = np.random.default_rng(3)
+    beta = np.zeros(old["shapedirs"].shape[2])
+    beta[:n_shape] = rng.uniform(-1, 1, n_shape)
+    beta[300:] = rng.uniform(-1, 1, old["shapedirs"].shape[2] - 300)
+    j_old = old["J_regressor"] @ (old["v_template"] + old["shapedirs"] @ beta)
+    j_new = new["J_regressor"] @ (new["v_template"] + new["shapedirs"] @ beta)
+    d = np.abs(j_old - j_new).max()
+    check(f"{tag}: transfer: the skeleton is the source's", d <= 1e-9, f"max diff {d:.2e} m")
+    w = new["weights"]
+    check(f"{tag}: transfer: weights non-negative, rows sum to 1",
+          (w >= 0).all() and np.abs(w.sum(1) - 1).max() <= 1e-12)
+
+
+def transfer_case(exe: Path, tmp: Path, builtin: dict, flame: tuple | None) -> None:
     head = tmp / "head.obj"
     r = run(exe, "pose", "builtin", "--out", str(head))
     check("pose builtin -> OBJ", r.returncode == 0, r.stderr.strip())
     target = tmp / "remeshed.obj"
     r = run(exe, "remesh", str(head), str(target), "--target-edge", "0.008")
     check("remesh the template", r.returncode == 0, r.stderr.strip())
-    out = tmp / "transferred.npz"
-    r = run(exe, "transfer", "builtin", str(target), "--out", str(out), "--json")
-    check("transfer builtin onto the remeshed template", r.returncode == 0, r.stderr.strip())
-    if r.returncode != 0:
-        return
-    rep = json.loads(r.stdout)
-    check("transfer: most vertices matched, regressor exact",
-          rep["matched"] >= 0.9 * rep["vertices"] and rep["regressor_exact"],
-          f"{rep['matched']} of {rep['vertices']} matched, {rep['inpainted']} inpainted")
-    z = np.load(out)
-    new = model_arrays(z)
-    old = model_arrays(builtin)
-    rng = np.random.default_rng(3)
-    beta = np.zeros(old["shapedirs"].shape[2])
-    beta[: int(builtin["meshlam_n_shape"])] = rng.uniform(-1, 1, int(builtin["meshlam_n_shape"]))
-    j_old = old["J_regressor"] @ (old["v_template"] + old["shapedirs"] @ beta)
-    j_new = new["J_regressor"] @ (new["v_template"] + new["shapedirs"] @ beta)
-    d = np.abs(j_old - j_new).max()
-    check("transfer: the skeleton is the source's", d <= 1e-9, f"max diff {d:.2e} m")
-    w = new["weights"]
-    check("transfer: weights non-negative, rows sum to 1", (w >= 0).all() and np.abs(w.sum(1) - 1).max() <= 1e-12)
+    transfer_check("builtin", exe, "builtin", model_arrays(builtin), int(builtin["meshlam_n_shape"]), target, tmp)
+    if flame is not None:
+        pkl, model = flame
+        transfer_check("flame-pickle", exe, str(pkl), model, 300, target, tmp)
 
 
 def main() -> int:
@@ -275,8 +284,8 @@ def main() -> int:
         tmp = Path(tmp)
         builtin = builtin_case(exe, tmp)
         if builtin:
-            flame_pickle_case(exe, tmp, builtin)
-            transfer_case(exe, tmp, builtin)
+            flame = flame_pickle_case(exe, tmp, builtin)
+            transfer_case(exe, tmp, builtin, flame)
     print(f"{RESULTS['passed']} passed, {RESULTS['failed']} failed")
     return 1 if RESULTS["failed"] else 0
 
