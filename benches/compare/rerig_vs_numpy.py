@@ -54,8 +54,9 @@ def vertex_normals(v, f):
 
 
 def hair_field(z, amplitude=0.05):
-    """As rig::synthetic::hair_offsets: along the normals of the scalp, fading in over its lowest
-    30 %, half the amplitude at the front growing to the full amplitude at the back."""
+    """Along the normals of the scalp, fading in over its lowest 30 %, half the amplitude at the
+    front growing to the full amplitude at the back (rig::synthetic::hair_offsets without its
+    fade at the scalp's border; both sides read the same .npy)."""
     v, f = z["v_template"], z["f"].astype(np.int64)
     s = z["region_scalp"]
     n = vertex_normals(v, f)

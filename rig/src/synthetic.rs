@@ -181,10 +181,11 @@ fn smoothstep01(t: f64) -> f64 {
 
 /// A hair-like offset field on `model`: every vertex of the `scalp` region (without one, the
 /// vertices in the top 40 % of the template's height) moves along its rest normal by up to
-/// `amplitude`, fading in over the lowest 30 % of the scalp's height and growing from half the
-/// amplitude at the front to the full amplitude at the back; the other vertices stay. Smooth,
-/// outward, and with an amplitude several times the edge length it stretches edges far past a
-/// correction's `max_edge`.
+/// `amplitude`, fading in over the lowest 30 % of the scalp's height and over the first five
+/// rings of mesh edges from the scalp's border, and growing from half the amplitude at the front
+/// to the full amplitude at the back; the other vertices stay. Smooth, outward, and with an
+/// amplitude several times the edge length it stretches edges far past a correction's
+/// `max_edge`.
 ///
 /// ```
 /// let head = rig::procedural::builtin_head();
@@ -219,11 +220,40 @@ pub fn hair_offsets(model: &HeadModel, amplitude: f64) -> Vec<[f64; 3]> {
     };
     let (y0, y1) = range(1);
     let (z0, z1) = range(2);
+    // Rings of mesh edges from the vertices outside the scalp (breadth first).
+    const RINGS: usize = 5;
+    let mut in_scalp = vec![false; t.len()];
+    for &v in &scalp {
+        in_scalp[v] = true;
+    }
+    let mut nb: Vec<Vec<usize>> = vec![Vec::new(); t.len()];
+    for f in model.faces() {
+        for k in 0..3 {
+            let (a, b) = (f[k] as usize, f[(k + 1) % 3] as usize);
+            nb[a].push(b);
+            nb[b].push(a);
+        }
+    }
+    let mut ring = vec![usize::MAX; t.len()];
+    let mut queue: std::collections::VecDeque<usize> =
+        (0..t.len()).filter(|&v| !in_scalp[v]).collect();
+    for &v in &queue {
+        ring[v] = 0;
+    }
+    while let Some(v) = queue.pop_front() {
+        for &w in &nb[v] {
+            if ring[w] == usize::MAX {
+                ring[w] = ring[v] + 1;
+                queue.push_back(w);
+            }
+        }
+    }
     let mut out = vec![[0.0; 3]; t.len()];
     for &v in &scalp {
         let rise = smoothstep01((t[v][1] - y0) / (0.3 * (y1 - y0)).max(f64::MIN_POSITIVE));
+        let inside = smoothstep01(ring[v].min(RINGS) as f64 / RINGS as f64);
         let back = (z1 - t[v][2]) / (z1 - z0).max(f64::MIN_POSITIVE);
-        let s = amplitude * rise * (0.5 + 0.5 * back.clamp(0.0, 1.0));
+        let s = amplitude * rise * inside * (0.5 + 0.5 * back.clamp(0.0, 1.0));
         out[v] = normals[v].map(|x| s * x);
     }
     out

@@ -32,7 +32,9 @@ fn pruned(model: &HeadModel, k: usize) -> HeadModel {
 fn max_gap(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
     a.iter()
         .zip(b)
-        .map(|(x, y)| ((x[0] - y[0]).powi(2) + (x[1] - y[1]).powi(2) + (x[2] - y[2]).powi(2)).sqrt())
+        .map(|(x, y)| {
+            ((x[0] - y[0]).powi(2) + (x[1] - y[1]).powi(2) + (x[2] - y[2]).powi(2)).sqrt()
+        })
         .fold(0.0, f64::max)
 }
 
@@ -53,7 +55,11 @@ fn compare(model: &HeadModel, options: &AvatarOptions) -> (f64, f64, f64) {
         let full = forward::<f64>(model, &params).unwrap().vertices;
         prune = prune.max(max_gap(&want, &full));
         let got = play_frame(&glb, f).unwrap();
-        let mapped: Vec<[f64; 3]> = avatar.vertex_map.iter().map(|&v| want[v as usize]).collect();
+        let mapped: Vec<[f64; 3]> = avatar
+            .vertex_map
+            .iter()
+            .map(|&v| want[v as usize])
+            .collect();
         let gap = max_gap(&got, &mapped);
         if frame.eyelids.iter().all(|e| e.abs() < 1e-9) {
             plain = plain.max(gap);
@@ -73,7 +79,9 @@ fn the_builtin_avatar_plays_like_the_rig() {
         ..AvatarOptions::default()
     };
     let (plain, lids, prune) = compare(head, &options);
-    eprintln!("builtin: plain frames {plain:.2e} m, eyelid frames {lids:.2e} m, pruning {prune:.2e} m");
+    eprintln!(
+        "builtin: plain frames {plain:.2e} m, eyelid frames {lids:.2e} m, pruning {prune:.2e} m"
+    );
     assert!(plain <= 1e-5, "{plain}");
     assert!(lids <= 2e-3, "{lids}");
     // At most 3 influences per vertex: nothing pruned, the weights only renormalised.
@@ -84,7 +92,10 @@ fn the_builtin_avatar_plays_like_the_rig() {
     assert!(r.sparse_targets > 0);
     assert_eq!(r.frames, 120);
     let bytes = avatar.to_glb().unwrap().len();
-    eprintln!("builtin avatar: {bytes} bytes, {} of {} targets sparse", r.sparse_targets, r.morph_targets);
+    eprintln!(
+        "builtin avatar: {bytes} bytes, {} of {} targets sparse",
+        r.sparse_targets, r.morph_targets
+    );
     assert!(bytes < 5 << 20, "{bytes} bytes");
 }
 

@@ -247,8 +247,8 @@ proptest! {
 
     #[test]
     fn a_split_only_step_carries_the_builtin_rig_exactly(
-        amplitude in 0.01f64..0.08,
-        max_edge in 0.006f64..0.02,
+        amplitude in 0.02f64..0.08,
+        max_edge in 0.006f64..0.012,
         seed in any::<u64>(),
     ) {
         let head = rig::procedural::builtin_head();

@@ -40,6 +40,7 @@
 mod buffer;
 pub mod clip;
 pub mod eval;
+pub mod paint;
 
 pub use clip::Clip;
 
@@ -320,17 +321,16 @@ fn top_weights(model: &HeadModel, k: usize) -> (Vec<[u16; 4]>, Vec<[f32; 4]>, us
         }
         let mut j4 = [0u16; 4];
         let mut w4 = [0.0f32; 4];
-        // Renormalise in f32 so the stored weights sum to 1 as closely as f32 allows.
-        let mut acc = 0.0f32;
+        // Weights in f32; the largest absorbs the rounding so the four sum to 1 as closely as
+        // f32 allows. A weight that rounds to zero keeps joint 0 (glTF viewers and the validator
+        // expect unused slots as joint 0, weight 0).
         let n = e.len().min(k);
         for (slot, x) in e.iter().take(n).enumerate() {
-            j4[slot] = x.0 as u16;
-            w4[slot] = if slot + 1 == n {
-                1.0 - acc
-            } else {
-                (x.1 / kept) as f32
-            };
-            acc += w4[slot];
+            w4[slot] = (x.1 / kept) as f32;
+            j4[slot] = if w4[slot] > 0.0 { x.0 as u16 } else { 0 };
+        }
+        if n > 0 {
+            w4[0] = 1.0 - w4[1..].iter().sum::<f32>();
         }
         joints.push(j4);
         weights.push(w4);

@@ -41,6 +41,8 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     // Subcommands: one line each, in alphabetical order.
+    /// Offsets in, animatable glTF avatar out: clip, correct, carry the rig, export.
+    Avatar(cli::avatar::AvatarArgs),
     /// Times one operation in-process and prints JSON.
     Bench(cli::bench::BenchArgs),
     /// Closest points of a mesh to query points (.npy) into an .npz.
@@ -49,6 +51,8 @@ enum Command {
     ConvertModel(cli::convert_model::ConvertModelArgs),
     /// The paper's topology correction: splits long edges, resolves folds and tiny faces.
     Correct(cli::correct::CorrectArgs),
+    /// The main job on the built-in head: a hair-like field, 2 iterations, a painted, animated glTF.
+    Demo(cli::demo::DemoArgs),
     /// Prints the defect report of a mesh file (OBJ), computed on the raw face list.
     Inspect(cli::inspect::InspectArgs),
     /// Writes a differential operator (Laplacian or mass matrix) as a scipy CSR .npz.
@@ -68,10 +72,12 @@ enum Command {
 fn run(cli: Cli) -> Result<(), CliError> {
     match cli.command {
         // Dispatch: one line each, in the same order as above.
+        Command::Avatar(args) => cli::avatar::run(args),
         Command::Bench(args) => cli::bench::run(args),
         Command::Closest(args) => cli::closest::run(args),
         Command::ConvertModel(args) => cli::convert_model::run(args),
         Command::Correct(args) => cli::correct::run(args),
+        Command::Demo(args) => cli::demo::run(args),
         Command::Inspect(args) => cli::inspect::run(args),
         Command::Operator(args) => cli::operator::run(args),
         Command::Pose(args) => cli::pose::run(args),

@@ -1,10 +1,12 @@
 //! The `meshlam` subcommands, one module each. Every `run` returns a [`CliError`] instead of
 //! panicking; `main` prints it to stderr and exits non-zero.
 
+pub mod avatar;
 pub mod bench;
 pub mod closest;
 pub mod convert_model;
 pub mod correct;
+pub mod demo;
 pub mod inspect;
 pub mod operator;
 pub mod pose;
