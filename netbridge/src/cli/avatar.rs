@@ -144,7 +144,18 @@ pub fn run_job(job: AvatarJob<'_>) -> Result<Value, CliError> {
         .map_err(|e| CliError::Invalid(format!("{name}: {e}")))?;
     }
     progress.finish();
-    let file_bytes = std::fs::metadata(job.out).map(|m| m.len()).unwrap_or(0);
+    // A .gltf keeps its buffer in the .bin beside it: both count.
+    let size = |p: &Path| std::fs::metadata(p).map(|m| m.len()).unwrap_or(0);
+    let is_gltf = job
+        .out
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("gltf"));
+    let file_bytes = size(job.out)
+        + if is_gltf {
+            size(&job.out.with_extension("bin"))
+        } else {
+            0
+        };
     let report: &AvatarReport = &avatar.report;
     Ok(json!({
         "model": job.model_name,

@@ -103,7 +103,10 @@ mod tests {
             out: &gltf_out,
             rig: Some(&dir.join("rig.npz")),
         };
-        run_job(job).unwrap();
+        let v = run_job(job).unwrap();
         assert!(dir.join("demo.bin").is_file() && dir.join("rig.npz").is_file());
+        let json_len = std::fs::metadata(&gltf_out).unwrap().len();
+        let bin_len = std::fs::metadata(dir.join("demo.bin")).unwrap().len();
+        assert_eq!(v["file_bytes"].as_u64().unwrap(), json_len + bin_len);
     }
 }
