@@ -147,33 +147,6 @@ pub fn synthetic_model(size: SyntheticSize, seed: u64, f32_bases: bool) -> HeadM
     .expect("the synthetic parts satisfy every check")
 }
 
-/// Area-weighted vertex normals of a triangle mesh (zero for a vertex in no face).
-fn vertex_normals(positions: &[[f64; 3]], faces: &[[u32; 3]]) -> Vec<[f64; 3]> {
-    let mut n = vec![[0.0f64; 3]; positions.len()];
-    for t in faces {
-        let [a, b, c] = t.map(|i| positions[i as usize]);
-        let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
-        let w = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
-        let x = [
-            u[1] * w[2] - u[2] * w[1],
-            u[2] * w[0] - u[0] * w[2],
-            u[0] * w[1] - u[1] * w[0],
-        ];
-        for &i in t {
-            for k in 0..3 {
-                n[i as usize][k] += x[k];
-            }
-        }
-    }
-    for v in n.iter_mut() {
-        let len = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-        if len > 0.0 {
-            *v = v.map(|x| x / len);
-        }
-    }
-    n
-}
-
 fn smoothstep01(t: f64) -> f64 {
     let t = t.clamp(0.0, 1.0);
     t * t * (3.0 - 2.0 * t)
@@ -197,7 +170,10 @@ fn smoothstep01(t: f64) -> f64 {
 /// ```
 pub fn hair_offsets(model: &HeadModel, amplitude: f64) -> Vec<[f64; 3]> {
     let t = model.template();
-    let normals = vertex_normals(t, model.faces());
+    // A model's faces index its template (checked by HeadModel::new), so this cannot fail.
+    let normals =
+        meshcore::ops::vertex_normals(t, model.faces(), meshcore::ops::NormalWeighting::Area)
+            .unwrap_or_else(|_| vec![[0.0; 3]; t.len()]);
     let scalp: Vec<usize> = match model.region("scalp") {
         Some(r) if !r.is_empty() => r.iter().map(|&v| v as usize).collect(),
         _ => {

@@ -256,37 +256,19 @@ fn split_vertices(model: &HeadModel) -> (Vec<u32>, Vec<Option<u32>>, Vec<u32>) {
     (map, uv_of, tris)
 }
 
-fn normals(positions: &[[f64; 3]], faces: &[[u32; 3]]) -> Vec<[f32; 3]> {
-    let mut n = vec![[0.0f64; 3]; positions.len()];
-    for t in faces {
-        let [a, b, c] = t.map(|i| positions[i as usize]);
-        let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
-        let w = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
-        let x = [
-            u[1] * w[2] - u[2] * w[1],
-            u[2] * w[0] - u[0] * w[2],
-            u[0] * w[1] - u[1] * w[0],
-        ];
-        for &i in t {
-            for k in 0..3 {
-                n[i as usize][k] += x[k];
-            }
-        }
-    }
-    n.iter()
+/// Area-weighted unit vertex normals in f32; a vertex in no face gets +y.
+fn normals(positions: &[[f64; 3]], faces: &[[u32; 3]]) -> Result<Vec<[f32; 3]>, AvatarError> {
+    let n = meshcore::ops::vertex_normals(positions, faces, meshcore::ops::NormalWeighting::Area)
+        .map_err(|e| AvatarError::Options(format!("rest mesh: {e}")))?;
+    Ok(n.iter()
         .map(|v| {
-            let len = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-            if len > 0.0 {
-                [
-                    (v[0] / len) as f32,
-                    (v[1] / len) as f32,
-                    (v[2] / len) as f32,
-                ]
+            if v.iter().all(|x| x.is_finite()) && *v != [0.0; 3] {
+                v.map(|x| x as f32)
             } else {
                 [0.0, 1.0, 0.0]
             }
         })
-        .collect()
+        .collect())
 }
 
 /// The `k` largest weights of every rig vertex, renormalised: (joints, weights) padded with
@@ -413,7 +395,7 @@ pub fn build_avatar(model: &HeadModel, options: &AvatarOptions) -> Result<GltfAv
         .flat_map(|&v| shaped[v as usize].map(|x| x as f32))
         .collect();
     let position = b.accessor(&pos, Type::Vec3, ViewTarget::Vertices, Some(&pos));
-    let rig_normals = normals(&shaped, model.faces());
+    let rig_normals = normals(&shaped, model.faces())?;
     let nrm: Vec<f32> = map.iter().flat_map(|&v| rig_normals[v as usize]).collect();
     let normal = b.accessor(&nrm, Type::Vec3, ViewTarget::Vertices, None);
     let mut attributes = BTreeMap::new();

@@ -17,8 +17,9 @@
 //! this way, or a joint whose support lost a vertex (a collapse), takes the general path.
 
 use super::{
-    check_inputs, cholesky_solve, fit_joint, fit_rows, max_abs, pivoted_cholesky, Constraints,
-    JointFit, JointTargets, RegressorError, RegressorParams, RegressorReport, PIVOT_TOLERANCE,
+    check_inputs, cholesky_solve, finish, fit_joint, fit_rows, max_abs, nearest_to_base,
+    pivoted_cholesky, weighted_support, Constraints, JointFit, JointTargets, RegressorError,
+    RegressorParams, RegressorReport, PIVOT_TOLERANCE,
 };
 use crate::model::{Basis, BasisData, HeadModel};
 use nalgebra::{DMatrix, Matrix3, Vector3};
@@ -110,32 +111,9 @@ fn support_of(
     base: &[(usize, f64)],
     n_constraints: usize,
 ) -> (Vec<usize>, Vec<f64>) {
-    let t = m.template();
-    let n = t.len();
-    let in_base: std::collections::HashSet<usize> = base.iter().map(|e| e.0).collect();
-    let anchors: Vec<[f64; 3]> = base.iter().map(|&(i, _)| t[i]).collect();
-    let mut order: Vec<(f64, usize)> = (0..n)
-        .filter(|i| !in_base.contains(i))
-        .map(|i| {
-            let p = t[i];
-            let d = anchors
-                .iter()
-                .map(|q| (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2))
-                .fold(f64::INFINITY, f64::min);
-            (d, i)
-        })
-        .collect();
-    order.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-    let w_max = base.iter().fold(0.0f64, |a, e| a.max(e.1.abs()));
-    let eps = 0.1 * if w_max > 0.0 { w_max } else { 1.0 };
+    let n = m.n_vertices();
     let size = (2 * n_constraints).max(base.len() + n_constraints).min(n);
-    let mut support: Vec<usize> = base.iter().map(|e| e.0).collect();
-    let mut weights: Vec<f64> = base.iter().map(|e| e.1.max(0.0) + eps).collect();
-    for &(_, i) in order.iter().take(size.saturating_sub(base.len())) {
-        support.push(i);
-        weights.push(eps);
-    }
-    (support, weights)
+    weighted_support(base, &nearest_to_base(m.template(), base), size)
 }
 
 fn basis_row(b: &Basis, i: usize, out: &mut [f64]) {
@@ -207,25 +185,10 @@ fn fit_cached(
     let t = c.target(k);
     let r0 = c.residual(&x0, &t);
     let base_residual = max_abs(&r0);
-    let mut fit = JointFit {
-        joint: k,
-        nonzeros: x0.len(),
-        support: 0,
-        residual: base_residual,
-        base_residual,
-        exact: base_residual <= params.tolerance,
-        negative: 0,
-        min_entry: 0.0,
-        solves: 0,
-        dependent_constraints: 0,
-        cached: true,
-    };
-    let finish = |mut x: Vec<(usize, f64)>, mut fit: JointFit| {
+    let mut fit = JointFit::start(k, x0.len(), base_residual, params.tolerance, true);
+    let finish = |mut x: Vec<(usize, f64)>, fit: JointFit| {
         x.sort_by_key(|e| e.0);
-        fit.nonzeros = x.len();
-        fit.negative = x.iter().filter(|e| e.1 < 0.0).count();
-        fit.min_entry = x.iter().fold(0.0f64, |a, e| a.min(e.1));
-        (x, fit)
+        finish(x, fit)
     };
     if fit.exact {
         return Some(finish(x0, fit));

@@ -414,6 +414,77 @@ struct Attempt {
     dependent: usize,
 }
 
+impl JointFit {
+    /// The record of a joint before any solve: its base row's residual decides `exact`.
+    fn start(
+        joint: usize,
+        nonzeros: usize,
+        base_residual: f64,
+        tolerance: f64,
+        cached: bool,
+    ) -> Self {
+        JointFit {
+            joint,
+            nonzeros,
+            support: 0,
+            residual: base_residual,
+            base_residual,
+            exact: base_residual <= tolerance,
+            negative: 0,
+            min_entry: 0.0,
+            solves: 0,
+            dependent_constraints: 0,
+            cached,
+        }
+    }
+}
+
+/// The fitted row with its entry counts recorded in `fit`.
+fn finish(x: Vec<(usize, f64)>, mut fit: JointFit) -> (Vec<(usize, f64)>, JointFit) {
+    fit.nonzeros = x.len();
+    fit.negative = x.iter().filter(|e| e.1 < 0.0).count();
+    fit.min_entry = x.iter().fold(0.0f64, |a, e| a.min(e.1));
+    (x, fit)
+}
+
+/// The vertices outside the base row, by squared distance to its nearest vertex, then index.
+fn nearest_to_base(template: &[[f64; 3]], base: &[(usize, f64)]) -> Vec<usize> {
+    let anchors: Vec<[f64; 3]> = base.iter().map(|&(i, _)| template[i]).collect();
+    let in_base: std::collections::HashSet<usize> = base.iter().map(|e| e.0).collect();
+    let mut order: Vec<(f64, usize)> = (0..template.len())
+        .filter(|i| !in_base.contains(i))
+        .map(|i| {
+            let p = template[i];
+            let d = anchors
+                .iter()
+                .map(|q| (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2))
+                .fold(f64::INFINITY, f64::min);
+            (d, i)
+        })
+        .collect();
+    order.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    order.into_iter().map(|e| e.1).collect()
+}
+
+/// A support of `size` vertices (the base row's first, in its order, then the nearest) and
+/// their weights: a base vertex's weight plus a tenth of the largest, a tenth of the largest
+/// for the others.
+fn weighted_support(
+    base: &[(usize, f64)],
+    nearest: &[usize],
+    size: usize,
+) -> (Vec<usize>, Vec<f64>) {
+    let w_max = base.iter().fold(0.0f64, |a, e| a.max(e.1.abs()));
+    let eps = 0.1 * if w_max > 0.0 { w_max } else { 1.0 };
+    let mut support: Vec<usize> = base.iter().map(|e| e.0).collect();
+    let mut weights: Vec<f64> = base.iter().map(|e| e.1.max(0.0) + eps).collect();
+    for &i in nearest.iter().take(size.saturating_sub(base.len())) {
+        support.push(i);
+        weights.push(eps);
+    }
+    (support, weights)
+}
+
 /// Fits one joint's row.
 fn fit_joint(
     c: &Constraints<'_>,
@@ -426,55 +497,17 @@ fn fit_joint(
     let t = c.target(k);
     let r0 = c.residual(&base, &t);
     let base_residual = max_abs(&r0);
-    let mut fit = JointFit {
-        joint: k,
-        nonzeros: base.len(),
-        support: 0,
-        residual: base_residual,
-        base_residual,
-        exact: base_residual <= params.tolerance,
-        negative: 0,
-        min_entry: 0.0,
-        solves: 0,
-        dependent_constraints: 0,
-        cached: false,
-    };
-    let finish = |x: Vec<(usize, f64)>, mut fit: JointFit| {
-        fit.nonzeros = x.len();
-        fit.negative = x.iter().filter(|e| e.1 < 0.0).count();
-        fit.min_entry = x.iter().fold(0.0f64, |a, e| a.min(e.1));
-        (x, fit)
-    };
+    let mut fit = JointFit::start(k, base.len(), base_residual, params.tolerance, false);
     if fit.exact || base.is_empty() {
         return finish(base, fit);
     }
-    // Every vertex by distance to the base support (then index).
-    let anchors: Vec<[f64; 3]> = base.iter().map(|&(i, _)| c.template[i]).collect();
+    let nearest = nearest_to_base(c.template, &base);
     let in_base: std::collections::HashMap<usize, f64> = base.iter().copied().collect();
-    let mut order: Vec<(f64, usize)> = (0..n)
-        .filter(|i| !in_base.contains_key(i))
-        .map(|i| {
-            let p = c.template[i];
-            let d = anchors
-                .iter()
-                .map(|q| (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2))
-                .fold(f64::INFINITY, f64::min);
-            (d, i)
-        })
-        .collect();
-    order.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
     let cap = params.max_support.unwrap_or(n).clamp(base.len(), n);
-    let w_max = base.iter().fold(0.0f64, |a, e| a.max(e.1.abs()));
-    let eps = 0.1 * if w_max > 0.0 { w_max } else { 1.0 };
     let mut size = (2 * m).max(base.len() + m).min(cap);
     let mut best: Option<Attempt> = None;
     loop {
-        let mut support: Vec<usize> = base.iter().map(|e| e.0).collect();
-        let mut weights: Vec<f64> = base.iter().map(|e| e.1.max(0.0) + eps).collect();
-        for &(_, i) in order.iter().take(size - base.len()) {
-            support.push(i);
-            weights.push(eps);
-        }
+        let (support, weights) = weighted_support(&base, &nearest, size);
         let (delta, dependent) = solve_on_support(c, &support, &weights, &r0);
         fit.solves += 1;
         let mut x: Vec<(usize, f64)> = support
