@@ -30,7 +30,6 @@
 //! ```
 
 use crate::model::{Basis, BasisData, Eyelids, ModelError, UvLayout};
-use rayon::prelude::*;
 use sprs::{CsMat, TriMat};
 use std::collections::BTreeMap;
 
@@ -96,39 +95,31 @@ impl Stored for f64 {
 }
 
 /// Rows of `width` values each, `P data`: a single-entry row of weight 1 copies its source;
-/// other rows sum in `f64` (in the row's column order) and round once. Rows run in parallel;
-/// each row's result does not depend on the thread count.
+/// other rows sum in `f64` (in the row's column order) and round once. The output is written
+/// once, in row order (no zero-filled buffer to overwrite).
 fn carry_rows<T: Stored>(p: &CsMat<f64>, data: &[T], width: usize) -> Vec<T> {
     let n_out = p.rows();
-    let mut out = vec![T::default(); n_out * width];
+    let mut out = Vec::with_capacity(n_out * width);
     if width == 0 {
         return out;
     }
     let p = p.to_csr();
-    out.par_chunks_mut(width)
-        .enumerate()
-        .with_min_len(64)
-        .for_each_init(
-            || vec![0.0f64; width],
-            |acc, (i, dst)| {
-                let Some(row) = p.outer_view(i) else { return };
-                let (cols, ws) = (row.indices(), row.data());
-                if cols.len() == 1 && ws[0] == 1.0 {
-                    let j = cols[0];
-                    dst.copy_from_slice(&data[j * width..(j + 1) * width]);
-                    return;
-                }
-                acc.fill(0.0);
-                for (&j, &w) in cols.iter().zip(ws) {
-                    for (a, &x) in acc.iter_mut().zip(&data[j * width..(j + 1) * width]) {
-                        *a += w * x.widen();
-                    }
-                }
-                for (d, &a) in dst.iter_mut().zip(acc.iter()) {
-                    *d = T::round(a);
-                }
-            },
-        );
+    let mut acc = vec![0.0f64; width];
+    for row in p.outer_iterator() {
+        let (cols, ws) = (row.indices(), row.data());
+        if cols.len() == 1 && ws[0] == 1.0 {
+            let j = cols[0];
+            out.extend_from_slice(&data[j * width..(j + 1) * width]);
+            continue;
+        }
+        acc.fill(0.0);
+        for (&j, &w) in cols.iter().zip(ws) {
+            for (a, &x) in acc.iter_mut().zip(&data[j * width..(j + 1) * width]) {
+                *a += w * x.widen();
+            }
+        }
+        out.extend(acc.iter().map(|&a| T::round(a)));
+    }
     out
 }
 

@@ -181,10 +181,26 @@ impl Basis {
     /// Index of the first non-finite value, if any.
     fn first_non_finite(&self) -> Option<usize> {
         match &self.data {
-            BasisData::F32(d) => d.iter().position(|x| !x.is_finite()),
-            BasisData::F64(d) => d.iter().position(|x| !x.is_finite()),
+            BasisData::F32(d) => first_non_finite(d, |x| x.is_finite()),
+            BasisData::F64(d) => first_non_finite(d, |x| x.is_finite()),
         }
     }
+}
+
+/// The index of the first value `finite` rejects. Blocks are tested with a branch-free fold (which
+/// vectorises) and only a failing block is searched.
+fn first_non_finite<T: Copy>(d: &[T], finite: impl Fn(T) -> bool) -> Option<usize> {
+    const BLOCK: usize = 1024;
+    d.chunks(BLOCK).enumerate().find_map(|(b, chunk)| {
+        if chunk.iter().fold(true, |ok, &x| ok & finite(x)) {
+            None
+        } else {
+            chunk
+                .iter()
+                .position(|&x| !finite(x))
+                .map(|i| b * BLOCK + i)
+        }
+    })
 }
 
 impl fmt::Debug for Basis {

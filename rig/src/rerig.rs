@@ -273,9 +273,18 @@ fn rerig_step_numbered<T: Copy + Into<f64>>(
     let t = Instant::now();
     let p = &corr.provenance;
     let (template, faces) = corr.mesh.to_triangles();
-    let shape_basis = carry_basis(p, model.shape_basis())?;
-    let expression_basis = carry_basis(p, model.expression_basis())?;
-    let pose_basis = carry_basis(p, model.pose_basis())?;
+    // The bases are the bulk of the bytes; each is written by one thread.
+    let (shape_basis, (expression_basis, pose_basis)) = rayon::join(
+        || carry_basis(p, model.shape_basis()),
+        || {
+            rayon::join(
+                || carry_basis(p, model.expression_basis()),
+                || carry_basis(p, model.pose_basis()),
+            )
+        },
+    );
+    let (shape_basis, expression_basis, pose_basis) =
+        (shape_basis?, expression_basis?, pose_basis?);
     let (skin_weights, weights) = carry_weights(p, model.skin_weights(), params.prune_weights)?;
     let regions = carry_regions(p, model.regions());
     let uvs = match model.uvs() {

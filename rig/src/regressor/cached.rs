@@ -17,12 +17,12 @@
 //! this way, or a joint whose support lost a vertex (a collapse), takes the general path.
 
 use super::{
-    check_inputs, cholesky_solve, finish, fit_joint, fit_rows, max_abs, nearest_to_base,
-    pivoted_cholesky, weighted_support, Constraints, JointFit, JointTargets, RegressorError,
-    RegressorParams, RegressorReport, PIVOT_TOLERANCE,
+    check_inputs, finish, fit_joint, fit_rows, max_abs, nearest_to_base, weighted_support,
+    Constraints, JointFit, JointTargets, PivotedCholesky, RegressorError, RegressorParams,
+    RegressorReport, PIVOT_TOLERANCE,
 };
 use crate::model::{Basis, BasisData, HeadModel};
-use nalgebra::{DMatrix, Matrix3, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 use rayon::prelude::*;
 use sprs::CsMat;
 
@@ -35,27 +35,19 @@ struct JointFactor {
     sqrt_w: Vec<f64>,
     /// The constant and basis rows on the support, columns scaled by `sqrt_w`, rows to unit norm.
     a: DMatrix<f64>,
-    /// Pivoted Cholesky factor of `a a^T`.
-    pivots: Vec<usize>,
-    cols: Vec<Vec<f64>>,
+    /// The factor of `a a^T`.
+    gram: PivotedCholesky,
 }
 
 impl JointFactor {
     fn bytes(&self) -> usize {
-        8 * (self.a.len() + self.sqrt_w.len() + self.cols.iter().map(Vec::len).sum::<usize>())
-            + 8 * (self.support.len() + self.pivots.len())
+        8 * (self.a.len() + self.sqrt_w.len() + self.support.len()) + self.gram.bytes()
     }
 
-    /// `y = G^+ (a v)` column by column, then `a^T y`: the part of `v` (s x 3) in the row space.
-    fn row_space_part(&self, v: &DMatrix<f64>) -> DMatrix<f64> {
-        let z = &self.a * v;
-        let mut y = DMatrix::<f64>::zeros(z.nrows(), z.ncols());
-        for c in 0..z.ncols() {
-            let col: Vec<f64> = z.column(c).iter().copied().collect();
-            let sol = cholesky_solve(&self.pivots, &self.cols, &col);
-            y.column_mut(c).copy_from_slice(&sol);
-        }
-        self.a.tr_mul(&y)
+    /// `G^+ (a v)` for a vector `v` on the support.
+    fn solve_one(&self, v: &DVector<f64>) -> DVector<f64> {
+        let av = &self.a * v;
+        DVector::from_vec(self.gram.solve(av.as_slice()))
     }
 }
 
@@ -148,13 +140,11 @@ fn factor(m: &HeadModel, base: &[(usize, f64)]) -> JointFactor {
         a.row_mut(r).scale_mut(if n > 0.0 { 1.0 / n } else { 0.0 });
     }
     let g = &a * a.transpose();
-    let (pivots, cols) = pivoted_cholesky(&g, PIVOT_TOLERANCE);
     JointFactor {
         support,
         sqrt_w,
         a,
-        pivots,
-        cols,
+        gram: PivotedCholesky::new(&g, PIVOT_TOLERANCE),
     }
 }
 
@@ -205,17 +195,36 @@ fn fit_cached(
             u[(j, a)] = f.sqrt_w[j] * c.template[i][a];
         }
     }
-    let pu = &u - f.row_space_part(&u);
-    let gram: Matrix3<f64> = Matrix3::from_fn(|i, j| u.column(i).dot(&pu.column(j)));
+    // With y = G^+ (a u): Pi u = u - a^T y, and u^T Pi u = u^T u - (a u)^T y, so the 3 x 3
+    // system needs one product with `a`, and the correction one more with `a^T`.
+    let au = &f.a * &u;
+    let rows: Vec<[f64; 3]> = au.row_iter().map(|r| [r[0], r[1], r[2]]).collect();
+    let y = f.gram.solve_many(&rows);
+    let gram: Matrix3<f64> = Matrix3::from_fn(|i, j| {
+        let projected: f64 = rows.iter().zip(&y).map(|(a, b)| a[i] * b[j]).sum();
+        u.column(i).dot(&u.column(j)) - projected
+    });
+    let gram = (gram + gram.transpose()) * 0.5;
+    // Pi u c = u c - a^T (y c).
+    let project = |coef: &Vector3<f64>, extra: Option<&DVector<f64>>| -> DVector<f64> {
+        let mut w = DVector::from_iterator(
+            y.len(),
+            y.iter()
+                .map(|v| v[0] * coef[0] + v[1] * coef[1] + v[2] * coef[2]),
+        );
+        if let Some(e) = extra {
+            w += e;
+        }
+        &u * coef - f.a.tr_mul(&w)
+    };
     let want = Vector3::new(-r0[1], -r0[2], -r0[3]);
-    let coef = solve3(&gram, &want);
-    let mut dt = &pu * coef;
+    let mut dt = project(&solve3(&gram, &want), None);
     let mut x: Vec<(usize, f64)> = Vec::new();
     for round in 0..3 {
         let mut w: Vec<(usize, f64)> = cur
             .iter()
             .enumerate()
-            .map(|(j, &i)| (i, f.sqrt_w[j] * dt[(j, 0)]))
+            .map(|(j, &i)| (i, f.sqrt_w[j] * dt[j]))
             .collect();
         for (e, &(_, b)) in w.iter_mut().zip(base0) {
             e.1 += b;
@@ -228,20 +237,25 @@ fn fit_cached(
         if res <= params.tolerance {
             break;
         }
-        // Refine: project the rounding left in the basis rows out again, then restore the
-        // template rows along Pi u.
-        let dm = DMatrix::from_column_slice(s, 1, dt.as_slice());
-        let back = f.row_space_part(&dm);
-        for j in 0..s {
-            dt[(j, 0)] -= back[(j, 0)];
-        }
+        // Refine: project the rounding left in the basis rows out again (dt - a^T g), then
+        // restore the template rows along Pi u.
+        let g = f.solve_one(&dt);
+        let ag: Vec<f64> = (0..3)
+            .map(|i| rows.iter().zip(g.iter()).map(|(a, b)| a[i] * b).sum())
+            .collect();
         let got = u.tr_mul(&dt);
-        let miss = Vector3::new(want[0] - got[0], want[1] - got[1], want[2] - got[2]);
-        dt += &pu * solve3(&gram, &miss);
+        let miss = Vector3::new(
+            want[0] - (got[0] - ag[0]),
+            want[1] - (got[1] - ag[1]),
+            want[2] - (got[2] - ag[2]),
+        );
+        let step = project(&solve3(&gram, &miss), Some(&g));
+        // dt - a^T g + Pi u c2 = dt + u c2 - a^T (g + y c2).
+        dt += step;
     }
     fit.support = s;
     fit.exact = fit.residual <= params.tolerance;
-    fit.dependent_constraints = f.a.nrows() - f.pivots.len();
+    fit.dependent_constraints = f.a.nrows() - f.gram.rank();
     if !fit.exact {
         return None;
     }

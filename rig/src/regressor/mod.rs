@@ -51,7 +51,10 @@ use rayon::prelude::*;
 use sprs::{CsMat, TriMat};
 
 pub mod cached;
+mod cholesky;
+
 pub use cached::{fit_regressor_cached, RegressorCache};
+use cholesky::PivotedCholesky;
 
 /// The right-hand sides of the regressor constraints: the joints (and their linear dependence on
 /// the coefficients) that the fitted regressor must reproduce.
@@ -281,78 +284,6 @@ fn max_abs(v: &[f64]) -> f64 {
 /// of a relative singular value of about 3e-7) are dropped as numerically dependent.
 const PIVOT_TOLERANCE: f64 = 1e-13;
 
-/// Pivoted Cholesky of a symmetric positive semi-definite `g`: the pivot order and the columns
-/// of `L` (column `c` has the values of every row, by original index). Stops when the largest
-/// remaining diagonal is below `tol` times the largest initial one.
-fn pivoted_cholesky(g: &DMatrix<f64>, tol: f64) -> (Vec<usize>, Vec<Vec<f64>>) {
-    let m = g.nrows();
-    let mut d: Vec<f64> = (0..m).map(|i| g[(i, i)]).collect();
-    let d0 = d.iter().fold(0.0f64, |a, &b| a.max(b));
-    let mut done = vec![false; m];
-    let mut pivots = Vec::new();
-    let mut cols: Vec<Vec<f64>> = Vec::new();
-    if d0 <= 0.0 {
-        return (pivots, cols);
-    }
-    for _ in 0..m {
-        let mut best: Option<usize> = None;
-        for i in 0..m {
-            if !done[i] && best.is_none_or(|b| d[i] > d[b]) {
-                best = Some(i);
-            }
-        }
-        let Some(p) = best else { break };
-        if d[p] <= tol * d0 {
-            break;
-        }
-        let piv = d[p].sqrt();
-        let mut c: Vec<f64> = g.column(p).iter().copied().collect();
-        for prev in &cols {
-            let f = prev[p];
-            if f != 0.0 {
-                for (ci, &x) in c.iter_mut().zip(prev) {
-                    *ci -= f * x;
-                }
-            }
-        }
-        for i in 0..m {
-            c[i] = if done[i] { 0.0 } else { c[i] / piv };
-        }
-        c[p] = piv;
-        done[p] = true;
-        for i in 0..m {
-            if !done[i] {
-                d[i] -= c[i] * c[i];
-            }
-        }
-        pivots.push(p);
-        cols.push(c);
-    }
-    (pivots, cols)
-}
-
-/// Solves `G_PP y_P = b_P` with the factor of [`pivoted_cholesky`]; `y` is zero off the pivots.
-fn cholesky_solve(pivots: &[usize], cols: &[Vec<f64>], b: &[f64]) -> Vec<f64> {
-    let r = pivots.len();
-    let mut z = vec![0.0; r];
-    for k in 0..r {
-        let mut s = b[pivots[k]];
-        for j in 0..k {
-            s -= cols[j][pivots[k]] * z[j];
-        }
-        z[k] = s / cols[k][pivots[k]];
-    }
-    let mut y = vec![0.0; b.len()];
-    for k in (0..r).rev() {
-        let mut s = z[k];
-        for j in k + 1..r {
-            s -= cols[k][pivots[j]] * y[pivots[j]];
-        }
-        y[pivots[k]] = s / cols[k][pivots[k]];
-    }
-    y
-}
-
 /// The weighted minimum-norm `delta` over `support` with `A delta = -r0` (least squares over
 /// the span when that has no solution).
 fn solve_on_support(
@@ -388,11 +319,11 @@ fn solve_on_support(
     }
     let b: Vec<f64> = r0.iter().zip(&scale).map(|(x, sc)| -x * sc).collect();
     let g = &a * a.transpose();
-    let (pivots, cols) = pivoted_cholesky(&g, PIVOT_TOLERANCE);
+    let factor = PivotedCholesky::new(&g, PIVOT_TOLERANCE);
     let mut delta = DVector::<f64>::zeros(s);
     let mut rhs = b.clone();
     for _ in 0..3 {
-        let y = cholesky_solve(&pivots, &cols, &rhs);
+        let y = factor.solve(&rhs);
         delta += a.tr_mul(&DVector::from_vec(y));
         let ad = &a * &delta;
         rhs = b.iter().zip(ad.iter()).map(|(bi, x)| bi - x).collect();
@@ -402,7 +333,7 @@ fn solve_on_support(
         .zip(weights)
         .map(|(d, w)| d * w.sqrt())
         .collect();
-    (delta, m - pivots.len())
+    (delta, m - factor.rank())
 }
 
 /// One solve of [`fit_joint`]: the row, its residual, the support size and the constraints
@@ -661,25 +592,6 @@ pub fn fit_regressor(
 mod tests {
     use super::*;
     use crate::procedural::builtin_head;
-
-    #[test]
-    fn pivoted_cholesky_solves_a_rank_deficient_consistent_system() {
-        // G = A A^T with A's third row the sum of the first two.
-        let a = DMatrix::from_row_slice(
-            3,
-            4,
-            &[1.0, 2.0, 0.0, 1.0, 0.0, 1.0, 3.0, 1.0, 1.0, 3.0, 3.0, 2.0],
-        );
-        let g = &a * a.transpose();
-        let (piv, cols) = pivoted_cholesky(&g, 1e-13);
-        assert_eq!(piv.len(), 2);
-        let b = vec![1.0, 2.0, 3.0];
-        let y = cholesky_solve(&piv, &cols, &b);
-        let gy = &g * DVector::from_vec(y);
-        for i in 0..3 {
-            assert!((gy[i] - b[i]).abs() < 1e-12, "{i}: {}", gy[i]);
-        }
-    }
 
     #[test]
     fn a_uniform_shift_is_undone_exactly_and_an_unmoved_rig_keeps_its_regressor() {
