@@ -28,6 +28,11 @@ pub enum DType {
     U64,
     /// `'<i8'`.
     I64,
+    /// `'<f2'`: IEEE half precision.
+    F16,
+    /// bfloat16 (8 exponent bits, 7 mantissa bits), as safetensors and PyTorch store it. numpy
+    /// has no descriptor for it: `.npy` files cannot hold it.
+    BF16,
     /// `'<f4'`.
     F32,
     /// `'<f8'`.
@@ -43,7 +48,7 @@ impl DType {
     pub fn size(self) -> usize {
         match self {
             DType::Bool | DType::U8 | DType::I8 => 1,
-            DType::U16 | DType::I16 => 2,
+            DType::U16 | DType::I16 | DType::F16 | DType::BF16 => 2,
             DType::U32 | DType::I32 | DType::F32 => 4,
             DType::U64 | DType::I64 | DType::F64 => 8,
             DType::Bytes(n) => n,
@@ -51,7 +56,8 @@ impl DType {
         }
     }
 
-    /// The numpy descriptor string written in `.npy` headers (always little-endian).
+    /// The numpy descriptor string written in `.npy` headers (always little-endian); for
+    /// [`DType::BF16`], which numpy lacks, the name `bfloat16`.
     pub fn descr(self) -> String {
         match self {
             DType::Bool => "|b1".into(),
@@ -63,6 +69,8 @@ impl DType {
             DType::I32 => "<i4".into(),
             DType::U64 => "<u8".into(),
             DType::I64 => "<i8".into(),
+            DType::F16 => "<f2".into(),
+            DType::BF16 => "bfloat16".into(),
             DType::F32 => "<f4".into(),
             DType::F64 => "<f8".into(),
             DType::Bytes(n) => format!("|S{n}"),
@@ -101,6 +109,7 @@ impl DType {
             ('i', 4) => DType::I32,
             ('u', 8) => DType::U64,
             ('i', 8) => DType::I64,
+            ('f', 2) => DType::F16,
             ('f', 4) => DType::F32,
             ('f', 8) => DType::F64,
             ('S', n) => DType::Bytes(n),
@@ -117,6 +126,11 @@ impl DType {
             DType::Unicode(_) => 4,
             other => other.size(),
         }
+    }
+
+    /// Whether this is a floating-point type.
+    pub fn is_float(self) -> bool {
+        matches!(self, DType::F16 | DType::BF16 | DType::F32 | DType::F64)
     }
 
     /// Whether this is an integer or bool type.

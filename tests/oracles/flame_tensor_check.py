@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""numpy / scipy parity for netbridge::tensor (.npy, .npz, scipy save_npz CSR).
+"""numpy / scipy / safetensors parity for netbridge::tensor (.npy, .npz, scipy save_npz CSR,
+.safetensors; f16 and bf16 included).
 
     flame_tensor_check.py --out DIR     write the numpy-made fixtures into DIR (the committed set:
                                         --out tests/fixtures/flame/tensor); tests/tests/
@@ -9,7 +10,11 @@
                                         of its own (MESHLAM_TENSOR_OUT) and read those with numpy
                                         and scipy (scipy.sparse.load_npz for the CSR archives).
 
-Every expected value is a closed formula that the Rust test computes the same way.
+Every expected value is a closed formula that the Rust test computes the same way; half-precision
+values are rounded by numpy (f16) and ml_dtypes (bf16) here and by the `half` crate there. The
+safetensors files are written by the safetensors package (numpy API); it has no bfloat16, so the
+bf16 file is assembled here from the format's definition (8-byte header length, JSON header,
+little-endian data) with ml_dtypes values.
 Prints 'N passed, M failed'; exits non-zero on any failure.
 """
 import os
@@ -18,8 +23,13 @@ import sys
 import tempfile
 from pathlib import Path
 
+import json
+import struct
+
+import ml_dtypes
 import numpy as np
 import scipy.sparse as sp
+from safetensors.numpy import load_file, save_file
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent.parent
@@ -45,6 +55,52 @@ def f32_values():
     return np.arange(12, dtype=np.float32).reshape(3, 4) * np.float32(0.25)
 
 
+# Values rounded to half precision on both sides (numpy / ml_dtypes here, `half` in Rust).
+HALF_VALUES = [0.1, -2.5, 65504.0, 5.960464477539063e-08, 1.0 / 3.0]
+BF16_VALUES = [1.0, -0.1, 2.71, 1e30, -2.0**-130]
+METADATA = {"format": "np", "source": "flame_tensor_check"}
+
+
+def safetensors_entries():
+    return {
+        "f64": f64_values(),
+        "f32": f32_values(),
+        "f16": np.array(HALF_VALUES, dtype=np.float16),
+        "i64": (np.arange(10, dtype=np.int64) - 5) * 1000000007,
+        "i32": np.arange(5, dtype=np.int32) - 2,
+        "u8": (np.arange(7) * 40 % 256).astype(np.uint8),
+        "bool": np.arange(5) % 2 == 0,
+        "empty": np.zeros((0, 3), dtype=np.float32),
+        "scalar": np.array(2.5),
+    }
+
+
+def write_bf16_safetensors(path: Path, arrays: dict):
+    """A safetensors file by the format's definition, for dtypes the package's numpy API lacks."""
+    header, blobs, offset = {"__metadata__": METADATA}, [], 0
+    for name in sorted(arrays):
+        raw = np.ascontiguousarray(arrays[name]).tobytes()
+        header[name] = {"dtype": "BF16", "shape": list(arrays[name].shape), "data_offsets": [offset, offset + len(raw)]}
+        blobs.append(raw)
+        offset += len(raw)
+    text = json.dumps(header, separators=(",", ":")).encode()
+    text += b" " * (-len(text) % 8)
+    path.write_bytes(struct.pack("<Q", len(text)) + text + b"".join(blobs))
+
+
+def read_bf16_safetensors(path: Path):
+    raw = path.read_bytes()
+    (n,) = struct.unpack("<Q", raw[:8])
+    header = json.loads(raw[8 : 8 + n])
+    meta = header.pop("__metadata__", {})
+    out = {}
+    for name, info in header.items():
+        a, b = info["data_offsets"]
+        assert info["dtype"] == "BF16", info
+        out[name] = np.frombuffer(raw[8 + n + a : 8 + n + b], dtype=ml_dtypes.bfloat16).reshape(info["shape"])
+    return out, meta
+
+
 def write_fixtures(d: Path):
     d.mkdir(parents=True, exist_ok=True)
     np.save(d / "f64_c.npy", f64_values())
@@ -67,6 +123,9 @@ def write_fixtures(d: Path):
     )
     sp.save_npz(d / "csr.npz", sp.csr_matrix(DENSE))
     sp.save_npz(d / "csc.npz", sp.csc_matrix(DENSE), compressed=False)
+    np.save(d / "f16.npy", np.array(HALF_VALUES, dtype=np.float16).reshape(1, 5))
+    save_file(safetensors_entries(), str(d / "numpy.safetensors"), metadata=METADATA)
+    write_bf16_safetensors(d / "bf16.safetensors", {"w": np.array(BF16_VALUES, dtype=ml_dtypes.bfloat16).reshape(5, 1)})
 
 
 def check_rust_output(out: Path):
@@ -97,6 +156,21 @@ def check_rust_output(out: Path):
     case("rust_csr.npz (scipy.sparse.load_npz)", m.format == "csr" and np.array_equal(m.toarray(), DENSE))
     m2 = sp.load_npz(out / "rust_csr_from_csc.npz")
     case("rust_csr_from_csc.npz", m2.format == "csr" and np.array_equal(m2.toarray(), DENSE))
+    h = np.load(out / "rust_f16.npy")
+    case("rust_f16.npy", h.dtype == np.float16 and np.array_equal(h, np.array(HALF_VALUES, dtype=np.float16)))
+    st = load_file(str(out / "rust.safetensors"))
+    want = safetensors_entries()
+    same = sorted(st) == sorted(want) and all(
+        st[k].dtype == want[k].dtype and st[k].shape == want[k].shape and np.array_equal(st[k], want[k]) for k in want
+    )
+    case("rust.safetensors (safetensors.numpy.load_file)", same)
+    from safetensors import safe_open
+
+    with safe_open(str(out / "rust.safetensors"), framework="np") as f:
+        case("rust.safetensors metadata", f.metadata() == METADATA)
+    bf, meta = read_bf16_safetensors(out / "rust_bf16.safetensors")
+    expect = np.array(BF16_VALUES, dtype=ml_dtypes.bfloat16).reshape(5, 1)
+    case("rust_bf16.safetensors", list(bf) == ["w"] and bf["w"].shape == (5, 1) and np.array_equal(bf["w"].view(np.uint16), expect.view(np.uint16)) and meta == METADATA)
     return results
 
 
@@ -106,7 +180,9 @@ def compare_dirs(fresh: Path, committed: Path, case):
         if not c.is_file():
             case(f"{f.name} present in {committed}", False)
             continue
-        if f.suffix == ".npy":
+        if f.suffix == ".safetensors":
+            case(f"{f.name} unchanged", f.read_bytes() == c.read_bytes())
+        elif f.suffix == ".npy":
             a, b = np.load(f), np.load(c)
             case(f"{f.name} unchanged", a.dtype == b.dtype and a.shape == b.shape and np.array_equal(a, b))
         else:

@@ -169,7 +169,7 @@ fn broken_model_files_are_refused_naming_the_key() {
     let m = load_model(&spec("py2_p2.pkl")).unwrap();
     let full = model_to_npz(&m, "m.npz");
     // A missing key.
-    let mut z = netbridge::tensor::Npz::new("m.npz");
+    let mut z = netbridge::tensor::Tensors::new("m.npz");
     for (k, a) in full.iter().filter(|(k, _)| *k != "weights") {
         z.insert(k, a.clone());
     }

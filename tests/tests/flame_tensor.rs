@@ -1,11 +1,13 @@
-//! netbridge::tensor against files numpy and scipy wrote (tests/oracles/flame_tensor_check.py
-//! writes them; `MESHLAM_TENSOR_FIXTURES` points at a fresh set), and files we write for numpy to
-//! read back (into `MESHLAM_TENSOR_OUT` when set, else a temporary folder read back here).
+//! netbridge::tensor against files numpy, scipy and the safetensors package wrote
+//! (tests/oracles/flame_tensor_check.py writes them; `MESHLAM_TENSOR_FIXTURES` points at a fresh
+//! set), and files we write for them to read back (into `MESHLAM_TENSOR_OUT` when set, else a
+//! temporary folder read back here).
 
 use netbridge::tensor::{
-    read_csr_npz, read_npy, read_npz, write_csr_npz, write_npy, write_npz, Array, Compression,
-    DType, Npz, TensorError,
+    bf16, f16, read_csr_npz, read_npy, read_npz, read_safetensors, read_tensors, write_csr_npz,
+    write_npy, write_npz, write_safetensors, Array, Compression, DType, TensorError, Tensors,
 };
+use std::borrow::Cow;
 use std::path::PathBuf;
 
 fn fixtures() -> PathBuf {
@@ -106,6 +108,88 @@ fn numpy_npy_files_read_exactly() {
     }
 }
 
+/// `HALF_VALUES` and `BF16_VALUES` of the script, rounded here by the `half` crate.
+const HALF_VALUES: [f64; 5] = [0.1, -2.5, 65504.0, 5.960464477539063e-08, 1.0 / 3.0];
+const BF16_VALUES: [f64; 5] = [1.0, -0.1, 2.71, 1e30, -7.346839692639297e-40];
+
+fn metadata() -> Vec<(String, String)> {
+    vec![
+        ("format".into(), "np".into()),
+        ("source".into(), "flame_tensor_check".into()),
+    ]
+}
+
+/// The entries of the script's `safetensors_entries()`.
+fn safetensors_entries() -> Tensors {
+    let mut t = Tensors::new("rust.safetensors");
+    t.insert("f64", Array::from_vec(&[2, 3, 4], f64_values()).unwrap());
+    t.insert("f32", Array::from_vec(&[3, 4], f32_values()).unwrap());
+    let h: Vec<f16> = HALF_VALUES.iter().map(|&x| f16::from_f64(x)).collect();
+    t.insert("f16", Array::from_vec(&[5], h).unwrap());
+    let i: Vec<i64> = (0..10).map(|k| (k - 5) * 1_000_000_007).collect();
+    t.insert("i64", Array::from_vec(&[10], i).unwrap());
+    t.insert(
+        "i32",
+        Array::from_vec(&[5], vec![-2i32, -1, 0, 1, 2]).unwrap(),
+    );
+    let u: Vec<u8> = (0..7).map(|k| (k * 40 % 256) as u8).collect();
+    t.insert("u8", Array::from_vec(&[7], u).unwrap());
+    let b: Vec<bool> = (0..5).map(|k| k % 2 == 0).collect();
+    t.insert("bool", Array::from_vec(&[5], b).unwrap());
+    t.insert(
+        "empty",
+        Array::from_vec(&[0, 3], Vec::<f32>::new()).unwrap(),
+    );
+    t.insert("scalar", Array::scalar(2.5f64));
+    t.metadata_mut().extend(metadata());
+    t
+}
+
+#[test]
+fn half_precision_npy_and_safetensors_files_read_exactly() {
+    let d = fixtures();
+    let h = read_npy(d.join("f16.npy")).unwrap();
+    assert_eq!(h.dtype(), DType::F16);
+    assert_eq!(h.shape(), &[1, 5]);
+    let want: Vec<f64> = HALF_VALUES
+        .iter()
+        .map(|&x| f16::from_f64(x).to_f64())
+        .collect();
+    // numpy's rounding to f16 and the half crate's agree, and widening is exact.
+    assert_eq!(h.to_f64_vec().unwrap(), want);
+    assert_eq!(h.to_f32_vec().unwrap()[1], -2.5);
+
+    let t = read_safetensors(d.join("numpy.safetensors")).unwrap();
+    let want = safetensors_entries();
+    assert_eq!(t.len(), want.len());
+    for (k, a) in want.iter() {
+        assert_eq!(t.require(k).unwrap(), a, "{k}");
+    }
+    assert_eq!(
+        t.metadata().clone().into_iter().collect::<Vec<_>>(),
+        metadata()
+    );
+    // The arrays borrow the file's buffer.
+    let f64s = t.require("f64").unwrap();
+    assert!(matches!(f64s.as_slice::<f64>().unwrap(), Cow::Borrowed(_)));
+    // read_tensors picks the format by extension and a key by name.
+    let any = read_tensors(d.join("numpy.safetensors")).unwrap();
+    assert_eq!(any.pick(&["f32"]).unwrap().1, want.require("f32").unwrap());
+
+    let b = read_safetensors(d.join("bf16.safetensors")).unwrap();
+    let w = b.require("w").unwrap();
+    assert_eq!((w.dtype(), w.shape()), (DType::BF16, &[5usize, 1][..]));
+    let want: Vec<f64> = BF16_VALUES
+        .iter()
+        .map(|&x| bf16::from_f64(x).to_f64())
+        .collect();
+    assert_eq!(w.to_f64_vec().unwrap(), want);
+    assert_eq!(
+        b.metadata().clone().into_iter().collect::<Vec<_>>(),
+        metadata()
+    );
+}
+
 #[test]
 fn numpy_npz_files_read_exactly() {
     for name in ["stored.npz", "deflated.npz"] {
@@ -152,7 +236,7 @@ fn rust_written_files_round_trip() {
     write_npy(out.join("rust_f64.npy"), &a).unwrap();
     write_npy(out.join("rust_f32.npy"), &b).unwrap();
     write_npy(out.join("rust_scalar.npy"), &Array::scalar(-7i64)).unwrap();
-    let mut z = Npz::new("rust.npz");
+    let mut z = Tensors::new("rust.npz");
     z.insert("a", a.clone());
     z.insert("b", Array::from_vec(&[5], vec![0i32, 1, 2, 3, 4]).unwrap());
     z.insert("s", Array::unicode_scalar("hi"));
@@ -175,6 +259,25 @@ fn rust_written_files_round_trip() {
     assert_eq!(back, m);
     let back = read_csr_npz(out.join("rust_csr_from_csc.npz")).unwrap();
     assert_eq!(back, m);
+
+    let h: Vec<f16> = HALF_VALUES.iter().map(|&x| f16::from_f64(x)).collect();
+    let h = Array::from_vec(&[5], h).unwrap();
+    write_npy(out.join("rust_f16.npy"), &h).unwrap();
+    assert_eq!(read_npy(out.join("rust_f16.npy")).unwrap(), h);
+    let st = safetensors_entries();
+    write_safetensors(out.join("rust.safetensors"), &st).unwrap();
+    let back = read_safetensors(out.join("rust.safetensors")).unwrap();
+    for (k, v) in st.iter() {
+        assert_eq!(back.require(k).unwrap(), v, "rust.safetensors:{k}");
+    }
+    let mut b = Tensors::new("rust_bf16.safetensors");
+    let w: Vec<bf16> = BF16_VALUES.iter().map(|&x| bf16::from_f64(x)).collect();
+    b.insert("w", Array::from_vec(&[5, 1], w).unwrap());
+    b.metadata_mut().extend(metadata());
+    write_safetensors(out.join("rust_bf16.safetensors"), &b).unwrap();
+    // numpy has no bfloat16: an .npy cannot hold it, and the error says so.
+    let e = write_npy(out.join("no.npy"), b.require("w").unwrap()).unwrap_err();
+    assert!(e.to_string().contains("bfloat16"), "{e}");
     if !keep {
         let _ = std::fs::remove_dir_all(&out);
     }

@@ -25,13 +25,13 @@ pub struct Clip {
 }
 
 impl Clip {
-    /// A clip from an npz with per-frame `pose` (F x 3K), `expression` (F x E), `translation`
+    /// A clip from a tensor file (`.npz` or `.safetensors`) with per-frame `pose` (F x 3K), `expression` (F x E), `translation`
     /// (F x 3), `eyelids` (F x 2) and a scalar `fps` (every key but `fps` optional; at least one
     /// must give the frame count).
     pub fn read_npz(path: &Path, model: &HeadModel) -> Result<Self, AvatarError> {
         let name = path.display().to_string();
         let bad = |m: String| AvatarError::Clip(format!("{name}: {m}"));
-        let z = crate::tensor::read_npz(path).map_err(|e| bad(e.to_string()))?;
+        let z = crate::tensor::read_tensors(path).map_err(|e| AvatarError::Clip(e.to_string()))?;
         let fps = match z.get("fps") {
             Some(a) => {
                 let v = a.to_f64_vec().map_err(|e| bad(e.to_string()))?;

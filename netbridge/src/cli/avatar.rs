@@ -1,4 +1,4 @@
-//! `meshlam avatar MODEL --offsets D.npy|D.npz [--iterations N] [--max-edge EPS] [--limits FILE]
+//! `meshlam avatar MODEL --offsets D.npy|D.npz|D.safetensors [--iterations N] [--max-edge EPS] [--limits FILE]
 //! [--texture T.png] [--anim A.npz] --out AVATAR.glb|AVATAR.gltf [--rig RIG.npz] [--json]`: the
 //! main job: network offsets in, an animatable avatar out. The refinement loop of
 //! `meshlam rerig` (clip per part, deform, correct, carry, refit; 2 iterations by default), then
@@ -23,9 +23,9 @@ use std::time::Instant;
 /// Arguments of `meshlam avatar`.
 #[derive(Debug, clap::Args)]
 pub struct AvatarArgs {
-    /// The model: `builtin`, a FLAME `.pkl` or an open-layout `.npz`.
+    /// The model: `builtin`, a FLAME `.pkl` or an open-layout `.npz` / `.safetensors`.
     model: String,
-    /// Per-vertex offsets (`.npy` or `.npz`, as for `meshlam rerig`).
+    /// Per-vertex offsets (`.npy`, `.npz` or `.safetensors`, as for `meshlam rerig`).
     #[arg(long)]
     offsets: PathBuf,
     /// Refinement iterations (a single offset field is applied in equal steps).
@@ -40,7 +40,8 @@ pub struct AvatarArgs {
     /// Base-colour texture (PNG or JPEG), stored in the file as it is.
     #[arg(long)]
     texture: Option<PathBuf>,
-    /// Animation: an npz with per-frame pose, expression, translation, eyelids and fps.
+    /// Animation: an npz or safetensors file with per-frame pose, expression, translation,
+    /// eyelids and fps.
     #[arg(long)]
     anim: Option<PathBuf>,
     /// The avatar: `.glb`, or `.gltf` with a `.bin` beside it.

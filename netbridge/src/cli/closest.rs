@@ -12,7 +12,7 @@
 use super::bench::{time_op, BenchReport};
 use super::operator::load_triangles;
 use super::CliError;
-use crate::tensor::{read_npy, write_npz, Array, Compression, Npz};
+use crate::tensor::{read_tensors, write_npz, Array, Compression, Tensors};
 use meshcore::spatial::FaceBvh;
 use std::path::PathBuf;
 
@@ -21,7 +21,7 @@ use std::path::PathBuf;
 pub struct ClosestArgs {
     /// The mesh file (OBJ).
     mesh: PathBuf,
-    /// Query points, `Q x 3` `.npy`.
+    /// Query points, `Q x 3` (`.npy`, or `points` of an `.npz` / `.safetensors`).
     #[arg(long)]
     points: PathBuf,
     /// Output `.npz`.
@@ -40,14 +40,14 @@ pub fn closest_npz(
     positions: &[[f64; 3]],
     faces: &[[u32; 3]],
     points: &[[f64; 3]],
-) -> Result<Npz, CliError> {
+) -> Result<Tensors, CliError> {
     let bvh = FaceBvh::new(positions, faces).map_err(|e| CliError::Invalid(e.to_string()))?;
     let res = bvh
         .closest_points(points)
         .map_err(|e| CliError::Invalid(e.to_string()))?;
     let q = res.len();
     let arr = |shape: &[usize], v: Vec<f64>| Array::from_vec(shape, v).map_err(CliError::other);
-    let mut z = Npz::new("closest.npz");
+    let mut z = Tensors::new("closest.npz");
     z.insert(
         "face",
         Array::from_vec(
@@ -71,9 +71,11 @@ pub fn closest_npz(
     Ok(z)
 }
 
-/// Reads a `Q x 3` `.npy` of points (any numeric dtype).
+/// Reads `Q x 3` points (any numeric dtype) from a tensor file (key `points` where it holds
+/// several).
 fn read_points(path: &std::path::Path) -> Result<Vec<[f64; 3]>, CliError> {
-    let p = read_npy(path).map_err(CliError::other)?;
+    let t = read_tensors(path).map_err(CliError::other)?;
+    let (_, p) = t.pick(&["points"]).map_err(CliError::other)?;
     if p.shape().len() != 2 || p.shape()[1] != 3 {
         return Err(CliError::Invalid(format!(
             "{}: expected shape (Q, 3), got {:?}",

@@ -1,17 +1,18 @@
-//! `meshlam convert-model MODEL OUT.npz [--masks M.pkl] [--texture T.npz] [--eyelids L.npy R.npy]`:
-//! writes a model (`builtin`, a FLAME pickle or an open-layout npz) in the open npz layout of
-//! [`crate::model_io`], which numpy and FLAME code read directly.
+//! `meshlam convert-model MODEL OUT.npz|OUT.safetensors [--masks M.pkl] [--texture T.npz]
+//! [--eyelids L.npy R.npy]`: writes a model (`builtin`, a FLAME pickle or the open layout) in the
+//! open layout of [`crate::model_io`], which numpy and FLAME code read directly (as an npz, or
+//! as a safetensors file with the same keys).
 
 use super::CliError;
-use crate::model_io::{load_model_with, write_model_npz, SideFiles};
+use crate::model_io::{load_model_with, write_model_file, SideFiles};
 use std::path::PathBuf;
 
 /// Arguments of `meshlam convert-model`.
 #[derive(Debug, clap::Args)]
 pub struct ConvertModelArgs {
-    /// `builtin`, a FLAME .pkl or an open-layout .npz.
+    /// `builtin`, a FLAME .pkl or an open-layout .npz / .safetensors.
     pub model: String,
-    /// The .npz to write.
+    /// The .npz (or .safetensors) to write.
     pub out: PathBuf,
     /// FLAME_masks.pkl: named vertex regions.
     #[arg(long)]
@@ -37,7 +38,7 @@ pub fn run(args: ConvertModelArgs) -> Result<(), CliError> {
         eyelids,
     };
     let model = load_model_with(&args.model, &side).map_err(CliError::other)?;
-    write_model_npz(&args.out, &model).map_err(CliError::other)?;
+    write_model_file(&args.out, &model).map_err(CliError::other)?;
     println!(
         "wrote {}: {} vertices, {} faces, {} shape + {} expression components, {} joints, {} regions{}{}",
         args.out.display(),

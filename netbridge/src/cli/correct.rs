@@ -38,10 +38,12 @@ pub struct CorrectArgs {
     /// The longest edge allowed in the output (the paper's eps).
     #[arg(long)]
     max_edge: f64,
-    /// Positions before the deformation (OBJ or N x 3 .npy), one per vertex of the input.
+    /// Positions before the deformation (OBJ, or N x 3 in a tensor file: .npy, or `positions`
+    /// of an .npz / .safetensors), one per vertex of the input.
     #[arg(long)]
     reference: Option<PathBuf>,
-    /// Vertex indices of the input to lock (integer .npy, or whitespace-separated text).
+    /// Vertex indices of the input to lock (integer tensor file: .npy, or `locked` of an .npz /
+    /// .safetensors; or whitespace-separated text).
     #[arg(long)]
     lock: Option<PathBuf>,
     /// Where to write the provenance matrix P (scipy CSR .npz).
@@ -69,12 +71,11 @@ pub struct BenchCorrectArgs {
 }
 
 fn read_positions(path: &Path) -> Result<Vec<[f64; 3]>, CliError> {
-    let is_npy = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .is_some_and(|e| e.eq_ignore_ascii_case("npy"));
-    if is_npy {
-        let a = crate::tensor::read_npy(path).map_err(CliError::other)?;
+    if crate::tensor::TensorFormat::of_path(path).is_some() {
+        let t = crate::tensor::read_tensors(path).map_err(CliError::other)?;
+        let (_, a) = t
+            .pick(&["positions", "reference"])
+            .map_err(CliError::other)?;
         if a.shape().len() != 2 || a.shape()[1] != 3 {
             return Err(CliError::Invalid(format!(
                 "{}: expected an N x 3 array, got shape {:?}",
@@ -92,12 +93,9 @@ fn read_positions(path: &Path) -> Result<Vec<[f64; 3]>, CliError> {
 }
 
 fn read_indices(path: &Path) -> Result<Vec<usize>, CliError> {
-    let is_npy = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .is_some_and(|e| e.eq_ignore_ascii_case("npy"));
-    if is_npy {
-        let a = crate::tensor::read_npy(path).map_err(CliError::other)?;
+    if crate::tensor::TensorFormat::of_path(path).is_some() {
+        let t = crate::tensor::read_tensors(path).map_err(CliError::other)?;
+        let (_, a) = t.pick(&["locked", "indices"]).map_err(CliError::other)?;
         return a.to_index_vec().map_err(CliError::other);
     }
     let text = std::fs::read_to_string(path).map_err(|source| CliError::Io {

@@ -10,7 +10,7 @@
 //! eyelid blendshapes when the model has them.
 
 use super::CliError;
-use crate::tensor::{read_npz, write_npy, Array};
+use crate::tensor::{read_tensors, write_npy, Array};
 use rig::lbs::{Frame, Params, PreparedIdentity};
 use rig::model::HeadModel;
 use std::path::{Path, PathBuf};
@@ -18,9 +18,10 @@ use std::path::{Path, PathBuf};
 /// Arguments of `meshlam pose`.
 #[derive(Debug, clap::Args)]
 pub struct PoseArgs {
-    /// The model: `builtin`, a FLAME `.pkl` or an open-layout `.npz`.
+    /// The model: `builtin`, a FLAME `.pkl` or an open-layout `.npz` / `.safetensors`.
     model: String,
-    /// Parameters: an `.npz` with `shape`, `expression`, `pose`, `translation`, `eyelids`.
+    /// Parameters: an `.npz` or `.safetensors` with `shape`, `expression`, `pose`, `translation`,
+    /// `eyelids`.
     #[arg(long)]
     params: Option<PathBuf>,
     /// A named motion, optionally weighted (`smile`, `smile=0.5`, `jaw_open`, `blink` ...); repeatable.
@@ -36,7 +37,7 @@ type Rows = Option<(usize, Vec<f64>, usize)>;
 
 /// Reads key `key` of `z` as rows of `width` values: `None` if absent, else `(rows, values)`
 /// where a 1-D array is one row.
-fn rows(z: &crate::tensor::Npz, key: &str, file: &str) -> Result<Rows, CliError> {
+fn rows(z: &crate::tensor::Tensors, key: &str, file: &str) -> Result<Rows, CliError> {
     let Some(a) = z.get(key) else { return Ok(None) };
     let v = a
         .to_f64_vec()
@@ -58,7 +59,7 @@ fn rows(z: &crate::tensor::Npz, key: &str, file: &str) -> Result<Rows, CliError>
 /// batch dimension.
 pub fn read_params(path: &Path) -> Result<(Vec<Params>, bool), CliError> {
     let file = path.display().to_string();
-    let z = read_npz(path).map_err(|e| CliError::Invalid(format!("{file}: {e}")))?;
+    let z = read_tensors(path).map_err(|e| CliError::Invalid(e.to_string()))?;
     let keys = ["shape", "expression", "pose", "translation", "eyelids"];
     let mut cols = Vec::new();
     let mut batch = None;
@@ -303,8 +304,8 @@ pub fn run(args: PoseArgs) -> Result<(), CliError> {
 /// Arguments of `meshlam bench lbs`.
 #[derive(Debug, clap::Args)]
 pub struct LbsBenchArgs {
-    /// The model: `builtin`, a FLAME `.pkl`, an open-layout `.npz`, or `synthetic` (FLAME-size
-    /// random bases: 5023 vertices, 300 + 100 components, 5 joints).
+    /// The model: `builtin`, a FLAME `.pkl`, an open-layout `.npz` / `.safetensors`, or
+    /// `synthetic` (FLAME-size random bases: 5023 vertices, 300 + 100 components, 5 joints).
     model: String,
     /// Frames posed per repetition: 1 times one frame single-threaded, more times the batched
     /// product (the bases read once per batch, vertex ranges in parallel).
@@ -423,7 +424,7 @@ pub fn bench_lbs(args: LbsBenchArgs) -> Result<super::bench::BenchReport, CliErr
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::tensor::{read_npy, write_npz, Compression, Npz};
+    use crate::tensor::{read_npy, write_npz, Compression, Tensors};
 
     fn temp(name: &str) -> PathBuf {
         std::env::temp_dir().join(format!("meshlam-pose-test-{}-{name}", std::process::id()))
@@ -459,7 +460,7 @@ mod tests {
     fn a_batched_params_file_poses_a_batch_into_npy() {
         let model = rig::procedural::builtin_head();
         let params = temp("p.npz");
-        let mut z = Npz::new("p.npz");
+        let mut z = Tensors::new("p.npz");
         let expr: Vec<f64> = vec![0.5, 0.0, 0.0, 1.0, -1.0, 0.2];
         z.insert(
             "expression",
@@ -517,7 +518,7 @@ mod tests {
         })
         .is_err());
         let params = temp("bad.npz");
-        let mut z = Npz::new("bad.npz");
+        let mut z = Tensors::new("bad.npz");
         z.insert("pose", Array::from_vec(&[4], vec![0.0; 4]).unwrap());
         write_npz(&params, &z, Compression::Stored).unwrap();
         let r = run(PoseArgs {

@@ -1,4 +1,4 @@
-//! `meshlam rerig MODEL --offsets D.npy|D.npz [--iterations N] [--max-edge EPS] [--limits FILE]
+//! `meshlam rerig MODEL --offsets D.npy|D.npz|D.safetensors [--iterations N] [--max-edge EPS] [--limits FILE]
 //! [--prune-weights K] --out RIG.npz [--mesh OUT.obj] [--json]`: the paper's refinement loop on a
 //! rig (clip the offsets per part, deform, correct the topology, carry every rig channel, refit
 //! the joint regressor; see [`rig::rerig`]), and `meshlam bench rerig`.
@@ -8,12 +8,12 @@
 //!   steps on the original vertices (each step's share clipped on its own), so the total is the
 //!   field wherever no limit binds;
 //! - an `.npy` of shape `(I, N, 3)`: one field per iteration, on the original vertices;
-//! - an `.npz` with `offsets` (one field), or `offsets_1`, `offsets_2`, ... (one per
-//!   iteration), or a single entry of any name. A field of iteration `t > 1` may instead have one
+//! - an `.npz` or `.safetensors` file with `offsets` (one field), or `offsets_1`,
+//!   `offsets_2`, ... (one per iteration), or a single entry of any name. A field of iteration `t > 1` may instead have one
 //!   row per vertex of that iteration's input mesh; a field with as many rows as the original
 //!   model is read as on the original vertices (carried by the composed provenance).
 //!
-//! Any float dtype is accepted and widened to f64. `--iterations` defaults to the number of
+//! Any float dtype (f16, bf16, f32, f64) is accepted and widened to f64 exactly. `--iterations` defaults to the number of
 //! fields given.
 //!
 //! The limits file (JSON; every key optional, unknown keys refused):
@@ -39,7 +39,7 @@ use super::bench::{time_op, BenchReport};
 use super::pose::write_posed_obj;
 use super::CliError;
 use crate::model_io::{load_model, model_to_npz, npz_compression_for};
-use crate::tensor::{csr_to_npz, read_npy, read_npz, write_npz, Array, Npz};
+use crate::tensor::{csr_to_npz, read_tensors, write_npz, Array, Tensors};
 use rig::clip::{ClipMode, LimitGroup, OffsetLimits};
 use rig::model::HeadModel;
 use rig::regressor::RegressorCache;
@@ -51,7 +51,7 @@ use std::time::Instant;
 /// Arguments of `meshlam rerig`.
 #[derive(Debug, clap::Args)]
 pub struct RerigArgs {
-    /// The model: `builtin`, a FLAME `.pkl` or an open-layout `.npz`.
+    /// The model: `builtin`, a FLAME `.pkl` or an open-layout `.npz` / `.safetensors`.
     model: String,
     /// Per-vertex offsets (`.npy` or `.npz`, see the module docs).
     #[arg(long)]
@@ -82,7 +82,9 @@ pub struct RerigArgs {
 /// Arguments of `meshlam bench rerig`.
 #[derive(Debug, clap::Args)]
 pub struct BenchRerigArgs {
-    /// The model: `builtin`, a FLAME `.pkl` or an open-layout `.npz`.
+    /// The model: `builtin`, a FLAME `.pkl`, an open-layout `.npz` / `.safetensors`, or
+    /// `flame-size` (the built-in head with FLAME's 300 + 100 components and 36 correctives,
+    /// [`rig::synthetic::flame_size_head`]).
     model: String,
     /// Per-vertex offsets (as for `meshlam rerig`); default: a hair-like field of 5 cm over the
     /// scalp ([`rig::synthetic::hair_offsets`]).
@@ -112,10 +114,6 @@ pub struct RerigOptions {
 pub fn read_offsets(path: &Path) -> Result<Vec<Vec<[f64; 3]>>, CliError> {
     let name = path.display().to_string();
     let bad = |m: String| CliError::Invalid(format!("{name}: {m}"));
-    let ext = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(str::to_ascii_lowercase);
     let rows3 = |key: &str, a: &Array| -> Result<Vec<Vec<[f64; 3]>>, CliError> {
         let what = if key.is_empty() {
             String::new()
@@ -149,45 +147,30 @@ pub fn read_offsets(path: &Path) -> Result<Vec<Vec<[f64; 3]>>, CliError> {
             .map(|f| f.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect())
             .collect())
     };
-    match ext.as_deref() {
-        Some("npy") => rows3("", &read_npy(path).map_err(CliError::other)?),
-        Some("npz") => {
-            let z = read_npz(path).map_err(CliError::other)?;
-            if let Some(a) = z.get("offsets") {
-                return rows3("offsets", a);
-            }
-            let mut numbered = Vec::new();
-            for t in 1.. {
-                match z.get(&format!("offsets_{t}")) {
-                    Some(a) => {
-                        let mut f = rows3(&format!("offsets_{t}"), a)?;
-                        if f.len() != 1 {
-                            return Err(bad(format!(
-                                "key \"offsets_{t}\" must hold one (N, 3) field"
-                            )));
-                        }
-                        numbered.push(f.remove(0));
-                    }
-                    None => break,
-                }
-            }
-            if !numbered.is_empty() {
-                return Ok(numbered);
-            }
-            let keys: Vec<&str> = z.keys().collect();
-            match keys.as_slice() {
-                [k] => rows3(k, z.require(k).map_err(CliError::other)?),
-                _ => Err(bad(format!(
-                    "no key \"offsets\" or \"offsets_1\", and {} entries ({}) to choose from",
-                    keys.len(),
-                    keys.join(", ")
-                ))),
-            }
-        }
-        _ => Err(bad(
-            "offsets must be an .npy or .npz file (safetensors is not supported yet)".into(),
-        )),
+    let z = read_tensors(path).map_err(CliError::other)?;
+    if let Some(a) = z.get("offsets") {
+        return rows3("offsets", a);
     }
+    let mut numbered = Vec::new();
+    for t in 1.. {
+        match z.get(&format!("offsets_{t}")) {
+            Some(a) => {
+                let mut f = rows3(&format!("offsets_{t}"), a)?;
+                if f.len() != 1 {
+                    return Err(bad(format!(
+                        "key \"offsets_{t}\" must hold one (N, 3) field"
+                    )));
+                }
+                numbered.push(f.remove(0));
+            }
+            None => break,
+        }
+    }
+    if !numbered.is_empty() {
+        return Ok(numbered);
+    }
+    let (key, a) = z.pick(&["offsets", "offsets_1"]).map_err(CliError::other)?;
+    rows3(if z.len() == 1 { "" } else { key }, a)
 }
 
 #[derive(serde::Deserialize)]
@@ -370,7 +353,7 @@ fn step_json(s: &StepReport) -> Value {
 
 /// The archive `meshlam rerig` writes: the open layout of the final model, the composed
 /// provenance under `provenance_*` and the clipped offsets of every iteration.
-pub fn rerig_npz(out: &Rerig, name: &str) -> Npz {
+pub fn rerig_npz(out: &Rerig, name: &str) -> Tensors {
     let mut z = model_to_npz(&out.model, name);
     for (key, a) in csr_to_npz(&out.provenance, name).iter() {
         if key != "format" {
@@ -478,7 +461,11 @@ pub fn run(args: RerigArgs) -> Result<(), CliError> {
 /// factorisations of the model are built in the untimed warm-up call and kept, as a training
 /// loop that keeps its [`RegressorCache`] would.
 pub fn bench_rerig(args: BenchRerigArgs) -> Result<BenchReport, CliError> {
-    let model = load_model(&args.model).map_err(|e| CliError::Invalid(e.to_string()))?;
+    let model = if args.model == "flame-size" {
+        rig::synthetic::flame_size_head(1, rig::synthetic::ExtraBases::Noise)
+    } else {
+        load_model(&args.model).map_err(|e| CliError::Invalid(e.to_string()))?
+    };
     let fields = match &args.offsets {
         Some(p) => read_offsets(p)?,
         None => vec![rig::synthetic::hair_offsets(&model, 0.05)],
@@ -500,7 +487,9 @@ pub fn bench_rerig(args: BenchRerigArgs) -> Result<BenchReport, CliError> {
 mod tests {
     use super::*;
     use crate::model_io::read_model_npz;
-    use crate::tensor::{read_csr_npz, write_npy, write_npz, Compression};
+    use crate::tensor::{
+        bf16, f16, read_csr_npz, read_npz, write_npy, write_npz, write_safetensors, Compression,
+    };
 
     fn temp(name: &str) -> PathBuf {
         let dir = std::env::temp_dir().join(format!("meshlam-rerig-{}", std::process::id()));
@@ -533,7 +522,7 @@ mod tests {
         assert_eq!(back.n_joints(), 5);
         // The provenance parts read as a scipy CSR matrix over the input model's vertices.
         let z = read_npz(&out).unwrap();
-        let mut pz = Npz::new("p");
+        let mut pz = Tensors::new("p");
         for k in ["data", "indices", "indptr", "shape"] {
             pz.insert(k, z.require(&format!("provenance_{k}")).unwrap().clone());
         }
@@ -553,6 +542,62 @@ mod tests {
         let data = meshcore::import::read_obj(&mesh).unwrap();
         assert_eq!(data.positions.len(), back.n_vertices());
         assert!(data.texcoord_faces.is_some() && !data.texcoords.is_empty());
+    }
+
+    #[test]
+    fn offsets_read_alike_from_npy_npz_and_safetensors_in_every_float_dtype() {
+        let head = rig::procedural::builtin_head();
+        let d = rig::synthetic::hair_offsets(head, 0.04);
+        let n = d.len();
+        // Values a half float holds exactly, so every dtype gives the same f64 field.
+        let flat: Vec<f64> = d
+            .iter()
+            .flatten()
+            .map(|&x| bf16::from_f64(x).to_f64())
+            .collect();
+        let arrays = [
+            Array::from_vec(&[n, 3], flat.clone()).unwrap(),
+            Array::from_vec(&[n, 3], flat.iter().map(|&x| x as f32).collect()).unwrap(),
+            Array::from_vec(&[n, 3], flat.iter().map(|&x| f16::from_f64(x)).collect()).unwrap(),
+            Array::from_vec(&[n, 3], flat.iter().map(|&x| bf16::from_f64(x)).collect()).unwrap(),
+        ];
+        let want: Vec<[f64; 3]> = flat.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
+        for (i, a) in arrays.iter().enumerate() {
+            let mut t = Tensors::new("d");
+            t.insert("offsets", a.clone());
+            t.insert("unrelated", Array::scalar(1u8));
+            let st = temp(&format!("d{i}.safetensors"));
+            write_safetensors(&st, &t).unwrap();
+            let got = read_offsets(&st).unwrap();
+            // f16 cannot hold every bf16 value: compare with the f16-rounded field there.
+            let expect: Vec<[f64; 3]> = if a.dtype() == crate::tensor::DType::F16 {
+                want.iter()
+                    .map(|p| p.map(|x| f16::from_f64(x).to_f64()))
+                    .collect()
+            } else {
+                want.clone()
+            };
+            assert_eq!(got, vec![expect.clone()], "{}", a.dtype());
+            if a.dtype() != crate::tensor::DType::BF16 {
+                let npy = temp(&format!("d{i}.npy"));
+                write_npy(&npy, a).unwrap();
+                assert_eq!(read_offsets(&npy).unwrap(), vec![expect.clone()]);
+                let npz = temp(&format!("d{i}.npz"));
+                write_npz(&npz, &t, Compression::Stored).unwrap();
+                assert_eq!(read_offsets(&npz).unwrap(), vec![expect]);
+            }
+        }
+        // Several entries and none named `offsets`: the error lists them.
+        let mut t = Tensors::new("d");
+        t.insert("a", arrays[0].clone());
+        t.insert("b", arrays[1].clone());
+        let st = temp("ambiguous.safetensors");
+        write_safetensors(&st, &t).unwrap();
+        let e = read_offsets(&st).unwrap_err().to_string();
+        assert!(
+            e.contains("ambiguous.safetensors") && e.contains("a, b"),
+            "{e}"
+        );
     }
 
     #[test]

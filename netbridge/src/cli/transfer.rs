@@ -24,7 +24,7 @@ use std::time::Instant;
 /// Arguments of `meshlam transfer`.
 #[derive(Debug, clap::Args)]
 pub struct TransferArgs {
-    /// The rig to carry: `builtin`, a FLAME `.pkl` or an open-layout `.npz`.
+    /// The rig to carry: `builtin`, a FLAME `.pkl` or an open-layout `.npz` / `.safetensors`.
     source: String,
     /// The target mesh (OBJ); its vertex order is kept.
     target: PathBuf,

@@ -32,7 +32,9 @@
 //! at 300 identity components, clamped to the number present.
 
 use super::ModelIoError;
-use crate::tensor::{read_npz, write_npz, Array, Compression, DType, Element, Npz, TensorError};
+use crate::tensor::{
+    read_npz, write_npz, Array, Compression, DType, Element, TensorError, Tensors,
+};
 use rig::flame::{
     dense_to_sparse, eyelids_from_arrays, parents_from_kintree, select_columns, uvs_from_arrays,
     FLAME_ROOT_PARENT,
@@ -118,10 +120,10 @@ fn dense(m: &sprs::CsMat<f64>) -> Vec<f64> {
 /// let z = netbridge::model_io::model_to_npz(rig::procedural::builtin_head(), "head.npz");
 /// assert_eq!(z.require("kintree_table").unwrap().shape(), &[2, 5]);
 /// ```
-pub fn model_to_npz(m: &HeadModel, name: &str) -> Npz {
+pub fn model_to_npz(m: &HeadModel, name: &str) -> Tensors {
     let n = m.n_vertices();
     let k = m.n_joints();
-    let mut z = Npz::new(name);
+    let mut z = Tensors::new(name);
     z.insert(
         "v_template",
         arr(&[n, 3], m.template().iter().flatten().copied().collect()),
@@ -206,6 +208,25 @@ pub fn write_model_npz(path: impl AsRef<Path>, m: &HeadModel) -> Result<(), Mode
     Ok(write_npz(path, &z, npz_compression_for(m))?)
 }
 
+/// Writes the open layout to a `.npz` ([`write_model_npz`]) or, when `path` ends in
+/// `.safetensors`, to a safetensors file with the same keys.
+///
+/// ```no_run
+/// let m = netbridge::model_io::load_model("builtin").unwrap();
+/// netbridge::model_io::write_model_file("head.safetensors", &m).unwrap();
+/// let back = netbridge::model_io::load_model("head.safetensors").unwrap();
+/// assert_eq!(back.n_vertices(), m.n_vertices());
+/// ```
+pub fn write_model_file(path: impl AsRef<Path>, m: &HeadModel) -> Result<(), ModelIoError> {
+    let path = path.as_ref();
+    if crate::tensor::TensorFormat::of_path(path) == Some(crate::tensor::TensorFormat::Safetensors)
+    {
+        let z = model_to_npz(m, &path.display().to_string());
+        return Ok(crate::tensor::write_safetensors(path, &z)?);
+    }
+    write_model_npz(path, m)
+}
+
 /// How [`write_model_npz`] stores a model's entries: deflated when `shapedirs` carries zero
 /// padding up to FLAME's 300 identity columns (it compresses to almost nothing), stored as they
 /// are otherwise (a full-size model's bases do not compress; stored is faster to write and read).
@@ -229,7 +250,7 @@ pub fn read_model_npz(path: impl AsRef<Path>) -> Result<HeadModel, ModelIoError>
 }
 
 struct Ctx<'a> {
-    z: &'a Npz,
+    z: &'a Tensors,
 }
 
 impl Ctx<'_> {
@@ -308,7 +329,7 @@ impl Ctx<'_> {
 
 /// The model held by an open-layout archive (see the module docs); every shape is checked and
 /// the result passes [`HeadModel::new`].
-pub fn model_from_npz(z: &Npz) -> Result<HeadModel, ModelIoError> {
+pub fn model_from_npz(z: &Tensors) -> Result<HeadModel, ModelIoError> {
     let c = Ctx { z };
     let template = c.rows3("v_template", None)?;
     let n = template.len();

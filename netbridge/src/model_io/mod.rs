@@ -11,8 +11,8 @@ mod layout;
 mod side;
 
 pub use layout::{
-    model_from_npz, model_to_npz, npz_compression_for, read_model_npz, write_model_npz,
-    LAYOUT_VERSION,
+    model_from_npz, model_to_npz, npz_compression_for, read_model_npz, write_model_file,
+    write_model_npz, LAYOUT_VERSION,
 };
 pub use side::{apply_eyelids, apply_masks, apply_texture, SideFiles};
 
@@ -48,13 +48,14 @@ pub enum ModelIoError {
         /// What is wrong.
         reason: String,
     },
-    /// The model argument is neither `builtin` nor a `.pkl` / `.npz` file.
-    #[error("{0:?}: a model is `builtin`, a FLAME .pkl or an open-layout .npz")]
+    /// The model argument is neither `builtin` nor a `.pkl` / `.npz` / `.safetensors` file.
+    #[error("{0:?}: a model is `builtin`, a FLAME .pkl or an open-layout .npz or .safetensors")]
     UnknownSpec(String),
 }
 
 /// Loads a head model: `builtin` (the procedural head), a FLAME `.pkl` (restricted unpickler,
-/// FLAME's 300 identity components first) or an open-layout `.npz` (see [`write_model_npz`]).
+/// FLAME's 300 identity components first) or the open layout (see [`write_model_npz`]) in an
+/// `.npz` or a `.safetensors` file (the same keys; string entries are not needed).
 pub fn load_model(spec: &str) -> Result<HeadModel, ModelIoError> {
     if spec == "builtin" {
         return Ok(rig::procedural::builtin_head().clone());
@@ -69,6 +70,7 @@ pub fn load_model(spec: &str) -> Result<HeadModel, ModelIoError> {
             &FlameOptions::default(),
         )?),
         Some("npz") => read_model_npz(spec),
+        Some("safetensors") => Ok(model_from_npz(&crate::tensor::read_safetensors(spec)?)?),
         _ => Err(ModelIoError::UnknownSpec(spec.to_string())),
     }
 }

@@ -1,15 +1,18 @@
 //! The [`Array`] type: dtype, shape, little-endian C-order bytes.
 
+use super::bytes::Bytes;
 use super::TensorError;
+use std::borrow::Cow;
 
+pub use half::{bf16, f16};
 pub use rig::dtype::DType;
 
 /// A Rust type that is stored as one numpy dtype, converted to and from little-endian bytes.
 pub trait Element: Copy {
     /// The dtype this type is stored as.
     const DTYPE: DType;
-    /// Appends the little-endian bytes of `self`.
-    fn put(self, out: &mut Vec<u8>);
+    /// Writes the little-endian bytes of `self` into exactly `DTYPE.size()` bytes.
+    fn put(self, out: &mut [u8]);
     /// Reads one element from exactly `DTYPE.size()` bytes.
     fn get(bytes: &[u8]) -> Self;
 }
@@ -18,8 +21,8 @@ macro_rules! element {
     ($t:ty, $d:expr) => {
         impl Element for $t {
             const DTYPE: DType = $d;
-            fn put(self, out: &mut Vec<u8>) {
-                out.extend_from_slice(&self.to_le_bytes());
+            fn put(self, out: &mut [u8]) {
+                out.copy_from_slice(&self.to_le_bytes());
             }
             fn get(bytes: &[u8]) -> Self {
                 let mut b = [0u8; std::mem::size_of::<$t>()];
@@ -37,13 +40,15 @@ element!(u32, DType::U32);
 element!(i32, DType::I32);
 element!(u64, DType::U64);
 element!(i64, DType::I64);
+element!(f16, DType::F16);
+element!(bf16, DType::BF16);
 element!(f32, DType::F32);
 element!(f64, DType::F64);
 
 impl Element for bool {
     const DTYPE: DType = DType::Bool;
-    fn put(self, out: &mut Vec<u8>) {
-        out.push(u8::from(self));
+    fn put(self, out: &mut [u8]) {
+        out[0] = u8::from(self);
     }
     fn get(bytes: &[u8]) -> Self {
         bytes[0] != 0
@@ -64,7 +69,7 @@ impl Element for bool {
 pub struct Array {
     dtype: DType,
     shape: Vec<usize>,
-    data: Vec<u8>,
+    data: Bytes,
 }
 
 /// The number of elements of `shape`, or `None` on overflow.
@@ -76,14 +81,25 @@ impl Array {
     /// An array from raw little-endian C-order bytes; fails unless `data` has exactly
     /// `product(shape) * dtype.size()` bytes.
     pub fn from_bytes(dtype: DType, shape: &[usize], data: Vec<u8>) -> Result<Self, TensorError> {
+        Self::from_storage(dtype, shape, Bytes::copy_from(&data))
+    }
+
+    /// An array over already aligned (possibly shared) bytes; checks the length as
+    /// [`Array::from_bytes`] does.
+    pub(crate) fn from_storage(
+        dtype: DType,
+        shape: &[usize],
+        data: Bytes,
+    ) -> Result<Self, TensorError> {
+        let data_len = data.as_slice().len();
         let expected = checked_len(shape)
             .and_then(|n| n.checked_mul(dtype.size()))
             .ok_or_else(|| TensorError::format("array", format!("shape {shape:?} overflows")))?;
-        if expected != data.len() {
+        if expected != data_len {
             return Err(TensorError::SizeMismatch {
                 name: "array".into(),
                 expected: expected as u64,
-                actual: data.len() as u64,
+                actual: data_len as u64,
             });
         }
         Ok(Array {
@@ -104,9 +120,13 @@ impl Array {
                 actual: (values.len() as u64).saturating_mul(T::DTYPE.size() as u64),
             });
         }
-        let mut data = Vec::with_capacity(n * T::DTYPE.size());
-        for v in values {
-            v.put(&mut data);
+        let size = T::DTYPE.size();
+        let mut data = Bytes::zeroed(n * size);
+        for (v, dst) in values
+            .into_iter()
+            .zip(data.as_mut_slice().chunks_exact_mut(size))
+        {
+            v.put(dst);
         }
         Ok(Array {
             dtype: T::DTYPE,
@@ -122,8 +142,8 @@ impl Array {
     /// assert_eq!(Array::scalar(2.5f64).shape(), &[] as &[usize]);
     /// ```
     pub fn scalar<T: Element>(value: T) -> Self {
-        let mut data = Vec::new();
-        value.put(&mut data);
+        let mut data = Bytes::zeroed(T::DTYPE.size());
+        value.put(data.as_mut_slice());
         Array {
             dtype: T::DTYPE,
             shape: Vec::new(),
@@ -148,7 +168,7 @@ impl Array {
         Array {
             dtype: DType::Unicode(n),
             shape: Vec::new(),
-            data,
+            data: Bytes::copy_from(&data),
         }
     }
 
@@ -157,7 +177,7 @@ impl Array {
         Array {
             dtype: DType::Bytes(s.len()),
             shape: Vec::new(),
-            data: s.to_vec(),
+            data: Bytes::copy_from(s),
         }
     }
 
@@ -183,7 +203,31 @@ impl Array {
 
     /// The raw little-endian C-order bytes.
     pub fn bytes(&self) -> &[u8] {
-        &self.data
+        self.data.as_slice()
+    }
+
+    /// The elements as a `T` slice, borrowed from the array's bytes without copying when the
+    /// host is little-endian (the bytes are stored aligned); the dtype must be exactly `T`'s.
+    ///
+    /// ```
+    /// use netbridge::tensor::Array;
+    /// use std::borrow::Cow;
+    /// let a = Array::from_vec(&[3], vec![1.0f32, 2.0, 3.0]).unwrap();
+    /// let v = a.as_slice::<f32>().unwrap();
+    /// assert!(matches!(v, Cow::Borrowed(_)));
+    /// assert_eq!(&v[..], &[1.0, 2.0, 3.0]);
+    /// assert!(a.as_slice::<f64>().is_err());
+    /// ```
+    pub fn as_slice<T: Element + bytemuck::Pod>(&self) -> Result<Cow<'_, [T]>, TensorError> {
+        if self.dtype != T::DTYPE {
+            return Err(self.wrong(T::DTYPE.descr()));
+        }
+        if cfg!(target_endian = "little")
+            && let Ok(v) = bytemuck::try_cast_slice::<u8, T>(self.bytes())
+        {
+            return Ok(Cow::Borrowed(v));
+        }
+        self.to_vec::<T>().map(Cow::Owned)
     }
 
     /// The same data under a new shape with the same number of elements.
@@ -211,7 +255,7 @@ impl Array {
             return Err(self.wrong(T::DTYPE.descr()));
         }
         let s = self.dtype.size();
-        Ok(self.data.chunks_exact(s).map(T::get).collect())
+        Ok(self.bytes().chunks_exact(s).map(T::get).collect())
     }
 
     fn wrong(&self, expected: impl Into<String>) -> TensorError {
@@ -222,12 +266,15 @@ impl Array {
         }
     }
 
-    /// The elements converted to `f64` from any numeric dtype (integers above 2^53 round).
+    /// The elements converted to `f64` from any numeric dtype (exact for every float dtype;
+    /// integers above 2^53 round).
     pub fn to_f64_vec(&self) -> Result<Vec<f64>, TensorError> {
-        let d = &self.data;
+        let d = self.bytes();
         Ok(match self.dtype {
             DType::F64 => d.chunks_exact(8).map(f64::get).collect(),
             DType::F32 => d.chunks_exact(4).map(|b| f64::from(f32::get(b))).collect(),
+            DType::F16 => d.chunks_exact(2).map(|b| f16::get(b).to_f64()).collect(),
+            DType::BF16 => d.chunks_exact(2).map(|b| bf16::get(b).to_f64()).collect(),
             dt if dt.is_integer() => {
                 if matches!(dt, DType::U64) {
                     d.chunks_exact(8).map(|b| u64::get(b) as f64).collect()
@@ -239,10 +286,15 @@ impl Array {
         })
     }
 
-    /// The elements converted to `f32` from any numeric dtype (rounded to nearest).
+    /// The elements converted to `f32` from any numeric dtype (exact from `f16` and `bf16`,
+    /// rounded to nearest otherwise).
     pub fn to_f32_vec(&self) -> Result<Vec<f32>, TensorError> {
-        if self.dtype == DType::F32 {
-            return self.to_vec::<f32>();
+        let d = self.bytes();
+        match self.dtype {
+            DType::F32 => return self.to_vec::<f32>(),
+            DType::F16 => return Ok(d.chunks_exact(2).map(|b| f16::get(b).to_f32()).collect()),
+            DType::BF16 => return Ok(d.chunks_exact(2).map(|b| bf16::get(b).to_f32()).collect()),
+            _ => {}
         }
         Ok(self.to_f64_vec()?.into_iter().map(|v| v as f32).collect())
     }
@@ -250,7 +302,7 @@ impl Array {
     /// The elements converted to `i64` from any integer or bool dtype (a `u64` above `i64::MAX`
     /// is an error naming the element).
     pub fn to_i64_vec(&self) -> Result<Vec<i64>, TensorError> {
-        let d = &self.data;
+        let d = self.bytes();
         Ok(match self.dtype {
             DType::Bool => d.iter().map(|&b| i64::from(b != 0)).collect(),
             DType::U8 => d.iter().map(|&b| i64::from(b)).collect(),
@@ -300,7 +352,7 @@ impl Array {
                     return Ok(vec![String::new(); self.len()]);
                 }
                 Ok(self
-                    .data
+                    .bytes()
                     .chunks_exact(n)
                     .map(|c| {
                         let end = c.iter().rposition(|&b| b != 0).map_or(0, |p| p + 1);
@@ -313,7 +365,7 @@ impl Array {
                     return Ok(vec![String::new(); self.len()]);
                 }
                 let mut out = Vec::with_capacity(self.len());
-                for (i, c) in self.data.chunks_exact(4 * n).enumerate() {
+                for (i, c) in self.bytes().chunks_exact(4 * n).enumerate() {
                     let mut s = String::new();
                     for cp in c.chunks_exact(4).map(u32::get) {
                         if cp == 0 {

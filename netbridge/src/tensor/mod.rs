@@ -1,33 +1,46 @@
-//! Reading and writing tensors: `.npy`, `.npz` (including scipy's `save_npz` CSR layout).
+//! Reading and writing tensors: `.npy`, `.npz` (including scipy's `save_npz` CSR layout) and
+//! `.safetensors`; [`read_tensors`] reads any of them as named arrays ([`Tensors`]).
 //!
 //! An [`Array`] is a dtype, a shape and the little-endian bytes of its elements in C (row-major)
-//! order. Files in Fortran order are transposed to C order on reading, big-endian files are
-//! byte-swapped; every size a file declares is checked against the bytes actually present before
-//! anything of that size is allocated.
+//! order, stored 8-byte aligned, so [`Array::as_slice`] borrows them as a typed slice; the
+//! arrays of one `.npy` or `.safetensors` file share the buffer the file was read into. Element
+//! types: bool, the integers, f16, bf16 (safetensors only: numpy has no bfloat16), f32, f64 and
+//! numpy strings; widening any float type to `f64` is exact. Files in Fortran order are
+//! transposed to C order on reading, big-endian files are byte-swapped; every size a file
+//! declares is checked against the bytes actually present before anything of that size is
+//! allocated.
 //!
 //! ```
 //! use netbridge::tensor::{read_npy_bytes, write_npy_bytes, Array};
 //! let a = Array::from_vec(&[2, 2], vec![1.0f64, 2.0, 3.0, 4.0]).unwrap();
-//! let bytes = write_npy_bytes(&a);
+//! let bytes = write_npy_bytes(&a, "a.npy").unwrap();
 //! let b = read_npy_bytes(&bytes, "a.npy").unwrap();
 //! assert_eq!(b.to_vec::<f64>().unwrap(), vec![1.0, 2.0, 3.0, 4.0]);
 //! ```
 
 mod array;
+mod bytes;
+mod file;
 mod npy;
 mod npz;
+mod safetensors;
 mod sparse;
+mod tensors;
 
 /// The sparse-matrix crate of [`read_csr_npz`] / [`write_csr_npz`], re-exported.
 pub use sprs;
 
-pub use array::{Array, DType, Element};
+pub use array::{bf16, f16, Array, DType, Element};
+pub use file::{read_tensors, write_tensors, TensorFormat};
 pub use npy::{read_npy, read_npy_bytes, read_npy_from, write_npy, write_npy_bytes, write_npy_to};
 pub use npz::{
     read_npz, read_npz_bytes, read_npz_from, write_npz, write_npz_bytes, write_npz_to, Compression,
-    Npz,
+};
+pub use safetensors::{
+    read_safetensors, read_safetensors_bytes, write_safetensors, write_safetensors_bytes,
 };
 pub use sparse::{csr_to_npz, npz_to_csr, read_csr_npz, write_csr_npz, write_csr_npz_to};
+pub use tensors::Tensors;
 
 /// An error reading, writing or converting a tensor. `name` is the file, or `file:key` for an
 /// entry of an archive.
@@ -74,6 +87,16 @@ pub enum TensorError {
         name: String,
         /// The missing key.
         key: String,
+    },
+    /// None of the wanted keys is present and the file has more than one entry to choose from.
+    #[error("{name}: no entry {wanted}, and the entries ({keys}) leave the choice open")]
+    NoEntry {
+        /// The file.
+        name: String,
+        /// The keys looked for.
+        wanted: String,
+        /// The keys present, comma-separated.
+        keys: String,
     },
     /// An array has a dtype or shape other than the one asked for.
     #[error("{name}: expected {expected}, found {found}")]
@@ -129,6 +152,11 @@ impl TensorError {
                 actual,
             },
             TensorError::MissingKey { key, .. } => TensorError::MissingKey { name: n, key },
+            TensorError::NoEntry { wanted, keys, .. } => TensorError::NoEntry {
+                name: n,
+                wanted,
+                keys,
+            },
             TensorError::WrongType {
                 expected, found, ..
             } => TensorError::WrongType {

@@ -1,6 +1,7 @@
 //! The `.npy` format, versions 1.0, 2.0 and 3.0.
 
 use super::array::{checked_len, Array, DType};
+use super::bytes::{aligned_buffer, Bytes};
 use super::TensorError;
 use std::io::{Read, Write};
 use std::path::Path;
@@ -11,7 +12,9 @@ const MAX_HEADER: usize = 1 << 16;
 /// Arrays with more dimensions than this are refused (numpy's own limit is 64).
 const MAX_DIMS: usize = 64;
 
-/// Reads a `.npy` file.
+/// Reads a `.npy` file. The file is read once into an aligned buffer that the array keeps, so
+/// [`Array::as_slice`] borrows the data without another copy (little-endian C-order files; others
+/// are converted).
 ///
 /// ```no_run
 /// let a = netbridge::tensor::read_npy("posed.npy").unwrap();
@@ -20,8 +23,29 @@ const MAX_DIMS: usize = 64;
 pub fn read_npy(path: impl AsRef<Path>) -> Result<Array, TensorError> {
     let path = path.as_ref();
     let name = path.display().to_string();
-    let f = std::fs::File::open(path).map_err(|e| TensorError::io(&name, e))?;
-    read_npy_from(std::io::BufReader::new(f), &name)
+    let mut f = std::fs::File::open(path).map_err(|e| TensorError::io(&name, e))?;
+    let len = f.metadata().map_err(|e| TensorError::io(&name, e))?.len();
+    let len = usize::try_from(len)
+        .map_err(|_| TensorError::format(&name, format!("{len} bytes do not fit in memory")))?;
+    let words = aligned_buffer(len, |b| {
+        f.read_exact(b).map_err(|e| TensorError::io(&name, e))
+    })?;
+    let bytes = &bytemuck::cast_slice::<u64, u8>(&words)[..len];
+    let mut r = bytes;
+    let h = read_header(&mut r, &name)?;
+    let offset = len - r.len();
+    if h.big || (h.fortran && h.shape.len() > 1) {
+        return read_data(r, h, &name);
+    }
+    if r.len() != h.expected {
+        return Err(TensorError::SizeMismatch {
+            name,
+            expected: h.expected as u64,
+            actual: r.len() as u64,
+        });
+    }
+    Array::from_storage(h.dtype, &h.shape, Bytes::shared(&words, offset, h.expected))
+        .map_err(|e| e.renamed(&name))
 }
 
 /// Reads a `.npy` file from memory; `name` is used in errors.
@@ -33,8 +57,23 @@ pub fn read_npy_bytes(bytes: &[u8], name: &str) -> Result<Array, TensorError> {
 /// declaring a huge array on a short stream fails with [`TensorError::SizeMismatch`] without
 /// allocating the declared size.
 pub fn read_npy_from<R: Read>(mut r: R, name: &str) -> Result<Array, TensorError> {
+    let h = read_header(&mut r, name)?;
+    read_data(r, h, name)
+}
+
+/// A parsed header: what the data must be.
+struct DataLayout {
+    dtype: DType,
+    big: bool,
+    fortran: bool,
+    shape: Vec<usize>,
+    /// Data bytes the header declares.
+    expected: usize,
+}
+
+fn read_header<R: Read>(r: &mut R, name: &str) -> Result<DataLayout, TensorError> {
     let mut pre = [0u8; 8];
-    read_exact(&mut r, &mut pre, name, "the magic string")?;
+    read_exact(r, &mut pre, name, "the magic string")?;
     if &pre[..6] != MAGIC {
         return Err(TensorError::format(
             name,
@@ -45,12 +84,12 @@ pub fn read_npy_from<R: Read>(mut r: R, name: &str) -> Result<Array, TensorError
     let header_len = match major {
         1 => {
             let mut b = [0u8; 2];
-            read_exact(&mut r, &mut b, name, "the header length")?;
+            read_exact(r, &mut b, name, "the header length")?;
             usize::from(u16::from_le_bytes(b))
         }
         2 | 3 => {
             let mut b = [0u8; 4];
-            read_exact(&mut r, &mut b, name, "the header length")?;
+            read_exact(r, &mut b, name, "the header length")?;
             u32::from_le_bytes(b) as usize
         }
         _ => {
@@ -67,7 +106,7 @@ pub fn read_npy_from<R: Read>(mut r: R, name: &str) -> Result<Array, TensorError
         ));
     }
     let mut hb = vec![0u8; header_len];
-    read_exact(&mut r, &mut hb, name, "the header")?;
+    read_exact(r, &mut hb, name, "the header")?;
     let header = if major == 3 {
         String::from_utf8(hb).map_err(|_| TensorError::format(name, "header is not UTF-8"))?
     } else {
@@ -85,20 +124,29 @@ pub fn read_npy_from<R: Read>(mut r: R, name: &str) -> Result<Array, TensorError
     let expected = checked_len(&h.shape)
         .and_then(|n| n.checked_mul(dtype.size()))
         .ok_or_else(|| TensorError::format(name, format!("shape {:?} overflows", h.shape)))?;
+    Ok(DataLayout {
+        dtype,
+        big,
+        fortran: h.fortran,
+        shape: h.shape,
+        expected,
+    })
+}
+
+fn read_data<R: Read>(r: R, h: DataLayout, name: &str) -> Result<Array, TensorError> {
     let mut data = Vec::new();
-    r.by_ref()
-        .take(expected as u64)
+    r.take(h.expected as u64)
         .read_to_end(&mut data)
         .map_err(|e| TensorError::io(name, e))?;
-    if data.len() != expected {
+    if data.len() != h.expected {
         return Err(TensorError::SizeMismatch {
             name: name.to_string(),
-            expected: expected as u64,
+            expected: h.expected as u64,
             actual: data.len() as u64,
         });
     }
-    if big {
-        let u = dtype.swap_unit();
+    if h.big {
+        let u = h.dtype.swap_unit();
         if u > 1 {
             for c in data.chunks_exact_mut(u) {
                 c.reverse();
@@ -106,9 +154,9 @@ pub fn read_npy_from<R: Read>(mut r: R, name: &str) -> Result<Array, TensorError
         }
     }
     if h.fortran && h.shape.len() > 1 {
-        data = rig::dtype::fortran_to_c(&data, &h.shape, dtype.size());
+        data = rig::dtype::fortran_to_c(&data, &h.shape, h.dtype.size());
     }
-    Array::from_bytes(dtype, &h.shape, data).map_err(|e| e.renamed(name))
+    Array::from_bytes(h.dtype, &h.shape, data).map_err(|e| e.renamed(name))
 }
 
 fn read_exact<R: Read>(
@@ -276,7 +324,15 @@ impl Lexer<'_> {
 }
 
 /// The header dict numpy writes, padded with spaces so the data starts on a 64-byte boundary.
-fn header_bytes(a: &Array) -> Vec<u8> {
+/// `bfloat16` has no numpy descriptor and is refused.
+fn header_bytes(a: &Array, name: &str) -> Result<Vec<u8>, TensorError> {
+    if a.dtype() == DType::BF16 {
+        return Err(TensorError::UnsupportedDtype {
+            name: name.to_string(),
+            descr: "bfloat16 (numpy has no bfloat16 dtype: write safetensors, or widen to f32)"
+                .into(),
+        });
+    }
     let shape = match a.shape() {
         [] => "()".to_string(),
         [n] => format!("({n},)"),
@@ -314,22 +370,23 @@ fn header_bytes(a: &Array) -> Vec<u8> {
         out.push(b'\n');
         break;
     }
-    out
+    Ok(out)
 }
 
 /// Writes an array in `.npy` format (version 1.0, or 2.0 if the header needs it) to a stream.
 pub fn write_npy_to<W: Write>(mut w: W, a: &Array, name: &str) -> Result<(), TensorError> {
-    w.write_all(&header_bytes(a))
+    let header = header_bytes(a, name)?;
+    w.write_all(&header)
         .and_then(|_| w.write_all(a.bytes()))
         .and_then(|_| w.flush())
         .map_err(|e| TensorError::io(name, e))
 }
 
-/// The `.npy` bytes of an array.
-pub fn write_npy_bytes(a: &Array) -> Vec<u8> {
-    let mut out = header_bytes(a);
+/// The `.npy` bytes of an array (`name` is used in errors).
+pub fn write_npy_bytes(a: &Array, name: &str) -> Result<Vec<u8>, TensorError> {
+    let mut out = header_bytes(a, name)?;
     out.extend_from_slice(a.bytes());
-    out
+    Ok(out)
 }
 
 /// Writes an array to a `.npy` file.
@@ -352,7 +409,7 @@ mod tests {
     #[test]
     fn header_is_aligned_and_parses() {
         let a = Array::from_vec(&[2, 3], vec![0.5f32; 6]).unwrap();
-        let b = write_npy_bytes(&a);
+        let b = write_npy_bytes(&a, "t").unwrap();
         let hl = usize::from(u16::from_le_bytes([b[8], b[9]]));
         assert_eq!((10 + hl) % 64, 0);
         assert_eq!(b[10 + hl - 1], b'\n');

@@ -1,7 +1,7 @@
 //! The `.npz` format: a zip archive of `.npy` files, stored or deflated.
 
 use super::npy::{read_npy_from, write_npy_bytes};
-use super::{Array, TensorError};
+use super::{TensorError, Tensors};
 use std::io::{Cursor, Read, Seek, Write};
 use std::path::Path;
 
@@ -15,85 +15,6 @@ pub enum Compression {
     Deflated,
 }
 
-/// The arrays of an `.npz` archive, in archive order, keyed without the `.npy` suffix.
-///
-/// ```
-/// use netbridge::tensor::{read_npz_bytes, write_npz_bytes, Array, Compression, Npz};
-/// let mut z = Npz::new("m.npz");
-/// z.insert("x", Array::from_vec(&[2], vec![1.0f64, 2.0]).unwrap());
-/// let bytes = write_npz_bytes(&z, Compression::Deflated).unwrap();
-/// let back = read_npz_bytes(&bytes, "m.npz").unwrap();
-/// assert_eq!(back.get("x").unwrap(), z.get("x").unwrap());
-/// assert!(back.require("y").is_err());
-/// ```
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct Npz {
-    name: String,
-    entries: Vec<(String, Array)>,
-}
-
-impl Npz {
-    /// An empty archive; `name` (usually the file name) is used in errors.
-    pub fn new(name: &str) -> Self {
-        Npz {
-            name: name.to_string(),
-            entries: Vec::new(),
-        }
-    }
-
-    /// The archive's name as used in errors.
-    pub fn name(&self) -> &str {
-        &self.name
-    }
-
-    /// Adds or replaces an entry.
-    pub fn insert(&mut self, key: &str, a: Array) {
-        if let Some(e) = self.entries.iter_mut().find(|(k, _)| k == key) {
-            e.1 = a;
-        } else {
-            self.entries.push((key.to_string(), a));
-        }
-    }
-
-    /// The entry `key`, if present.
-    pub fn get(&self, key: &str) -> Option<&Array> {
-        self.entries.iter().find(|(k, _)| k == key).map(|(_, a)| a)
-    }
-
-    /// The entry `key`, or [`TensorError::MissingKey`].
-    pub fn require(&self, key: &str) -> Result<&Array, TensorError> {
-        self.get(key).ok_or_else(|| TensorError::MissingKey {
-            name: self.name.clone(),
-            key: key.to_string(),
-        })
-    }
-
-    /// The name `file:key` used in errors about entry `key`.
-    pub fn entry_name(&self, key: &str) -> String {
-        format!("{}:{}", self.name, key)
-    }
-
-    /// The keys in archive order.
-    pub fn keys(&self) -> impl Iterator<Item = &str> {
-        self.entries.iter().map(|(k, _)| k.as_str())
-    }
-
-    /// The entries in archive order.
-    pub fn iter(&self) -> impl Iterator<Item = (&str, &Array)> {
-        self.entries.iter().map(|(k, a)| (k.as_str(), a))
-    }
-
-    /// The number of entries.
-    pub fn len(&self) -> usize {
-        self.entries.len()
-    }
-
-    /// Whether the archive has no entries.
-    pub fn is_empty(&self) -> bool {
-        self.entries.is_empty()
-    }
-}
-
 fn zip_err(name: &str, e: zip::result::ZipError) -> TensorError {
     match e {
         zip::result::ZipError::Io(io) => TensorError::io(name, io),
@@ -102,9 +23,9 @@ fn zip_err(name: &str, e: zip::result::ZipError) -> TensorError {
 }
 
 /// Reads an `.npz` archive from any seekable stream; `name` is used in errors.
-pub fn read_npz_from<R: Read + Seek>(r: R, name: &str) -> Result<Npz, TensorError> {
+pub fn read_npz_from<R: Read + Seek>(r: R, name: &str) -> Result<Tensors, TensorError> {
     let mut zip = zip::ZipArchive::new(r).map_err(|e| zip_err(name, e))?;
-    let mut out = Npz::new(name);
+    let mut out = Tensors::new(name);
     for i in 0..zip.len() {
         let f = zip.by_index(i).map_err(|e| zip_err(name, e))?;
         if f.is_dir() {
@@ -125,7 +46,7 @@ pub fn read_npz_from<R: Read + Seek>(r: R, name: &str) -> Result<Npz, TensorErro
 /// let z = netbridge::tensor::read_npz("params.npz").unwrap();
 /// let shape = z.require("shape").unwrap().to_f64_vec().unwrap();
 /// ```
-pub fn read_npz(path: impl AsRef<Path>) -> Result<Npz, TensorError> {
+pub fn read_npz(path: impl AsRef<Path>) -> Result<Tensors, TensorError> {
     let path = path.as_ref();
     let name = path.display().to_string();
     let f = std::fs::File::open(path).map_err(|e| TensorError::io(&name, e))?;
@@ -133,20 +54,20 @@ pub fn read_npz(path: impl AsRef<Path>) -> Result<Npz, TensorError> {
 }
 
 /// Reads an `.npz` archive from memory.
-pub fn read_npz_bytes(bytes: &[u8], name: &str) -> Result<Npz, TensorError> {
+pub fn read_npz_bytes(bytes: &[u8], name: &str) -> Result<Tensors, TensorError> {
     read_npz_from(Cursor::new(bytes), name)
 }
 
 /// Writes an archive to a seekable stream.
 pub fn write_npz_to<W: Write + Seek>(
     w: W,
-    z: &Npz,
+    z: &Tensors,
     compression: Compression,
 ) -> Result<(), TensorError> {
     let name = z.name();
     let mut zw = zip::ZipWriter::new(w);
     for (key, a) in z.iter() {
-        let bytes = write_npy_bytes(a);
+        let bytes = write_npy_bytes(a, &z.entry_name(key))?;
         let method = match compression {
             Compression::Stored => zip::CompressionMethod::Stored,
             Compression::Deflated => zip::CompressionMethod::Deflated,
@@ -163,7 +84,7 @@ pub fn write_npz_to<W: Write + Seek>(
 }
 
 /// The bytes of an `.npz` archive.
-pub fn write_npz_bytes(z: &Npz, compression: Compression) -> Result<Vec<u8>, TensorError> {
+pub fn write_npz_bytes(z: &Tensors, compression: Compression) -> Result<Vec<u8>, TensorError> {
     let mut c = Cursor::new(Vec::new());
     write_npz_to(&mut c, z, compression)?;
     Ok(c.into_inner())
@@ -172,14 +93,14 @@ pub fn write_npz_bytes(z: &Npz, compression: Compression) -> Result<Vec<u8>, Ten
 /// Writes an `.npz` file.
 ///
 /// ```no_run
-/// use netbridge::tensor::{write_npz, Array, Compression, Npz};
-/// let mut z = Npz::new("out.npz");
+/// use netbridge::tensor::{write_npz, Array, Compression, Tensors};
+/// let mut z = Tensors::new("out.npz");
 /// z.insert("v", Array::from_vec(&[1, 3], vec![0.0f64; 3]).unwrap());
 /// write_npz("out.npz", &z, Compression::Stored).unwrap();
 /// ```
 pub fn write_npz(
     path: impl AsRef<Path>,
-    z: &Npz,
+    z: &Tensors,
     compression: Compression,
 ) -> Result<(), TensorError> {
     let path = path.as_ref();

@@ -2,7 +2,7 @@
 //! `shape` and `format`.
 
 use super::npz::{read_npz, write_npz_to};
-use super::{Array, Compression, Npz, TensorError};
+use super::{Array, Compression, TensorError, Tensors};
 use sprs::CsMat;
 use std::io::{Seek, Write};
 use std::path::Path;
@@ -18,7 +18,7 @@ use std::path::Path;
 /// assert_eq!(z.require("format").unwrap().to_strings().unwrap(), vec!["csr"]);
 /// assert_eq!(npz_to_csr(&z).unwrap(), m);
 /// ```
-pub fn csr_to_npz(m: &CsMat<f64>, name: &str) -> Npz {
+pub fn csr_to_npz(m: &CsMat<f64>, name: &str) -> Tensors {
     let csr = if m.is_csr() {
         m.clone()
     } else {
@@ -36,7 +36,7 @@ pub fn csr_to_npz(m: &CsMat<f64>, name: &str) -> Npz {
         }
         .unwrap_or_else(|_| Array::scalar(0i64))
     };
-    let mut z = Npz::new(name);
+    let mut z = Tensors::new(name);
     z.insert("indices", as_array(&indices));
     z.insert("indptr", as_array(&indptr));
     z.insert("format", Array::bytes_scalar(b"csr"));
@@ -85,7 +85,7 @@ pub fn read_csr_npz(path: impl AsRef<Path>) -> Result<CsMat<f64>, TensorError> {
 /// The sparse matrix held by a `save_npz` archive, with every index checked (indptr
 /// non-decreasing from 0 to nnz, indices in range; unsorted rows are sorted, duplicate entries
 /// refused).
-pub fn npz_to_csr(z: &Npz) -> Result<CsMat<f64>, TensorError> {
+pub fn npz_to_csr(z: &Tensors) -> Result<CsMat<f64>, TensorError> {
     let get = |k: &str| z.require(k);
     let fmt_arr = get("format")?;
     let fmt = fmt_arr

@@ -110,6 +110,12 @@ impl NdArray {
             DType::F32 => f(4)
                 .map(|b| f64::from(f32::from_le_bytes(b.try_into().unwrap_or([0; 4]))))
                 .collect(),
+            DType::F16 => f(2)
+                .map(|b| half::f16::from_le_bytes([b[0], b[1]]).to_f64())
+                .collect(),
+            DType::BF16 => f(2)
+                .map(|b| half::bf16::from_le_bytes([b[0], b[1]]).to_f64())
+                .collect(),
             DType::U64 => f(8)
                 .map(|b| u64::from_le_bytes(b.try_into().unwrap_or([0; 8])) as f64)
                 .collect(),
@@ -153,7 +159,12 @@ impl NdArray {
                 }
                 out
             }
-            DType::F32 | DType::F64 | DType::Bytes(_) | DType::Unicode(_) => return None,
+            DType::F16
+            | DType::BF16
+            | DType::F32
+            | DType::F64
+            | DType::Bytes(_)
+            | DType::Unicode(_) => return None,
         })
     }
 }
