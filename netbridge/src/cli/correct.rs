@@ -20,7 +20,7 @@
 
 use super::bench::{time_op, BenchReport};
 use super::inspect::obj_error;
-use super::shared::{import_repaired, print_report, provenance_over_file};
+use super::shared::{import_repaired, print_report, provenance_over_file, repair_arrays};
 use super::CliError;
 use meshcore::import::{self, Repaired};
 use meshcore::remesh::{correct_topology, CorrectionParams};
@@ -111,6 +111,41 @@ fn read_indices(path: &Path) -> Result<Vec<usize>, CliError> {
         .collect()
 }
 
+/// Builds the correction parameters over the repaired mesh's vertices from per-file-vertex
+/// reference positions and locked indices.
+fn params_for(
+    repaired: &Repaired,
+    n_file: usize,
+    max_edge: f64,
+    reference: Option<&[[f64; 3]]>,
+    locked: Option<&[usize]>,
+) -> Result<CorrectionParams, CliError> {
+    let mut params = CorrectionParams::new(max_edge);
+    let map = &repaired.vertex_map;
+    if let Some(pos) = reference {
+        if pos.len() != n_file {
+            return Err(CliError::Invalid(format!(
+                "reference: {} positions, but the mesh has {n_file} vertices",
+                pos.len()
+            )));
+        }
+        params.reference = Some(map.iter().map(|&i| pos[i as usize]).collect());
+    }
+    if let Some(l) = locked {
+        let mut flags = vec![false; n_file];
+        for &i in l {
+            if i >= n_file {
+                return Err(CliError::Invalid(format!(
+                    "locked: vertex {i} out of range (the mesh has {n_file})"
+                )));
+            }
+            flags[i] = true;
+        }
+        params.locked = map.iter().map(|&i| flags[i as usize]).collect();
+    }
+    Ok(params)
+}
+
 /// Imports `input` in repair mode and builds the correction parameters over its vertices.
 fn prepare(
     input: &Path,
@@ -119,57 +154,109 @@ fn prepare(
     lock: Option<&Path>,
 ) -> Result<(Repaired, CorrectionParams, usize), CliError> {
     let (repaired, n_file) = import_repaired(input)?;
-    let mut params = CorrectionParams::new(max_edge);
-    let map = &repaired.vertex_map;
-    if let Some(r) = reference {
-        let pos = read_positions(r)?;
-        if pos.len() != n_file {
-            return Err(CliError::Invalid(format!(
-                "{}: {} vertices, but {} has {n_file}",
-                r.display(),
+    let with_file = |p: &Path, e: CliError| match e {
+        CliError::Invalid(m) => CliError::Invalid(format!("{}: {m}", p.display())),
+        other => other,
+    };
+    let reference = reference
+        .map(|r| read_positions(r).map(|v| (r, v)))
+        .transpose()?;
+    let locked = lock.map(|l| read_indices(l).map(|v| (l, v))).transpose()?;
+    if let Some((r, pos)) = &reference
+        && pos.len() != n_file
+    {
+        return Err(with_file(
+            r,
+            CliError::Invalid(format!(
+                "{} vertices, but {} has {n_file}",
                 pos.len(),
                 input.display()
-            )));
-        }
-        params.reference = Some(map.iter().map(|&i| pos[i as usize]).collect());
+            )),
+        ));
     }
-    if let Some(l) = lock {
-        let mut flags = vec![false; n_file];
-        for i in read_indices(l)? {
-            if i >= n_file {
-                return Err(CliError::Invalid(format!(
-                    "{}: vertex {i} out of range (the mesh has {n_file})",
-                    l.display()
-                )));
-            }
-            flags[i] = true;
-        }
-        params.locked = map.iter().map(|&i| flags[i as usize]).collect();
-    }
+    let params = params_for(
+        &repaired,
+        n_file,
+        max_edge,
+        reference.as_ref().map(|(_, v)| v.as_slice()),
+        locked.as_ref().map(|(_, v)| v.as_slice()),
+    )
+    .map_err(|e| match &locked {
+        Some((l, _)) => with_file(l, e),
+        None => e,
+    })?;
     Ok((repaired, params, n_file))
 }
 
-/// Runs the correction on files and returns the JSON report (see the module docs).
-pub fn correct_file(
-    input: &Path,
-    output: &Path,
+/// The correction of a mesh given as raw arrays, with everything mapped back to the input's
+/// own vertices, faces and corners (the repair-mode import may drop or reorder them).
+#[derive(Debug, Clone)]
+pub struct CorrectedArrays {
+    /// The corrected mesh.
+    pub mesh: meshcore::Mesh,
+    /// `N_out x N_in` over the input vertices.
+    pub provenance: sprs::CsMat<f64>,
+    /// Output face -> input face.
+    pub face_provenance: Vec<u32>,
+    /// `3 F_out x 3 F_in` over the input corners.
+    pub corner_provenance: sprs::CsMat<f64>,
+    /// The report, as `meshlam correct --json` prints it.
+    pub report: Value,
+}
+
+/// Runs what `meshlam correct` runs (repair-mode import, then the correction) on parsed mesh
+/// data; `reference` and `locked` are over the data's vertices.
+///
+/// ```
+/// let (v, f) = meshcore::generate::icosphere(1);
+/// let c = netbridge::cli::correct::correct_arrays(&v, &f, 0.3, None, None).unwrap();
+/// assert_eq!(c.provenance.cols(), v.len());
+/// assert!(c.report["max_edge_out"].as_f64().unwrap() <= 0.3 + 1e-12);
+/// ```
+pub fn correct_arrays(
+    positions: &[[f64; 3]],
+    faces: &[[u32; 3]],
     max_edge: f64,
-    reference: Option<&Path>,
-    lock: Option<&Path>,
-    provenance: Option<&Path>,
-) -> Result<Value, CliError> {
-    let (repaired, params, n_file) = prepare(input, max_edge, reference, lock)?;
+    reference: Option<&[[f64; 3]]>,
+    locked: Option<&[usize]>,
+) -> Result<CorrectedArrays, CliError> {
+    let repaired = repair_arrays(positions, &super::shared::wide_faces(faces))?;
+    let params = params_for(&repaired, positions.len(), max_edge, reference, locked)?;
+    let (c, report) = run_correction(&repaired, &params, positions.len())?;
+    let face_provenance = c
+        .face_provenance
+        .iter()
+        .map(|&f| repaired.face_map[f as usize])
+        .collect();
+    let mut corners = sprs::TriMat::new((c.corner_provenance.rows(), 3 * faces.len()));
+    for (row, vec) in c.corner_provenance.outer_iterator().enumerate() {
+        for (col, &w) in vec.iter() {
+            let (f, k) = (col / 3, col % 3);
+            let to = 3 * repaired.face_map[f] as usize + usize::from(repaired.corner_map[f][k]);
+            corners.add_triplet(row, to, w);
+        }
+    }
+    Ok(CorrectedArrays {
+        provenance: provenance_over_file(&c.provenance, &repaired.vertex_map, positions.len()),
+        face_provenance,
+        corner_provenance: corners.to_csr(),
+        mesh: c.mesh,
+        report,
+    })
+}
+
+/// The correction and its JSON report.
+fn run_correction(
+    repaired: &Repaired,
+    params: &CorrectionParams,
+    n_file: usize,
+) -> Result<(meshcore::remesh::Correction, Value), CliError> {
     let start = Instant::now();
     let c =
-        correct_topology(&repaired.mesh, &params).map_err(|e| CliError::Invalid(e.to_string()))?;
+        correct_topology(&repaired.mesh, params).map_err(|e| CliError::Invalid(e.to_string()))?;
     let seconds = start.elapsed().as_secs_f64();
-    import::save_obj(&c.mesh, output).map_err(|e| obj_error(output, e))?;
-    if let Some(p) = provenance {
-        let matrix = provenance_over_file(&c.provenance, &repaired.vertex_map, n_file);
-        crate::tensor::write_csr_npz(p, &matrix).map_err(CliError::other)?;
-    }
     let r = &c.report;
-    Ok(json!({
+    let report = json!({
         "vertices_in": n_file,
         "faces_in": repaired.report.before.faces,
         "vertices_out": r.vertices_out,
@@ -195,7 +282,27 @@ pub fn correct_file(
         "rounds": r.rounds,
         "import_dropped_faces": repaired.report.dropped_faces.len(),
         "seconds": seconds,
-    }))
+    });
+    Ok((c, report))
+}
+
+/// Runs the correction on files and returns the JSON report (see the module docs).
+pub fn correct_file(
+    input: &Path,
+    output: &Path,
+    max_edge: f64,
+    reference: Option<&Path>,
+    lock: Option<&Path>,
+    provenance: Option<&Path>,
+) -> Result<Value, CliError> {
+    let (repaired, params, n_file) = prepare(input, max_edge, reference, lock)?;
+    let (c, report) = run_correction(&repaired, &params, n_file)?;
+    import::save_obj(&c.mesh, output).map_err(|e| obj_error(output, e))?;
+    if let Some(p) = provenance {
+        let matrix = provenance_over_file(&c.provenance, &repaired.vertex_map, n_file);
+        crate::tensor::write_csr_npz(p, &matrix).map_err(CliError::other)?;
+    }
+    Ok(report)
 }
 
 /// Runs `meshlam correct`.

@@ -63,6 +63,24 @@ pub fn report_json(path: &Path) -> Result<Value, CliError> {
     Ok(v)
 }
 
+/// The defect report of mesh arrays, as `meshlam inspect --json` prints it for a file (indices
+/// may be negative or out of range: they are reported).
+///
+/// ```
+/// let p = [[0.0; 3], [1.0, 0.0, 0.0]];
+/// let v = netbridge::cli::inspect::inspect_arrays(&p, &[[0, 1, 1], [0, 1, -4]]).unwrap();
+/// assert_eq!(v["repeated_vertex_faces"], 1);
+/// assert_eq!(v["out_of_range_indices"], 1);
+/// ```
+pub fn inspect_arrays(positions: &[[f64; 3]], faces: &[[i64; 3]]) -> Result<Value, CliError> {
+    let data = super::shared::obj_data(positions, faces);
+    let report = import::inspect(&data.positions, &data.faces, &ImportOptions::default())
+        .map_err(|e| CliError::Invalid(e.to_string()))?;
+    let mut v = report_to_json(&report);
+    v["texcoords"] = json!(0);
+    Ok(v)
+}
+
 /// Reads a mesh file; only OBJ is supported.
 pub(crate) fn read_mesh(path: &Path) -> Result<ObjData, CliError> {
     let is_obj = path

@@ -163,16 +163,46 @@ pub fn remesh_file(
     provenance: Option<&Path>,
 ) -> Result<Value, CliError> {
     let (repaired, n_file) = import_repaired(input)?;
-    let start = Instant::now();
-    let out = remesh(&repaired.mesh, options)?;
-    let seconds = start.elapsed().as_secs_f64();
+    let (out, report) = remesh_repaired(&repaired, n_file, options)?;
     import::save_obj(&out.mesh, output).map_err(|e| obj_error(output, e))?;
     if let Some(p) = provenance {
         let matrix = provenance_over_file(&out.provenance, &repaired.vertex_map, n_file);
         crate::tensor::write_csr_npz(p, &matrix).map_err(CliError::other)?;
     }
+    Ok(report)
+}
+
+/// What `meshlam remesh` runs (repair-mode import, then the remeshing) on mesh arrays: the
+/// remeshed mesh, its provenance over the input vertices and the JSON report.
+///
+/// ```
+/// use netbridge::cli::remesh::{remesh_arrays, RemeshOptions};
+/// let (v, f) = meshcore::generate::icosphere(2);
+/// let (mesh, p, report) = remesh_arrays(&v, &f, &RemeshOptions::new(0.2)).unwrap();
+/// assert_eq!((p.rows(), p.cols()), (mesh.n_vertices(), v.len()));
+/// assert!(report["edge_mean"].as_f64().unwrap() > 0.1);
+/// ```
+pub fn remesh_arrays(
+    positions: &[[f64; 3]],
+    faces: &[[u32; 3]],
+    options: &RemeshOptions,
+) -> Result<(meshcore::Mesh, sprs::CsMat<f64>, Value), CliError> {
+    let repaired = super::shared::repair_arrays(positions, &super::shared::wide_faces(faces))?;
+    let (out, report) = remesh_repaired(&repaired, positions.len(), options)?;
+    let p = provenance_over_file(&out.provenance, &repaired.vertex_map, positions.len());
+    Ok((out.mesh, p, report))
+}
+
+fn remesh_repaired(
+    repaired: &meshcore::import::Repaired,
+    n_file: usize,
+    options: &RemeshOptions,
+) -> Result<(IsotropicRemesh, Value), CliError> {
+    let start = Instant::now();
+    let out = remesh(&repaired.mesh, options)?;
+    let seconds = start.elapsed().as_secs_f64();
     let r = &out.report;
-    Ok(json!({
+    let report = json!({
         "vertices_in": n_file,
         "faces_in": repaired.report.before.faces,
         "vertices_out": r.vertices_out,
@@ -194,7 +224,8 @@ pub fn remesh_file(
         "max_angle_deg": r.max_angle_deg,
         "import_dropped_faces": repaired.report.dropped_faces.len(),
         "seconds": seconds,
-    }))
+    });
+    Ok((out, report))
 }
 
 /// Runs `meshlam remesh`.

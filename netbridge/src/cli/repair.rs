@@ -89,6 +89,25 @@ fn repair_with(input: &Path, output: &Path, opts: &ImportOptions) -> Result<Valu
     Ok(repair_report_json(&r.report))
 }
 
+/// What `meshlam repair` does, on mesh arrays (indices may be negative or out of range: such
+/// faces are dropped and reported): the repaired import (mesh, the maps back to the input) and
+/// the JSON report.
+///
+/// ```
+/// let p = [[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+/// let (r, report) = netbridge::cli::repair::repair_arrays(&p, &[[0, 1, 2], [0, 1, 2]]).unwrap();
+/// assert_eq!(r.mesh.n_faces(), 1);
+/// assert_eq!(report["repaired"]["dropped_faces"], 1);
+/// ```
+pub fn repair_arrays(
+    positions: &[[f64; 3]],
+    faces: &[[i64; 3]],
+) -> Result<(meshcore::import::Repaired, Value), CliError> {
+    let r = super::shared::repair_arrays(positions, faces)?;
+    let report = repair_report_json(&r.report);
+    Ok((r, report))
+}
+
 fn reason_name(r: &DropReason) -> &'static str {
     match r {
         DropReason::OutOfRange { .. } => "out_of_range_index",

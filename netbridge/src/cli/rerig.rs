@@ -285,7 +285,8 @@ pub fn run_loop_cached(
     .map_err(|e| CliError::Invalid(e.to_string()))
 }
 
-fn step_json(s: &StepReport) -> Value {
+/// One step's report as `meshlam rerig --json` prints it.
+pub fn step_json(s: &StepReport) -> Value {
     let c = &s.correction;
     let r = &s.regressor;
     json!({

@@ -17,6 +17,37 @@ pub(crate) fn import_repaired(input: &Path) -> Result<(Repaired, usize), CliErro
     Ok((repaired, n_file))
 }
 
+/// Mesh arrays as parsed OBJ data (no UVs; face `i` on "line" `i + 1`), so array callers run
+/// exactly what the file commands run.
+/// Indices may be negative or out of range: the import reports them.
+pub(crate) fn obj_data(positions: &[[f64; 3]], faces: &[[i64; 3]]) -> import::ObjData {
+    import::ObjData {
+        positions: positions.to_vec(),
+        texcoords: Vec::new(),
+        faces: faces.to_vec(),
+        texcoord_faces: None,
+        face_lines: (1..=faces.len() as u32).collect(),
+    }
+}
+
+/// Faces as the `i64` indices of parsed data.
+pub(crate) fn wide_faces(faces: &[[u32; 3]]) -> Vec<[i64; 3]> {
+    faces.iter().map(|t| t.map(i64::from)).collect()
+}
+
+/// [`import_repaired`] on arrays.
+pub(crate) fn repair_arrays(
+    positions: &[[f64; 3]],
+    faces: &[[i64; 3]],
+) -> Result<Repaired, CliError> {
+    import::obj_to_mesh(
+        &obj_data(positions, faces),
+        ImportMode::Repair,
+        &ImportOptions::default(),
+    )
+    .map_err(|e| CliError::Invalid(e.to_string()))
+}
+
 /// A provenance matrix whose columns are the repaired mesh's vertices, over the file's `n_file`
 /// vertices instead: column `c` becomes column `vertex_map[c]`.
 pub(crate) fn provenance_over_file(
