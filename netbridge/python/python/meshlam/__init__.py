@@ -1,0 +1,432 @@
+"""The meshlam geometry engine on NumPy arrays (and anything with ``__dlpack__`` on the CPU).
+
+Vertex-like arguments are ``(N, 3)`` float64 arrays (read in place, no copy) or float32 / float16
+arrays (widened exactly); face arguments are ``(F, 3)`` integer arrays. Objects that are not NumPy
+arrays but implement ``__dlpack__`` (torch, JAX, CuPy host arrays) are viewed through
+``numpy.from_dlpack`` without a copy. Wrong shapes and dtypes raise ``ValueError`` naming the
+argument; what the engine refuses raises :class:`MeshlamError` (a ``ValueError``). Outputs are
+NumPy arrays that own the engine's buffers; sparse outputs are ``scipy.sparse.csr_matrix``.
+The work runs with the GIL released.
+
+>>> import numpy as np, meshlam
+>>> v = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]])
+>>> f = np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]])
+>>> L = meshlam.cotan_laplacian(v, f)
+>>> bool(abs(L.sum()) < 1e-12)
+True
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from typing import Any, Callable, Optional, Sequence, Union
+
+import numpy as np
+import scipy.sparse as sp
+
+from . import _native
+from ._native import MeshlamError
+
+__all__ = [
+    "MeshlamError",
+    "Correction",
+    "correct_topology",
+    "inspect",
+    "repair",
+    "Repaired",
+    "isotropic_remesh",
+    "Remeshed",
+    "uniform_laplacian",
+    "cotan_laplacian",
+    "mass_matrix",
+    "LaplacianLoss",
+    "laplacian_loss",
+    "closest_points",
+    "ray_cast",
+    "load_model",
+    "Model",
+    "Rerig",
+]
+
+ArrayLike = Any
+
+
+def _numpy(x: ArrayLike, name: str) -> np.ndarray:
+    """``x`` as a NumPy array without copying: a NumPy array as is, a DLPack producer viewed."""
+    if isinstance(x, np.ndarray):
+        return x
+    if hasattr(x, "__dlpack__"):
+        try:
+            return np.from_dlpack(x)
+        except (TypeError, RuntimeError, BufferError) as e:
+            raise ValueError(f"{name}: cannot view this {type(x).__name__} on the CPU: {e}") from e
+    if isinstance(x, (list, tuple)):
+        return np.asarray(x)
+    raise ValueError(f"{name}: expected a NumPy array or an object with __dlpack__, got {type(x).__name__}")
+
+
+# A non-contiguous view is copied to C order; a view declaring more than this many bytes (a
+# broadcast or strided view of a small buffer) is refused instead of allocated.
+_MAX_COPY_BYTES = 1 << 33
+
+
+def _contiguous(a: np.ndarray, name: str, dtype=None) -> np.ndarray:
+    if not a.flags.c_contiguous or (dtype is not None and a.dtype != dtype):
+        nbytes = a.size * (np.dtype(dtype).itemsize if dtype is not None else a.itemsize)
+        if nbytes > _MAX_COPY_BYTES:
+            raise ValueError(f"{name}: refusing to copy a view of shape {a.shape} ({nbytes} bytes)")
+    return np.ascontiguousarray(a, dtype=dtype)
+
+
+def _points(x: ArrayLike, name: str, ndim: int = 2) -> np.ndarray:
+    a = _numpy(x, name)
+    if a.ndim != ndim or a.shape[-1] != 3:
+        want = "(N, 3)" if ndim == 2 else "(B, N, 3)"
+        raise ValueError(f"{name}: expected shape {want}, got {a.shape}")
+    if a.dtype == np.float16:
+        a = a.astype(np.float32)
+    elif a.dtype not in (np.float32, np.float64):
+        raise ValueError(f"{name}: expected float64 or float32 values, got {a.dtype}")
+    return _contiguous(a, name)
+
+
+def _faces(x: ArrayLike, name: str = "faces") -> np.ndarray:
+    a = _numpy(x, name)
+    if a.ndim != 2 or a.shape[1] != 3:
+        raise ValueError(f"{name}: expected shape (F, 3), got {a.shape}")
+    if a.dtype.kind not in "iu":
+        raise ValueError(f"{name}: expected integer vertex indices, got {a.dtype}")
+    if a.dtype.kind == "u" and a.size and int(a.max()) > np.iinfo(np.int64).max:
+        raise ValueError(f"{name}: vertex index {int(a.max())} is out of range")
+    return _contiguous(a, name, np.int64)
+
+
+def _indices(x: ArrayLike, name: str) -> np.ndarray:
+    a = _numpy(x, name).reshape(-1)
+    if a.dtype.kind not in "iu":
+        raise ValueError(f"{name}: expected integer indices, got {a.dtype}")
+    return _contiguous(a, name, np.int64)
+
+
+def _csr(parts) -> sp.csr_matrix:
+    data, indices, indptr, shape = parts
+    return sp.csr_matrix((data, indices, indptr), shape=shape, copy=False)
+
+
+@dataclass
+class Correction:
+    """The result of :func:`correct_topology`."""
+
+    vertices: np.ndarray
+    """``(N_out, 3)`` float64."""
+    faces: np.ndarray
+    """``(F_out, 3)`` int64."""
+    provenance: sp.csr_matrix
+    """``P``, ``N_out x N_in``: ``vertices = P @ input_vertices``; rows sum to 1."""
+    face_provenance: np.ndarray
+    """``(F_out,)``: the input face each output face was cut from."""
+    corner_provenance: sp.csr_matrix
+    """``3 F_out x 3 F_in``: per-corner attributes (UVs) map through it exactly."""
+    report: dict
+    """What was done, as ``meshlam correct --json`` prints it."""
+
+
+def correct_topology(
+    vertices: ArrayLike,
+    faces: ArrayLike,
+    max_edge: float,
+    reference: Optional[ArrayLike] = None,
+    locked: Optional[ArrayLike] = None,
+) -> Correction:
+    """The paper's topology correction, as ``meshlam correct`` runs it: a repair-mode import,
+    then edges longer than ``max_edge`` split, orientation fixed, folds (judged against
+    ``reference``, the positions before the deformation) and tiny faces resolved. ``locked``
+    lists vertices that must not move."""
+    v = _points(vertices, "vertices")
+    f = _faces(faces)
+    r = None if reference is None else _points(reference, "reference")
+    l = None if locked is None else _indices(locked, "locked")
+    pos, tri, p, fp, cp, report = _native.correct_topology(v, f, float(max_edge), r, l)
+    return Correction(pos, tri, _csr(p), fp, _csr(cp), json.loads(report))
+
+
+def inspect(vertices: ArrayLike, faces: ArrayLike) -> dict:
+    """The defect report of a raw face list, as ``meshlam inspect --json`` prints it: counts of
+    non-manifold edges and vertices, degenerate and duplicate faces, orientation conflicts,
+    out-of-range indices, ..., with the first offending elements under ``details``."""
+    return json.loads(_native.inspect(_points(vertices, "vertices"), _faces(faces)))
+
+
+@dataclass
+class Repaired:
+    """The result of :func:`repair`."""
+
+    vertices: np.ndarray
+    faces: np.ndarray
+    vertex_map: np.ndarray
+    """Output vertex -> the input vertex it comes from."""
+    face_map: np.ndarray
+    """Output face -> the input face it comes from."""
+    report: dict
+    """Every repair, as ``meshlam repair --json`` prints it."""
+
+
+def repair(vertices: ArrayLike, faces: ArrayLike) -> Repaired:
+    """Any raw face list into a valid, consistently oriented two-manifold, as ``meshlam repair``
+    does it; every repair is reported."""
+    v, f, vm, fm, report = _native.repair(_points(vertices, "vertices"), _faces(faces))
+    return Repaired(v, f, vm, fm, json.loads(report))
+
+
+@dataclass
+class Remeshed:
+    """The result of :func:`isotropic_remesh`."""
+
+    vertices: np.ndarray
+    faces: np.ndarray
+    provenance: sp.csr_matrix
+    """``N_out x N_in``: the barycentric location of every output vertex on the input."""
+    report: dict
+
+
+def isotropic_remesh(
+    vertices: ArrayLike,
+    faces: ArrayLike,
+    target_edge: float,
+    iterations: int = 10,
+    feature_angle: Optional[float] = None,
+    surface_tolerance: float = 0.1,
+    keep_seams: bool = True,
+) -> Remeshed:
+    """Isotropic remeshing (Botsch and Kobbelt) projected onto the input surface, as
+    ``meshlam remesh`` runs it (the same defaults): ``feature_angle`` keeps edges with a larger
+    dihedral angle, ``surface_tolerance`` is a fraction of the target length (0: no check)."""
+    v, f, p, report = _native.isotropic_remesh(
+        _points(vertices, "vertices"),
+        _faces(faces),
+        float(target_edge),
+        int(iterations),
+        feature_angle,
+        float(surface_tolerance),
+        bool(keep_seams),
+    )
+    return Remeshed(v, f, _csr(p), json.loads(report))
+
+
+def uniform_laplacian(n_vertices: int, faces: ArrayLike) -> sp.csr_matrix:
+    """The uniform graph Laplacian ``A - D`` (``n_vertices x n_vertices``)."""
+    return _csr(_native.uniform_laplacian(int(n_vertices), _faces(faces)))
+
+
+def cotan_laplacian(vertices: ArrayLike, faces: ArrayLike) -> sp.csr_matrix:
+    """The cotangent Laplacian in libigl's ``cotmatrix`` convention (negative semi-definite)."""
+    parts, _report = _native.cotan_laplacian(_points(vertices, "vertices"), _faces(faces))
+    return _csr(parts)
+
+
+def mass_matrix(vertices: ArrayLike, faces: ArrayLike, kind: str = "voronoi") -> sp.csr_matrix:
+    """The diagonal mass matrix, ``kind`` ``"voronoi"`` or ``"barycentric"`` (libigl's)."""
+    return _csr(_native.mass_matrix(_points(vertices, "vertices"), _faces(faces), kind))
+
+
+class LaplacianLoss:
+    """The Laplacian regularisation loss ``sum_i |v_i - mean of neighbours|^2`` (``"uniform"``,
+    the paper's) or its cotangent-weighted variant (``"cotangent"``, weights from
+    ``reference``), bound to one topology so a training loop builds it once.
+
+    >>> import numpy as np, meshlam
+    >>> loss = meshlam.LaplacianLoss(np.array([[0, 1, 2]]), n_vertices=3)
+    >>> value, grad = loss(np.zeros((3, 3)))
+    >>> value, grad.shape
+    (0.0, (3, 3))
+    """
+
+    def __init__(
+        self,
+        faces: ArrayLike,
+        n_vertices: Optional[int] = None,
+        reference: Optional[ArrayLike] = None,
+        kind: str = "uniform",
+    ):
+        r = None if reference is None else _points(reference, "reference")
+        self._loss = _native.LaplacianLoss(_faces(faces), n_vertices, r, kind)
+
+    @property
+    def n_vertices(self) -> int:
+        return self._loss.n_vertices
+
+    def __call__(self, vertices: ArrayLike):
+        """``(value, gradient)`` for ``(N, 3)`` vertices, or ``(values (B,), gradient)`` for a
+        ``(B, N, 3)`` batch; the gradient has the input's shape and float dtype."""
+        a = _numpy(vertices, "vertices")
+        a = _points(a, "vertices", ndim=3 if a.ndim == 3 else 2)
+        return self._loss.value_and_grad(a)
+
+
+def laplacian_loss(vertices: ArrayLike, faces: ArrayLike, kind: str = "uniform", reference: Optional[ArrayLike] = None):
+    """One-off :class:`LaplacianLoss`: ``(value, gradient)`` of ``vertices``."""
+    v = _numpy(vertices, "vertices")
+    n = v.shape[-2] if v.ndim >= 2 else None
+    return LaplacianLoss(faces, n_vertices=n, reference=reference, kind=kind)(v)
+
+
+def closest_points(vertices: ArrayLike, faces: ArrayLike, points: ArrayLike) -> dict:
+    """Closest points on the mesh to each query: ``face`` (Q,), ``barycentric`` (Q, 3),
+    ``point`` (Q, 3), ``sqr_distance`` (Q,)."""
+    face, bary, point, d2 = _native.closest_points(_points(vertices, "vertices"), _faces(faces), _points(points, "points"))
+    return {"face": face, "barycentric": bary, "point": point, "sqr_distance": d2}
+
+
+def ray_cast(vertices: ArrayLike, faces: ArrayLike, origins: ArrayLike, directions: ArrayLike) -> dict:
+    """First hits of rays ``origin + t direction`` (t >= 0): ``hit`` (R,) bool, ``face`` (R,)
+    (-1 on a miss), ``t`` (R,) (inf on a miss), ``barycentric`` (R, 3) (NaN on a miss)."""
+    hit, face, t, bary = _native.ray_cast(
+        _points(vertices, "vertices"), _faces(faces), _points(origins, "origins"), _points(directions, "directions")
+    )
+    return {"hit": hit, "face": face, "t": t, "barycentric": bary}
+
+
+def _table(x: Optional[ArrayLike], name: str) -> Optional[np.ndarray]:
+    if x is None:
+        return None
+    a = _numpy(x, name)
+    if a.dtype.kind not in "fiu":
+        raise ValueError(f"{name}: expected numbers, got {a.dtype}")
+    if a.ndim == 1:
+        a = a[None, :]
+    if a.ndim != 2:
+        raise ValueError(f"{name}: expected shape (k,) or (B, k), got {a.shape}")
+    return _contiguous(a, name, np.float64)
+
+
+@dataclass
+class Rerig:
+    """The result of :meth:`Model.rerig`."""
+
+    model: "Model"
+    """The carried rig on the corrected mesh."""
+    provenance: sp.csr_matrix
+    """``P_total``, ``N_out x N_0``: every output vertex as a combination of the original's."""
+    clipped_offsets: list
+    """Per iteration, the offsets actually applied, on that iteration's input mesh."""
+    report: dict
+    """Per-step reports, as ``meshlam rerig --json`` prints them."""
+
+
+class Model:
+    """A head rig: FLAME-compatible bases, joints and skin weights. Load one with
+    :func:`load_model`.
+
+    >>> import meshlam
+    >>> head = meshlam.load_model("builtin")
+    >>> head.pose().shape == (1, head.n_vertices, 3)
+    True
+    """
+
+    def __init__(self, native: "_native.Model"):
+        self._m = native
+
+    n_vertices = property(lambda self: self._m.n_vertices, doc="Vertices N.")
+    n_faces = property(lambda self: self._m.n_faces, doc="Faces.")
+    n_joints = property(lambda self: self._m.n_joints, doc="Joints K.")
+    n_shape = property(lambda self: self._m.n_shape, doc="Identity components.")
+    n_expression = property(lambda self: self._m.n_expression, doc="Expression components.")
+    template = property(lambda self: self._m.template, doc="The rest template (N, 3).")
+    faces = property(lambda self: self._m.faces, doc="The faces (F, 3) int64.")
+    parents = property(lambda self: self._m.parents, doc="Joint parents, -1 for a root.")
+    regions = property(lambda self: self._m.regions, doc="Named vertex regions.")
+
+    @property
+    def skin_weights(self) -> sp.csr_matrix:
+        """``N x K`` skin weights."""
+        return _csr(self._m.skin_weights)
+
+    @property
+    def joint_regressor(self) -> sp.csr_matrix:
+        """``K x N`` joint regressor."""
+        return _csr(self._m.joint_regressor)
+
+    def pose(self, shape=None, expression=None, pose=None, translation=None, eyelids=None) -> np.ndarray:
+        """Linear blend skinning of a batch: each argument ``(k,)`` or ``(B, k)`` (fewer
+        coefficients than the model's: the rest zero; ``pose`` is 3 axis-angle values per
+        joint). Returns ``(B, N, 3)`` float64."""
+        return self._m.pose(
+            _table(shape, "shape"),
+            _table(expression, "expression"),
+            _table(pose, "pose"),
+            _table(translation, "translation"),
+            _table(eyelids, "eyelids"),
+        )
+
+    def synthetic_hair_offsets(self, amplitude: float = 0.05) -> np.ndarray:
+        """A hair-like ``(N, 3)`` offset field: ``amplitude`` along the normals over the scalp
+        region, fading in at its border (what the benchmarks and ``meshlam demo`` use)."""
+        return self._m.synthetic_hair_offsets(float(amplitude))
+
+    def save(self, path: str) -> None:
+        """Writes the open layout (``.npz``, or ``.safetensors`` by the extension)."""
+        self._m.save(str(path))
+
+    def rerig(
+        self,
+        offsets: Union[ArrayLike, Sequence[ArrayLike], Callable[[int, np.ndarray], ArrayLike]],
+        iterations: Optional[int] = None,
+        max_edge: float = 0.01,
+    ) -> Rerig:
+        """The paper's refinement loop on the rig: clip the offsets per part, deform, correct
+        the topology, carry every rig channel and refit the joint regressor.
+
+        ``offsets`` is an ``(N, 3)`` field (split into ``iterations`` equal steps), an
+        ``(I, N, 3)`` array or a list of fields (one per iteration), or a callable
+        ``offsets(iteration, template) -> (N_t, 3)`` asked at every iteration (a network in
+        the loop; ``(N_0, 3)`` offsets on the original vertices are accepted too). The
+        regressor factorisations of this model are kept, so later calls are faster."""
+        if callable(offsets):
+            if iterations is None:
+                raise ValueError("iterations: required with a callable")
+            out = self._m.rerig_callback(offsets, int(iterations), float(max_edge))
+        else:
+            if isinstance(offsets, (list, tuple)):
+                fields = [_points(o, f"offsets[{i}]") for i, o in enumerate(offsets)]
+            else:
+                a = _numpy(offsets, "offsets")
+                if a.ndim == 3:
+                    fields = [_points(a[i], f"offsets[{i}]") for i in range(a.shape[0])]
+                else:
+                    fields = [_points(a, "offsets")]
+            fields = [np.ascontiguousarray(f, dtype=np.float64) for f in fields]
+            out = self._m.rerig_fields(fields, iterations, float(max_edge))
+        model, p, clipped, report = out
+        return Rerig(Model(model), _csr(p), list(clipped), json.loads(report))
+
+    def export_gltf(
+        self,
+        path: str,
+        identity: Optional[Sequence[float]] = None,
+        texture: Optional[str] = None,
+        animation: Optional[str] = None,
+        max_influences: int = 4,
+    ) -> dict:
+        """Writes an animatable glTF avatar (``.glb``, or ``.gltf`` with a ``.bin``): the rest
+        mesh with ``identity`` baked in, skin, expression and pose-corrective morph targets,
+        ``texture`` (a PNG / JPEG file) and ``animation`` (``"demo"`` or a clip file with
+        per-frame ``pose``, ``expression``, ``translation``, ``eyelids`` and ``fps``).
+        Returns the export report."""
+        ident = None if identity is None else [float(x) for x in np.asarray(identity).reshape(-1)]
+        report = self._m.export_gltf(
+            str(path), ident, None if texture is None else str(texture), animation, int(max_influences)
+        )
+        return json.loads(report)
+
+    def __repr__(self) -> str:
+        return (
+            f"Model({self.n_vertices} vertices, {self.n_faces} faces, {self.n_shape} + "
+            f"{self.n_expression} components, {self.n_joints} joints)"
+        )
+
+
+def load_model(spec: str) -> Model:
+    """``"builtin"`` (the procedural head), a FLAME ``.pkl`` (read without Python pickle
+    execution) or the open layout (``.npz`` / ``.safetensors``)."""
+    return Model(_native.load_model(str(spec)))
