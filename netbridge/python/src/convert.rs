@@ -16,22 +16,23 @@ pub(crate) enum Points<'py> {
 
 impl Points<'_> {
     /// The rows as `[f64; 3]`: a view of a float64 array, a widened copy of a float32 one.
-    pub(crate) fn rows(&self) -> Cow<'_, [[f64; 3]]> {
-        match self {
-            Points::F64(a) => {
-                let flat = a.as_slice().unwrap_or(&[]);
-                Cow::Borrowed(bytemuck::cast_slice(flat))
-            }
-            Points::F32(a) => {
-                let flat = a.as_slice().unwrap_or(&[]);
-                Cow::Owned(
-                    flat.chunks_exact(3)
-                        .map(|c| [f64::from(c[0]), f64::from(c[1]), f64::from(c[2])])
-                        .collect(),
-                )
-            }
-        }
+    pub(crate) fn rows(&self) -> PyResult<Cow<'_, [[f64; 3]]>> {
+        Ok(match self {
+            Points::F64(a) => Cow::Borrowed(bytemuck::cast_slice(layout(a.as_slice())?)),
+            Points::F32(a) => Cow::Owned(
+                layout(a.as_slice())?
+                    .chunks_exact(3)
+                    .map(|c| [f64::from(c[0]), f64::from(c[1]), f64::from(c[2])])
+                    .collect(),
+            ),
+        })
     }
+}
+
+/// The elements of an array that is C-contiguous and aligned (the Python layer makes inputs
+/// so; anything else is refused here rather than misread).
+pub(crate) fn layout<T, E>(s: Result<&[T], E>) -> PyResult<&[T]> {
+    s.map_err(|_| PyValueError::new_err("the array must be C-contiguous and aligned"))
 }
 
 fn value_error(name: &str, what: impl std::fmt::Display) -> PyErr {
@@ -65,9 +66,9 @@ pub(crate) fn points<'py>(obj: &Bound<'py, PyAny>, name: &str) -> PyResult<Point
             ),
         ));
     };
-    let (shape, contiguous) = match &p {
-        Points::F64(a) => (a.shape().to_vec(), a.is_c_contiguous()),
-        Points::F32(a) => (a.shape().to_vec(), a.is_c_contiguous()),
+    let (shape, usable) = match &p {
+        Points::F64(a) => (a.shape().to_vec(), a.as_slice().is_ok()),
+        Points::F32(a) => (a.shape().to_vec(), a.as_slice().is_ok()),
     };
     if shape[1] != 3 {
         return Err(value_error(
@@ -75,8 +76,11 @@ pub(crate) fn points<'py>(obj: &Bound<'py, PyAny>, name: &str) -> PyResult<Point
             format!("expected shape (N, 3), got {shape:?}"),
         ));
     }
-    if !contiguous {
-        return Err(value_error(name, "the array must be C-contiguous"));
+    if !usable {
+        return Err(value_error(
+            name,
+            "the array must be C-contiguous and aligned",
+        ));
     }
     Ok(p)
 }
@@ -100,7 +104,7 @@ pub(crate) fn raw_faces(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<[i64
     }
     let flat = a
         .as_slice()
-        .map_err(|_| value_error(name, "the array must be C-contiguous"))?;
+        .map_err(|_| value_error(name, "the array must be C-contiguous and aligned"))?;
     Ok(bytemuck::cast_slice::<i64, [i64; 3]>(flat).to_vec())
 }
 
@@ -124,7 +128,7 @@ pub(crate) fn faces(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<[u32; 3]
     }
     let flat = a
         .as_slice()
-        .map_err(|_| value_error(name, "the array must be C-contiguous"))?;
+        .map_err(|_| value_error(name, "the array must be C-contiguous and aligned"))?;
     let mut out = Vec::with_capacity(shape[0]);
     for (f, c) in flat.chunks_exact(3).enumerate() {
         let mut t = [0u32; 3];
@@ -153,7 +157,7 @@ pub(crate) fn indices(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<usize>
         })?;
     let flat = a
         .as_slice()
-        .map_err(|_| value_error(name, "the array must be C-contiguous"))?;
+        .map_err(|_| value_error(name, "the array must be C-contiguous and aligned"))?;
     flat.iter()
         .enumerate()
         .map(|(i, &x)| {
@@ -226,6 +230,22 @@ pub(crate) fn csr_out(py: Python<'_>, m: CsMat<f64>) -> CsrParts<'_> {
         }
     };
     (vec_out(py, data), index(indices), index(indptr), shape)
+}
+
+/// The most elements (or bytes, for outputs) one call may declare: a shape or count that asks
+/// for more is refused before anything of that size is allocated.
+pub(crate) const MAX_ELEMENTS: usize = 1 << 28;
+
+/// Refuses a declared count above [`MAX_ELEMENTS`].
+pub(crate) fn bounded(name: &str, count: Option<usize>) -> PyResult<usize> {
+    match count {
+        Some(n) if n <= MAX_ELEMENTS => Ok(n),
+        Some(n) => Err(value_error(
+            name,
+            format!("{n} elements exceed the limit of {MAX_ELEMENTS}"),
+        )),
+        None => Err(value_error(name, "the declared size overflows")),
+    }
 }
 
 /// An engine error as `MeshlamError`.

@@ -2,7 +2,8 @@
 //! closest points and ray casts.
 
 use crate::convert::{
-    csr_out, engine, faces, faces_out, indices, points, points_out, raw_faces, vec_out, CsrParts,
+    bounded, csr_out, engine, faces, faces_out, indices, layout, points, points_out, raw_faces,
+    vec_out, CsrParts,
 };
 use meshcore::ops::{LapLossKind, LaplacianLoss, MassKind};
 use meshcore::spatial::FaceBvh;
@@ -51,8 +52,8 @@ fn correct_topology<'py>(
     let f = faces(faces_in, "faces")?;
     let r = reference.map(|r| points(r, "reference")).transpose()?;
     let l = locked.map(|l| indices(l, "locked")).transpose()?;
-    let rows = v.rows();
-    let ref_rows = r.as_ref().map(|r| r.rows());
+    let rows = v.rows()?;
+    let ref_rows = r.as_ref().map(|r| r.rows()).transpose()?;
     let (v, f, r, l) = (&*rows, &f, ref_rows.as_deref(), l.as_deref());
     let c = py
         .detach(|| netbridge::cli::correct::correct_arrays(v, f, max_edge, r, l))
@@ -79,7 +80,7 @@ fn inspect<'py>(
 ) -> PyResult<String> {
     let v = points(vertices, "vertices")?;
     let f = raw_faces(faces_in, "faces")?;
-    let rows = v.rows();
+    let rows = v.rows()?;
     let report = py
         .detach(|| netbridge::cli::inspect::inspect_arrays(&rows, &f))
         .map_err(engine)?;
@@ -104,7 +105,7 @@ fn repair<'py>(
 ) -> PyResult<RepairedOut<'py>> {
     let v = points(vertices, "vertices")?;
     let f = raw_faces(faces_in, "faces")?;
-    let rows = v.rows();
+    let rows = v.rows()?;
     let (r, report) = py
         .detach(|| netbridge::cli::repair::repair_arrays(&rows, &f))
         .map_err(engine)?;
@@ -143,7 +144,7 @@ fn isotropic_remesh<'py>(
 ) -> PyResult<Remeshed<'py>> {
     let v = points(vertices, "vertices")?;
     let f = faces(faces_in, "faces")?;
-    let rows = v.rows();
+    let rows = v.rows()?;
     let mut options = netbridge::cli::remesh::RemeshOptions::new(target_edge);
     options.params.iterations = iterations;
     options.params.feature_angle_deg = feature_angle;
@@ -169,6 +170,7 @@ fn uniform_laplacian<'py>(
     faces_in: &Bound<'py, PyAny>,
 ) -> PyResult<CsrParts<'py>> {
     let f = faces(faces_in, "faces")?;
+    let n_vertices = bounded("n_vertices", Some(n_vertices))?;
     let m = py
         .detach(|| meshcore::ops::uniform_laplacian(n_vertices, &f))
         .map_err(engine)?;
@@ -184,7 +186,7 @@ fn cotan_laplacian<'py>(
 ) -> PyResult<(CsrParts<'py>, String)> {
     let v = points(vertices, "vertices")?;
     let f = faces(faces_in, "faces")?;
-    let rows = v.rows();
+    let rows = v.rows()?;
     let (m, report) = py
         .detach(|| meshcore::ops::cotan_laplacian(&rows, &f))
         .map_err(engine)?;
@@ -211,7 +213,7 @@ fn mass_matrix<'py>(
     };
     let v = points(vertices, "vertices")?;
     let f = faces(faces_in, "faces")?;
-    let rows = v.rows();
+    let rows = v.rows()?;
     let m = py
         .detach(|| meshcore::ops::mass_matrix(&rows, &f, kind))
         .map_err(engine)?;
@@ -245,7 +247,7 @@ fn closest_points<'py>(
     let v = points(vertices, "vertices")?;
     let f = faces(faces_in, "faces")?;
     let q = points(queries, "points")?;
-    let (rows, qrows) = (v.rows(), q.rows());
+    let (rows, qrows) = (v.rows()?, q.rows()?);
     let res = py
         .detach(|| FaceBvh::new(&rows, &f).and_then(|b| b.closest_points(&qrows)))
         .map_err(engine)?;
@@ -270,7 +272,7 @@ fn ray_cast<'py>(
     let f = faces(faces_in, "faces")?;
     let o = points(origins, "origins")?;
     let d = points(directions, "directions")?;
-    let (rows, orows, drows) = (v.rows(), o.rows(), d.rows());
+    let (rows, orows, drows) = (v.rows()?, o.rows()?, d.rows()?);
     let hits = py
         .detach(|| FaceBvh::new(&rows, &f).and_then(|b| b.first_hits(&orows, &drows)))
         .map_err(engine)?;
@@ -304,7 +306,7 @@ fn passthrough<'py>(
     vertices: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let v = points(vertices, "vertices")?;
-    let out = v.rows().into_owned();
+    let out = v.rows()?.into_owned();
     Ok(points_out(py, out))
 }
 
@@ -324,8 +326,8 @@ fn bench_correct_topology<'py>(
     let v = points(vertices, "vertices")?;
     let f = faces(faces_in, "faces")?;
     let r = reference.map(|r| points(r, "reference")).transpose()?;
-    let rows = v.rows();
-    let ref_rows = r.as_ref().map(|r| r.rows());
+    let rows = v.rows()?;
+    let ref_rows = r.as_ref().map(|r| r.rows()).transpose()?;
     let (v, f, r) = (&*rows, &f, ref_rows.as_deref());
     py.detach(|| {
         (0..repeat)
@@ -363,7 +365,7 @@ impl LapLoss {
             ("uniform", _) => {
                 let n = match (n_vertices, reference) {
                     (Some(n), _) => n,
-                    (None, Some(r)) => points(r, "reference")?.rows().len(),
+                    (None, Some(r)) => points(r, "reference")?.rows()?.len(),
                     (None, None) => f
                         .iter()
                         .flatten()
@@ -371,11 +373,12 @@ impl LapLoss {
                         .max()
                         .unwrap_or(0),
                 };
+                let n = bounded("n_vertices", Some(n))?;
                 py.detach(|| LaplacianLoss::uniform(n, &f))
             }
             ("cotangent", Some(r)) => {
                 let r = points(r, "reference")?;
-                let rows = r.rows();
+                let rows = r.rows()?;
                 py.detach(|| LaplacianLoss::new(LapLossKind::Cotan, &rows, &f))
             }
             ("cotangent", None) => {
@@ -415,7 +418,7 @@ impl LapLoss {
         }
         match points(vertices, "vertices")? {
             crate::convert::Points::F64(a) => {
-                let v: &[[f64; 3]] = bytemuck::cast_slice(a.as_slice().unwrap_or(&[]));
+                let v: &[[f64; 3]] = bytemuck::cast_slice(layout(a.as_slice())?);
                 let mut g = vec![[0.0f64; 3]; v.len()];
                 let value = py
                     .detach(|| loss.value_and_grad(v, &mut g))
@@ -426,7 +429,7 @@ impl LapLoss {
                 ))
             }
             crate::convert::Points::F32(a) => {
-                let v: &[[f32; 3]] = bytemuck::cast_slice(a.as_slice().unwrap_or(&[]));
+                let v: &[[f32; 3]] = bytemuck::cast_slice(layout(a.as_slice())?);
                 let mut g = vec![[0.0f32; 3]; v.len()];
                 let value = py
                     .detach(|| loss.value_and_grad(v, &mut g))
@@ -454,14 +457,13 @@ where
     T: numpy::Element + bytemuck::Pod + meshcore::ops::LossScalar,
 {
     let shape = b.shape().to_vec();
-    if shape[2] != 3 {
+    if shape[2] != 3 || shape[1] != loss.n_vertices() {
         return Err(PyValueError::new_err(format!(
-            "vertices: expected shape (B, N, 3), got {shape:?}"
+            "vertices: expected shape (B, {}, 3), got {shape:?}",
+            loss.n_vertices()
         )));
     }
-    let flat = b
-        .as_slice()
-        .map_err(|_| PyValueError::new_err("vertices: the array must be C-contiguous"))?;
+    let flat = layout(b.as_slice())?;
     let v: &[[T; 3]] = bytemuck::cast_slice(flat);
     let mut g = vec![[T::from_f64(0.0); 3]; v.len()];
     let values = py

@@ -2,7 +2,7 @@
 //! glTF export.
 
 use crate::convert::{
-    batch_out, csr_out, engine, faces_out, points, points_out, vec_out, CsrParts,
+    batch_out, bounded, csr_out, engine, faces_out, points, points_out, vec_out, CsrParts,
 };
 use netbridge::avatar::{build_avatar, AvatarOptions, Clip, Texture};
 use netbridge::cli::rerig::{run_loop_cached, step_json, RerigOptions};
@@ -37,6 +37,17 @@ impl Model {
             model: Arc::new(model),
             cache: Mutex::new(RegressorCache::new()),
         }
+    }
+
+    /// The regressor cache, taken out for one call (a call made meanwhile, e.g. from a
+    /// callback, starts from an empty cache instead of waiting on this one).
+    fn take_cache(&self) -> RegressorCache {
+        std::mem::take(&mut *self.cache.lock().unwrap_or_else(|p| p.into_inner()))
+    }
+
+    /// Puts a cache back after a call.
+    fn put_cache(&self, cache: RegressorCache) {
+        *self.cache.lock().unwrap_or_else(|p| p.into_inner()) = cache;
     }
 }
 
@@ -182,6 +193,8 @@ impl Model {
                 b = *rows;
             }
         }
+        let n = m.n_vertices();
+        bounded("the batch", b.checked_mul(n).and_then(|x| x.checked_mul(3)))?;
         let row = |t: &Option<(usize, Vec<f64>, usize)>, i: usize| -> Vec<f64> {
             match t {
                 None => Vec::new(),
@@ -211,7 +224,6 @@ impl Model {
                 }
             })
             .collect();
-        let n = m.n_vertices();
         let flat = py
             .detach(|| -> Result<Vec<f64>, rig::lbs::LbsError> {
                 let posed = rig::lbs::forward_batch::<f64>(m, &params)?;
@@ -259,7 +271,7 @@ impl Model {
             .enumerate()
             .map(|(i, f)| {
                 let p = points(f, &format!("offsets[{i}]"))?;
-                let rows = p.rows().into_owned();
+                let rows = p.rows()?.into_owned();
                 if let Some(j) = rows.iter().position(|r| !r.iter().all(|x| x.is_finite())) {
                     return Err(PyValueError::new_err(format!(
                         "offsets[{i}]: the offset of vertex {j} is not finite"
@@ -276,14 +288,10 @@ impl Model {
             },
         };
         let model = &*self.model;
-        let cache = &self.cache;
-        let result = py
-            .detach(|| {
-                let mut cache = cache.lock().unwrap_or_else(|p| p.into_inner());
-                run_loop_cached(model, &fields, &opts, &mut cache)
-            })
-            .map_err(engine)?;
-        rerig_out(py, result)
+        let mut cache = self.take_cache();
+        let result = py.detach(|| run_loop_cached(model, &fields, &opts, &mut cache));
+        self.put_cache(cache);
+        rerig_out(py, result.map_err(engine)?)
     }
 
     /// The refinement loop asking `offsets_for(iteration, template)` for each iteration's
@@ -306,38 +314,48 @@ impl Model {
         };
         let model = &*self.model;
         let callback = offsets_for.unbind();
-        let cache = &self.cache;
-        let result = py
-            .detach(|| {
-                let mut cache = cache.lock().unwrap_or_else(|p| p.into_inner());
-                rerig_loop_cached(model, iterations, &params, &mut cache, |input| {
-                    Python::attach(|py| -> Result<IterationOffsets, String> {
-                        let template = points_out(py, input.model.template().to_vec());
-                        let got = callback
-                            .call1(py, (input.iteration, template))
-                            .map_err(|e| e.to_string())?;
-                        let got = got.bind(py);
-                        let got = py
-                            .import("numpy")
-                            .and_then(|np| np.call_method1("ascontiguousarray", (got, "float64")))
-                            .map_err(|e| e.to_string())?;
-                        let p = points(&got, "offsets").map_err(|e| e.to_string())?;
-                        let rows = p.rows().into_owned();
-                        if let Some(j) = rows.iter().position(|r| !r.iter().all(|x| x.is_finite()))
-                        {
-                            return Err(format!("the offset of vertex {j} is not finite"));
-                        }
-                        // On the current mesh when the rows fit it (always in iteration 1), else
-                        // on the original vertices (the loop refuses any other count).
-                        Ok(if rows.len() == input.model.n_vertices() {
-                            IterationOffsets::Current(rows)
-                        } else {
-                            IterationOffsets::Original(rows)
+        // The Python exception of a failing callback, re-raised as it is (KeyboardInterrupt
+        // stays KeyboardInterrupt).
+        let raised: Mutex<Option<PyErr>> = Mutex::new(None);
+        let mut cache = self.take_cache();
+        let result = py.detach(|| {
+            rerig_loop_cached(model, iterations, &params, &mut cache, |input| {
+                Python::attach(|py| -> Result<IterationOffsets, String> {
+                    let keep = |e: PyErr| {
+                        let text = e.to_string();
+                        *raised.lock().unwrap_or_else(|p| p.into_inner()) = Some(e);
+                        text
+                    };
+                    let template = points_out(py, input.model.template().to_vec());
+                    let got = callback
+                        .call1(py, (input.iteration, template))
+                        .map_err(keep)?;
+                    let got = py
+                        .import("numpy")
+                        .and_then(|np| {
+                            np.call_method1("ascontiguousarray", (got.bind(py), "float64"))
                         })
+                        .map_err(keep)?;
+                    let p = points(&got, "offsets").map_err(keep)?;
+                    let rows = p.rows().map_err(keep)?.into_owned();
+                    if let Some(j) = rows.iter().position(|r| !r.iter().all(|x| x.is_finite())) {
+                        return Err(format!("the offset of vertex {j} is not finite"));
+                    }
+                    // On the current mesh when the rows fit it (always in iteration 1), else
+                    // on the original vertices (the loop refuses any other count).
+                    Ok(if rows.len() == input.model.n_vertices() {
+                        IterationOffsets::Current(rows)
+                    } else {
+                        IterationOffsets::Original(rows)
                     })
                 })
             })
-            .map_err(engine)?;
+        });
+        self.put_cache(cache);
+        if let Some(e) = raised.into_inner().unwrap_or_else(|p| p.into_inner()) {
+            return Err(e);
+        }
+        let result = result.map_err(engine)?;
         rerig_out(py, result)
     }
 

@@ -199,8 +199,8 @@ def test_a_callable_supplies_each_iterations_offsets(head, hair):
     assert seen[0][1] == (head.n_vertices, 3) and seen[1][1][0] > head.n_vertices
     assert r.provenance.shape == (r.model.n_vertices, head.n_vertices)
     np.testing.assert_allclose(np.asarray(r.provenance.sum(axis=1)).ravel(), 1.0, atol=1e-12)
-    # A failing callable is a MeshlamError naming the iteration, not a crash.
-    with pytest.raises(meshlam.MeshlamError, match="iteration 1"):
+    # A failing callable raises its own exception, not a crash.
+    with pytest.raises(ZeroDivisionError):
         head.rerig(lambda i, t: 1 / 0, iterations=1)
     with pytest.raises(meshlam.MeshlamError):
         head.rerig(lambda i, t: np.full_like(t, np.nan), iterations=1)
@@ -278,7 +278,30 @@ def test_outputs_own_rust_buffers_and_inputs_are_not_copied(head):
     )
 
 
-def test_calls_run_concurrently_from_threads(head):
+def test_the_gil_is_released_during_the_work(head):
+    # While one long call runs, a Python thread keeps counting; with the GIL held it could not.
+    v, f = head.template, head.faces
+    count = [0]
+    running = threading.Event()
+    done = threading.Event()
+
+    def counter():
+        running.set()
+        while not done.is_set():
+            count[0] += 1
+
+    t = threading.Thread(target=counter)
+    t.start()
+    running.wait()
+    before = count[0]
+    meshlam.isotropic_remesh(v, f, 0.006, iterations=4)
+    during = count[0] - before
+    done.set()
+    t.join()
+    assert during > 1000, during
+
+
+def test_calls_from_threads_give_the_same_results(head):
     v, f = head.template, head.faces
     want = meshlam.correct_topology(v, f, 0.01).vertices
     out = [None] * 4
@@ -293,6 +316,32 @@ def test_calls_run_concurrently_from_threads(head):
         t.join()
     for o in out:
         np.testing.assert_array_equal(o, want)
+
+
+def test_a_callback_may_call_the_engine_again_and_its_exception_propagates(head, hair):
+    inner = []
+
+    def network(iteration, template):
+        inner.append(head.rerig(hair, iterations=1).model.n_vertices)  # re-entrant, same model
+        return np.zeros_like(template)
+
+    r = head.rerig(network, iterations=1)
+    assert inner and r.model.n_vertices > 0
+
+    class Stop(Exception):
+        pass
+
+    def stop(iteration, template):
+        raise Stop("from the callback")
+
+    with pytest.raises(Stop, match="from the callback"):
+        head.rerig(stop, iterations=2)
+    with pytest.raises(KeyboardInterrupt):
+        head.rerig(lambda i, t: (_ for _ in ()).throw(KeyboardInterrupt()), iterations=1)
+    with pytest.raises(ValueError, match="iterations"):
+        head.rerig(hair, iterations=0)
+    with pytest.raises(ValueError, match="no field"):
+        head.rerig([])
 
 
 # ---------------------------------------------------------------- hostile arrays
@@ -366,6 +415,31 @@ def test_non_contiguous_empty_and_huge_declared_arrays_never_crash(head):
     huge_f = np.broadcast_to(np.zeros(3, dtype=np.int32), (1 << 40, 3))
     with pytest.raises(ValueError, match="refusing"):
         meshlam.mass_matrix(v, huge_f)
-    # float16 input is widened, not refused; integer indices of any width are accepted.
-    h = meshlam.closest_points(v.astype(np.float16), f.astype(np.uint16), v[:2].astype(np.float16))
-    assert h["face"].shape == (2,)
+    # float16 input is widened exactly, not refused; integer indices of any width are accepted.
+    v16 = v.astype(np.float16)
+    h = meshlam.closest_points(v16, f.astype(np.uint16), v16[:2])
+    np.testing.assert_array_equal(h["point"], v16[:2].astype(np.float64))
+    # Unaligned and big-endian buffers are copied to aligned native arrays, not misread.
+    raw = b"\0" + v[:4].tobytes()
+    unaligned = np.frombuffer(raw, dtype=np.float64, offset=1).reshape(4, 3)
+    assert not unaligned.flags.aligned
+    np.testing.assert_array_equal(meshlam.closest_points(v, f, unaligned)["point"],
+                                  meshlam.closest_points(v, f, v[:4])["point"])
+    big = v[:4].astype(">f8")
+    np.testing.assert_array_equal(meshlam.closest_points(v, f, big)["point"],
+                                  meshlam.closest_points(v, f, v[:4])["point"])
+    # The native layer refuses what it cannot read instead of reading it as empty.
+    with pytest.raises(ValueError, match="aligned"):
+        meshlam._native.passthrough(unaligned)
+    # Declared sizes the inputs do not back are refused before allocating.
+    with pytest.raises(ValueError, match="limit"):
+        meshlam.uniform_laplacian(2**32 - 1, np.zeros((0, 3), dtype=np.int64))
+    with pytest.raises(ValueError, match="limit"):
+        meshlam.LaplacianLoss(np.array([[0, 1, 4294967294]]))
+    with pytest.raises(ValueError, match="limit"):
+        head.pose(shape=np.zeros((2**40, 0)))
+    loss = meshlam.LaplacianLoss(f, n_vertices=len(v))
+    with pytest.raises(ValueError, match="shape"):
+        loss(np.zeros((2, 2, 3)))
+    with pytest.raises(ValueError, match="1-D"):
+        meshlam.correct_topology(v, f, 0.01, locked=np.zeros((2, 2), dtype=np.int64))

@@ -344,8 +344,20 @@ impl Array {
     }
 
     /// The elements of a byte-string (`'|Sn'`, read as latin1) or unicode (`'<Un'`) array,
-    /// trailing NULs removed.
+    /// trailing NULs removed. Zero-length strings (`'|S0'`) hold no bytes, so their count is
+    /// bounded (`MAX_EMPTY_STRINGS`) instead of trusted.
     pub fn to_strings(&self) -> Result<Vec<String>, TensorError> {
+        const MAX_EMPTY_STRINGS: usize = 1 << 20;
+        if self.dtype.size() == 0 && self.len() > MAX_EMPTY_STRINGS {
+            return Err(TensorError::BadValue {
+                name: "array".into(),
+                index: MAX_EMPTY_STRINGS,
+                reason: format!(
+                    "{} zero-length strings declared (at most {MAX_EMPTY_STRINGS} are read)",
+                    self.len()
+                ),
+            });
+        }
         match self.dtype {
             DType::Bytes(n) => {
                 if n == 0 {

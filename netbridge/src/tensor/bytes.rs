@@ -64,14 +64,20 @@ impl std::fmt::Debug for Bytes {
     }
 }
 
-/// A buffer of `len` bytes, 8-byte aligned, filled by `fill` (e.g. a file read).
+/// A buffer of `len` bytes, 8-byte aligned, filled by `fill` (e.g. a file read); `Ok(None)`
+/// when the memory cannot be had.
 pub(crate) fn aligned_buffer<E>(
     len: usize,
     fill: impl FnOnce(&mut [u8]) -> Result<(), E>,
-) -> Result<Arc<Vec<u64>>, E> {
-    let mut words = vec![0u64; len.div_ceil(8)];
+) -> Result<Option<Arc<Vec<u64>>>, E> {
+    let n = len.div_ceil(8);
+    let mut words: Vec<u64> = Vec::new();
+    if words.try_reserve_exact(n).is_err() {
+        return Ok(None);
+    }
+    words.resize(n, 0);
     fill(&mut bytemuck::cast_slice_mut::<u64, u8>(&mut words)[..len])?;
-    Ok(Arc::new(words))
+    Ok(Some(Arc::new(words)))
 }
 
 #[cfg(test)]
@@ -84,6 +90,7 @@ mod tests {
             b.copy_from_slice(&(0u8..16).collect::<Vec<_>>());
             Ok(())
         })
+        .unwrap()
         .unwrap();
         let a = Bytes::shared(&words, 8, 4);
         let mut b = a.clone();

@@ -49,7 +49,7 @@ impl TensorFormat {
             .map_err(|e| TensorError::io(&name, e))?;
         if head.starts_with(b"\x93NUMPY") {
             Ok(TensorFormat::Npy)
-        } else if head.starts_with(b"PK") {
+        } else if head.starts_with(b"PK\x03\x04") || head.starts_with(b"PK\x05\x06") {
             Ok(TensorFormat::Npz)
         } else if head.len() == 8 {
             Ok(TensorFormat::Safetensors)

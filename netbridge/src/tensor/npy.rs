@@ -29,7 +29,8 @@ pub fn read_npy(path: impl AsRef<Path>) -> Result<Array, TensorError> {
         .map_err(|_| TensorError::format(&name, format!("{len} bytes do not fit in memory")))?;
     let words = aligned_buffer(len, |b| {
         f.read_exact(b).map_err(|e| TensorError::io(&name, e))
-    })?;
+    })?
+    .ok_or_else(|| TensorError::format(&name, format!("no memory for its {len} bytes")))?;
     let bytes = &bytemuck::cast_slice::<u64, u8>(&words)[..len];
     let mut r = bytes;
     let h = read_header(&mut r, &name)?;
@@ -37,7 +38,8 @@ pub fn read_npy(path: impl AsRef<Path>) -> Result<Array, TensorError> {
     if h.big || (h.fortran && h.shape.len() > 1) {
         return read_data(r, h, &name);
     }
-    if r.len() != h.expected {
+    // Bytes after the data are ignored, as numpy and `read_npy_from` ignore them.
+    if r.len() < h.expected {
         return Err(TensorError::SizeMismatch {
             name,
             expected: h.expected as u64,
@@ -478,6 +480,35 @@ mod tests {
             read_npy_bytes(&b, "ovf"),
             Err(TensorError::Format { .. })
         ));
+    }
+
+    #[test]
+    fn zero_length_strings_are_counted_not_trusted_and_trailing_bytes_ignored() {
+        let mut b = MAGIC.to_vec();
+        b.extend_from_slice(&[1, 0]);
+        let dict = "{'descr': '|S0', 'fortran_order': False, 'shape': (4611686018427387904,), }";
+        b.extend_from_slice(&(dict.len() as u16).to_le_bytes());
+        b.extend_from_slice(dict.as_bytes());
+        let a = read_npy_bytes(&b, "s0").unwrap();
+        assert_eq!(a.bytes().len(), 0);
+        assert!(matches!(a.to_strings(), Err(TensorError::BadValue { .. })));
+        // A file with bytes after the data reads like numpy reads it.
+        let good =
+            write_npy_bytes(&Array::from_vec(&[2], vec![1.5f64, 2.5]).unwrap(), "t").unwrap();
+        let mut longer = good.clone();
+        longer.extend_from_slice(b"trailing");
+        let path =
+            std::env::temp_dir().join(format!("netbridge-trailing-{}.npy", std::process::id()));
+        std::fs::write(&path, &longer).unwrap();
+        assert_eq!(
+            read_npy(&path).unwrap().to_vec::<f64>().unwrap(),
+            vec![1.5, 2.5]
+        );
+        assert_eq!(
+            read_npy_bytes(&longer, "t").unwrap(),
+            read_npy_bytes(&good, "t").unwrap()
+        );
+        std::fs::remove_file(&path).unwrap();
     }
 
     #[test]

@@ -113,7 +113,8 @@ pub fn read_safetensors(path: impl AsRef<Path>) -> Result<Tensors, TensorError> 
         .map_err(|_| TensorError::format(&name, format!("{len} bytes do not fit in memory")))?;
     let words = aligned_buffer(len, |b| {
         f.read_exact(b).map_err(|e| TensorError::io(&name, e))
-    })?;
+    })?
+    .ok_or_else(|| TensorError::format(&name, format!("no memory for its {len} bytes")))?;
     parse(&words, len, &name)
 }
 
@@ -133,7 +134,8 @@ pub fn read_safetensors_bytes(bytes: &[u8], name: &str) -> Result<Tensors, Tenso
     let words = aligned_buffer::<TensorError>(bytes.len(), |b| {
         b.copy_from_slice(bytes);
         Ok(())
-    })?;
+    })?
+    .ok_or_else(|| TensorError::format(name, format!("no memory for {} bytes", bytes.len())))?;
     parse(&words, bytes.len(), name)
 }
 

@@ -6,7 +6,8 @@ arrays but implement ``__dlpack__`` (torch, JAX, CuPy host arrays) are viewed th
 ``numpy.from_dlpack`` without a copy. Wrong shapes and dtypes raise ``ValueError`` naming the
 argument; what the engine refuses raises :class:`MeshlamError` (a ``ValueError``). Outputs are
 NumPy arrays that own the engine's buffers; sparse outputs are ``scipy.sparse.csr_matrix``.
-The work runs with the GIL released.
+The work runs with the GIL released, on float64 inputs read in place: do not modify an input
+array from another thread while a call that reads it runs.
 
 >>> import numpy as np, meshlam
 >>> v = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]])
@@ -72,11 +73,18 @@ _MAX_COPY_BYTES = 1 << 33
 
 
 def _contiguous(a: np.ndarray, name: str, dtype=None) -> np.ndarray:
-    if not a.flags.c_contiguous or (dtype is not None and a.dtype != dtype):
-        nbytes = a.size * (np.dtype(dtype).itemsize if dtype is not None else a.itemsize)
-        if nbytes > _MAX_COPY_BYTES:
-            raise ValueError(f"{name}: refusing to copy a view of shape {a.shape} ({nbytes} bytes)")
-    return np.ascontiguousarray(a, dtype=dtype)
+    """``a`` as a C-contiguous, aligned, native-byte-order array of ``dtype`` (default: its
+    own type in native order): itself when it already is one, else a copy, refused when the
+    copy would exceed ``_MAX_COPY_BYTES``."""
+    target = np.dtype(dtype) if dtype is not None else a.dtype.newbyteorder("=")
+    if a.flags.c_contiguous and a.flags.aligned and a.dtype == target:
+        return a
+    nbytes = a.size * target.itemsize
+    if nbytes > _MAX_COPY_BYTES:
+        raise ValueError(f"{name}: refusing to copy a view of shape {a.shape} ({nbytes} bytes)")
+    out = np.empty(a.shape, dtype=target)
+    out[...] = a
+    return out
 
 
 def _points(x: ArrayLike, name: str, ndim: int = 2) -> np.ndarray:
@@ -84,11 +92,12 @@ def _points(x: ArrayLike, name: str, ndim: int = 2) -> np.ndarray:
     if a.ndim != ndim or a.shape[-1] != 3:
         want = "(N, 3)" if ndim == 2 else "(B, N, 3)"
         raise ValueError(f"{name}: expected shape {want}, got {a.shape}")
-    if a.dtype == np.float16:
-        a = a.astype(np.float32)
-    elif a.dtype not in (np.float32, np.float64):
+    kind = a.dtype.newbyteorder("=")
+    if kind == np.float16:
+        return _contiguous(a, name, np.float32)
+    if kind not in (np.float32, np.float64):
         raise ValueError(f"{name}: expected float64 or float32 values, got {a.dtype}")
-    return _contiguous(a, name)
+    return _contiguous(a, name, kind)
 
 
 def _faces(x: ArrayLike, name: str = "faces") -> np.ndarray:
@@ -103,7 +112,9 @@ def _faces(x: ArrayLike, name: str = "faces") -> np.ndarray:
 
 
 def _indices(x: ArrayLike, name: str) -> np.ndarray:
-    a = _numpy(x, name).reshape(-1)
+    a = _numpy(x, name)
+    if a.ndim != 1:
+        raise ValueError(f"{name}: expected a 1-D array of indices, got shape {a.shape}")
     if a.dtype.kind not in "iu":
         raise ValueError(f"{name}: expected integer indices, got {a.dtype}")
     return _contiguous(a, name, np.int64)
@@ -258,7 +269,8 @@ class LaplacianLoss:
 
     def __call__(self, vertices: ArrayLike):
         """``(value, gradient)`` for ``(N, 3)`` vertices, or ``(values (B,), gradient)`` for a
-        ``(B, N, 3)`` batch; the gradient has the input's shape and float dtype."""
+        ``(B, N, 3)`` batch; the gradient has the input's shape and dtype (float32 for float16
+        input, which is widened)."""
         a = _numpy(vertices, "vertices")
         a = _points(a, "vertices", ndim=3 if a.ndim == 3 else 2)
         return self._loss.value_and_grad(a)
@@ -348,9 +360,11 @@ class Model:
         return _csr(self._m.joint_regressor)
 
     def pose(self, shape=None, expression=None, pose=None, translation=None, eyelids=None) -> np.ndarray:
-        """Linear blend skinning of a batch: each argument ``(k,)`` or ``(B, k)`` (fewer
-        coefficients than the model's: the rest zero; ``pose`` is 3 axis-angle values per
-        joint). Returns ``(B, N, 3)`` float64."""
+        """Linear blend skinning of a batch: each argument ``(k,)`` or ``(B, k)``, a table with
+        one row broadcast over the batch. ``shape`` and ``expression`` may have fewer
+        coefficients than the model (the rest zero); ``pose`` has 3 axis-angle values per joint
+        (all of them), ``translation`` 3 and ``eyelids`` 2 (fewer: the rest zero). Returns
+        ``(B, N, 3)`` float64."""
         return self._m.pose(
             _table(shape, "shape"),
             _table(expression, "expression"),
@@ -381,7 +395,13 @@ class Model:
         ``(I, N, 3)`` array or a list of fields (one per iteration), or a callable
         ``offsets(iteration, template) -> (N_t, 3)`` asked at every iteration (a network in
         the loop; ``(N_0, 3)`` offsets on the original vertices are accepted too). The
-        regressor factorisations of this model are kept, so later calls are faster."""
+        regressor factorisations of this model are kept, so later calls are faster.
+
+        Where a field's row count equals the original model's it is read as on the original
+        vertices (as ``meshlam rerig`` reads its file); a callable's result is read as on the
+        current mesh when its row count fits that mesh, else as on the original vertices."""
+        if iterations is not None and int(iterations) < 1:
+            raise ValueError(f"iterations: must be at least 1, got {iterations}")
         if callable(offsets):
             if iterations is None:
                 raise ValueError("iterations: required with a callable")
@@ -395,7 +415,9 @@ class Model:
                     fields = [_points(a[i], f"offsets[{i}]") for i in range(a.shape[0])]
                 else:
                     fields = [_points(a, "offsets")]
-            fields = [np.ascontiguousarray(f, dtype=np.float64) for f in fields]
+            if not fields:
+                raise ValueError("offsets: no field given")
+            fields = [_contiguous(f, f"offsets[{i}]", np.float64) for i, f in enumerate(fields)]
             out = self._m.rerig_fields(fields, iterations, float(max_edge))
         model, p, clipped, report = out
         return Rerig(Model(model), _csr(p), list(clipped), json.loads(report))
