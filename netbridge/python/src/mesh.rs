@@ -16,6 +16,7 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(inspect, m)?)?;
     m.add_function(wrap_pyfunction!(repair, m)?)?;
     m.add_function(wrap_pyfunction!(isotropic_remesh, m)?)?;
+    m.add_function(wrap_pyfunction!(continuous_remesh_step, m)?)?;
     m.add_function(wrap_pyfunction!(uniform_laplacian, m)?)?;
     m.add_function(wrap_pyfunction!(cotan_laplacian, m)?)?;
     m.add_function(wrap_pyfunction!(mass_matrix, m)?)?;
@@ -159,6 +160,49 @@ fn isotropic_remesh<'py>(
         faces_out(py, &tri),
         csr_out(py, p),
         report.to_string(),
+    ))
+}
+
+/// `(vertices, faces, P parts, face provenance, edge lengths, report JSON)` of one step.
+type ContinuousOut<'py> = (
+    Bound<'py, PyArray2<f64>>,
+    Bound<'py, PyArray2<i64>>,
+    CsrParts<'py>,
+    Bound<'py, PyArray1<i64>>,
+    Bound<'py, PyArray1<f64>>,
+    String,
+);
+
+/// One continuous remeshing step; `edge_length` holds one value or one per vertex.
+#[pyfunction]
+#[pyo3(signature = (vertices, faces_in, edge_length, locked=None, flip=true))]
+fn continuous_remesh_step<'py>(
+    py: Python<'py>,
+    vertices: &Bound<'py, PyAny>,
+    faces_in: &Bound<'py, PyAny>,
+    edge_length: numpy::PyReadonlyArray1<'py, f64>,
+    locked: Option<&Bound<'py, PyAny>>,
+    flip: bool,
+) -> PyResult<ContinuousOut<'py>> {
+    let v = points(vertices, "vertices")?;
+    let f = faces(faces_in, "faces")?;
+    let l = locked.map(|l| indices(l, "locked")).transpose()?;
+    let lengths = layout(edge_length.as_slice())?;
+    let rows = v.rows()?;
+    let s = py
+        .detach(|| {
+            netbridge::cli::remesh::continuous_step_arrays(&rows, &f, lengths, l.as_deref(), flip)
+        })
+        .map_err(engine)?;
+    let (pos, tri) = s.mesh.to_triangles();
+    let fp: Vec<i64> = s.face_provenance.iter().map(|&x| i64::from(x)).collect();
+    Ok((
+        points_out(py, pos),
+        faces_out(py, &tri),
+        csr_out(py, s.provenance),
+        vec_out(py, fp),
+        vec_out(py, s.edge_length),
+        s.report.to_string(),
     ))
 }
 

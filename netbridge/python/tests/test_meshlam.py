@@ -144,6 +144,27 @@ def test_isotropic_remesh_equals_meshlam_remesh(tmp_path, head):
             assert got.report[k] == val, k
 
 
+def test_continuous_steps_compose_and_carry_the_edge_length(head):
+    v, f = head.template, head.faces
+    lengths = np.full(len(v), 0.008)
+    s1 = meshlam.continuous_remesh_step(v, f, lengths, locked=head.regions["left_eyeball"])
+    np.testing.assert_allclose(s1.provenance @ v, s1.vertices, atol=1e-12)
+    np.testing.assert_allclose(np.asarray(s1.provenance.sum(axis=1)).ravel(), 1.0, atol=1e-12)
+    assert s1.report["splits"] + s1.report["collapses"] > 0
+    assert s1.edge_length.shape == (len(s1.vertices),)
+    # Locked vertices are kept exactly.
+    eye = head.regions["left_eyeball"]
+    kept = {tuple(p) for p in s1.vertices}
+    assert all(tuple(p) in kept for p in v[eye])
+    s2 = meshlam.continuous_remesh_step(s1.vertices, s1.faces, s1.edge_length)
+    total = s2.provenance @ s1.provenance
+    np.testing.assert_allclose(total @ v, s2.vertices, atol=1e-12)
+    with pytest.raises(meshlam.MeshlamError, match="edge_length"):
+        meshlam.continuous_remesh_step(v, f, np.ones(3))
+    with pytest.raises(meshlam.MeshlamError):
+        meshlam.continuous_remesh_step(v, f, -1.0)
+
+
 def test_pose_equals_meshlam_pose(tmp_path, head):
     rng = np.random.default_rng(3)
     params = {
@@ -224,7 +245,7 @@ def test_operators_equal_libigl(head):
     np.testing.assert_allclose(m, mi, rtol=1e-10, atol=1e-16)
     a = meshlam.uniform_laplacian(len(v), f)
     adj = igl.adjacency_matrix(f)
-    want = adj - sp.diags(np.asarray(adj.sum(axis=1)).ravel())
+    want = adj - sp.diags(np.asarray(adj.sum(axis=1), dtype=np.float64).ravel())
     assert abs(a - want).max() == 0
 
 

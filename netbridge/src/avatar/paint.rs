@@ -14,6 +14,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::AvatarError;
+use rayon::prelude::*;
 use rig::model::HeadModel;
 
 const SKIN: [f64; 3] = [222.0, 170.0, 138.0];
@@ -113,10 +114,13 @@ pub fn paint_rgb(model: &HeadModel, size: usize) -> Result<Vec<u8>, AvatarError>
             }
         }
     };
-    let mut img = vec![0u8; size * size * 3];
-    let mut painted = vec![false; size * size];
     let s = size as f64;
-    for (f, tri) in model.faces().iter().enumerate() {
+    let paint_face = |f: usize,
+                      tri: &[u32; 3],
+                      band_y0: usize,
+                      band_y1: usize,
+                      img: &mut [u8],
+                      painted: &mut [bool]| {
         let ft = uv.faces[f];
         let q: [[f64; 2]; 3] = ft.map(|i| {
             let c = uv.coords[i as usize];
@@ -154,10 +158,14 @@ pub fn paint_rgb(model: &HeadModel, size: usize) -> Result<Vec<u8>, AvatarError>
             .fold(f64::NEG_INFINITY, f64::max)
             .ceil()
             .min(s) as usize;
+        let (y0, y1) = (y0.max(band_y0), y1.min(band_y1));
+        if y0 >= y1 {
+            return;
+        }
         let det =
             (q[1][0] - q[0][0]) * (q[2][1] - q[0][1]) - (q[2][0] - q[0][0]) * (q[1][1] - q[0][1]);
         if det.abs() < 1e-12 {
-            continue;
+            return;
         }
         for y in y0..y1 {
             for x in x0..x1 {
@@ -175,14 +183,28 @@ pub fn paint_rgb(model: &HeadModel, size: usize) -> Result<Vec<u8>, AvatarError>
                 }
                 let pt = [0, 1, 2].map(|a| b0 * p3[0][a] + b1 * p3[1][a] + b2 * p3[2][a]);
                 let c = colour(fp, pt);
-                let i = y * size + x;
+                let i = (y - band_y0) * size + x;
                 for k in 0..3 {
                     img[3 * i + k] = c[k].clamp(0.0, 255.0) as u8;
                 }
                 painted[i] = true;
             }
         }
-    }
+    };
+    let mut img = vec![0u8; size * size * 3];
+    let mut painted = vec![false; size * size];
+    // Bands of rows are painted in parallel; each band visits every face in order, so a texel
+    // gets the colour of the last face covering it, whatever the thread count.
+    const BAND: usize = 32;
+    img.par_chunks_mut(3 * size * BAND)
+        .zip(painted.par_chunks_mut(size * BAND))
+        .enumerate()
+        .for_each(|(band, (img, painted))| {
+            let (band_y0, band_y1) = (band * BAND, ((band + 1) * BAND).min(size));
+            for (f, tri) in model.faces().iter().enumerate() {
+                paint_face(f, tri, band_y0, band_y1, img, painted);
+            }
+        });
     // Dilation: texels next to painted ones take their mean, a few times over, so filtering
     // across a UV seam does not bleed the background in; the rest get the skin colour.
     for _ in 0..4 {

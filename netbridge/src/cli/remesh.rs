@@ -193,6 +193,95 @@ pub fn remesh_arrays(
     Ok((out.mesh, p, report))
 }
 
+/// One continuous remeshing step ([`meshcore::remesh::continuous::continuous_remesh_step`]) of
+/// mesh arrays, after the repair-mode import the other array entry points use: the result with
+/// its provenance and face provenance over the input's own vertices and faces, and the report.
+/// `edge_length` holds one value, or one per input vertex; `locked` lists input vertices.
+///
+/// ```
+/// let (v, f) = meshcore::generate::icosphere(2);
+/// let s = netbridge::cli::remesh::continuous_step_arrays(&v, &f, &[0.15], None, true).unwrap();
+/// assert_eq!(s.provenance.cols(), v.len());
+/// assert_eq!(s.edge_length.len(), s.mesh.n_vertices());
+/// ```
+pub fn continuous_step_arrays(
+    positions: &[[f64; 3]],
+    faces: &[[u32; 3]],
+    edge_length: &[f64],
+    locked: Option<&[usize]>,
+    flip: bool,
+) -> Result<ContinuousArrays, CliError> {
+    use meshcore::remesh::continuous::{continuous_remesh_step, ContinuousParams, EdgeLength};
+    let n = positions.len();
+    let repaired = super::shared::repair_arrays(positions, &super::shared::wide_faces(faces))?;
+    let map = &repaired.vertex_map;
+    let lengths = match edge_length {
+        [l] => EdgeLength::Uniform(*l),
+        ls if ls.len() == n => EdgeLength::PerVertex(map.iter().map(|&i| ls[i as usize]).collect()),
+        ls => {
+            return Err(CliError::Invalid(format!(
+                "edge_length: {} values, expected 1 or one per vertex ({n})",
+                ls.len()
+            )))
+        }
+    };
+    let mut params = ContinuousParams::new(lengths);
+    params.flip = flip;
+    if let Some(l) = locked {
+        let mut flags = vec![false; n];
+        for &i in l {
+            if i >= n {
+                return Err(CliError::Invalid(format!(
+                    "locked: vertex {i} out of range (the mesh has {n})"
+                )));
+            }
+            flags[i] = true;
+        }
+        params.locked = map.iter().map(|&i| flags[i as usize]).collect();
+    }
+    let start = Instant::now();
+    let step = continuous_remesh_step(&repaired.mesh, &params)
+        .map_err(|e| CliError::Invalid(e.to_string()))?;
+    let r = &step.report;
+    let report = json!({
+        "vertices_in": n,
+        "faces_in": faces.len(),
+        "vertices_out": r.vertices_out,
+        "faces_out": r.faces_out,
+        "collapses": r.collapses,
+        "splits": r.splits,
+        "flips": r.flips,
+        "import_dropped_faces": repaired.report.dropped_faces.len(),
+        "seconds": start.elapsed().as_secs_f64(),
+    });
+    Ok(ContinuousArrays {
+        provenance: provenance_over_file(&step.provenance, map, n),
+        face_provenance: step
+            .face_provenance
+            .iter()
+            .map(|&f| repaired.face_map[f as usize])
+            .collect(),
+        edge_length: step.edge_length,
+        mesh: step.mesh,
+        report,
+    })
+}
+
+/// The result of [`continuous_step_arrays`].
+#[derive(Debug, Clone)]
+pub struct ContinuousArrays {
+    /// The remeshed mesh.
+    pub mesh: meshcore::Mesh,
+    /// `N_out x N_in` over the input vertices.
+    pub provenance: sprs::CsMat<f64>,
+    /// Output face -> input face.
+    pub face_provenance: Vec<u32>,
+    /// The reference edge length per output vertex.
+    pub edge_length: Vec<f64>,
+    /// What was done.
+    pub report: Value,
+}
+
 fn remesh_repaired(
     repaired: &meshcore::import::Repaired,
     n_file: usize,

@@ -4,6 +4,7 @@
 
 use super::ear::{self, EAR_K, EAR_M};
 use super::surface::{angles, direction, Prim, Surface, V3};
+use rayon::prelude::*;
 use std::collections::HashMap;
 use std::f64::consts::{PI, TAU};
 
@@ -169,7 +170,9 @@ const NS: usize = 256;
 
 impl Meridians {
     fn new(s: &Surface) -> Self {
+        // Meridians are independent: computed in parallel, collected in order.
         let theta = (0..NPHI)
+            .into_par_iter()
             .map(|j| {
                 let phi = TAU * j as f64 / NPHI as f64;
                 // The neck cut: y(theta) decreases through NECK_Y on [pi/2, pi).

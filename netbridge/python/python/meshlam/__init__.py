@@ -38,6 +38,8 @@ __all__ = [
     "Repaired",
     "isotropic_remesh",
     "Remeshed",
+    "continuous_remesh_step",
+    "ContinuousStep",
     "uniform_laplacian",
     "cotan_laplacian",
     "mass_matrix",
@@ -223,6 +225,44 @@ def isotropic_remesh(
         bool(keep_seams),
     )
     return Remeshed(v, f, _csr(p), json.loads(report))
+
+
+@dataclass
+class ContinuousStep:
+    """The result of :func:`continuous_remesh_step`."""
+
+    vertices: np.ndarray
+    faces: np.ndarray
+    provenance: sp.csr_matrix
+    """``N_out x N_in``, rows summing to 1: ``vertices = P @ input_vertices``."""
+    face_provenance: np.ndarray
+    edge_length: np.ndarray
+    """The reference edge length per output vertex (carried like the other attributes)."""
+    report: dict
+
+
+def continuous_remesh_step(
+    vertices: ArrayLike,
+    faces: ArrayLike,
+    edge_length: Union[float, ArrayLike],
+    locked: Optional[ArrayLike] = None,
+    flip: bool = True,
+) -> ContinuousStep:
+    """One step of continuous remeshing (collapse edges shorter than 4/5 of the reference
+    length, split those longer than 4/3, flip towards valence 6): ``edge_length`` is one value
+    or one per vertex; ``locked`` vertices never move. Feed the result's ``edge_length`` to the
+    next step."""
+    lengths = np.atleast_1d(_numpy(edge_length, "edge_length") if not np.isscalar(edge_length) else np.asarray(edge_length))
+    if lengths.ndim != 1 or lengths.dtype.kind not in "fiu":
+        raise ValueError(f"edge_length: expected a number or a 1-D array, got shape {lengths.shape}")
+    v, f, p, fp, el, report = _native.continuous_remesh_step(
+        _points(vertices, "vertices"),
+        _faces(faces),
+        _contiguous(lengths, "edge_length", np.float64),
+        None if locked is None else _indices(locked, "locked"),
+        bool(flip),
+    )
+    return ContinuousStep(v, f, _csr(p), fp, el, json.loads(report))
 
 
 def uniform_laplacian(n_vertices: int, faces: ArrayLike) -> sp.csr_matrix:
