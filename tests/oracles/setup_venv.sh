@@ -92,7 +92,7 @@ import importlib
 import importlib.metadata
 for module, dist in [("numpy", "numpy"), ("scipy", "scipy"), ("igl", "libigl"), ("pymeshlab", "pymeshlab"),
                      ("trimesh", "trimesh"), ("openmesh", "openmesh"), ("safetensors", "safetensors"),
-                     ("ml_dtypes", "ml_dtypes")]:
+                     ("ml_dtypes", "ml_dtypes"), ("jax", "jax")]:
     importlib.import_module(module)
     print(f"setup_venv: {dist} {importlib.metadata.version(dist)} imports")
 import numpy as np

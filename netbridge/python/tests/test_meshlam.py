@@ -299,6 +299,23 @@ def test_outputs_own_rust_buffers_and_inputs_are_not_copied(head):
     )
 
 
+def test_jax_arrays_are_used_through_dlpack(head, hair):
+    jax = pytest.importorskip("jax")
+    jnp = jax.numpy
+    v32 = jnp.asarray(head.template + hair, dtype=jnp.float32)  # JAX's default precision
+    f = jnp.asarray(head.faces, dtype=jnp.int32)
+    view = meshlam._numpy(v32, "v")
+    assert np.shares_memory(view, np.from_dlpack(v32))
+    got = meshlam.correct_topology(v32, f, 0.01, reference=jnp.asarray(head.template, dtype=jnp.float32))
+    want = meshlam.correct_topology(np.asarray(v32), np.asarray(f), 0.01,
+                                    reference=np.asarray(head.template, dtype=np.float32))
+    np.testing.assert_array_equal(got.vertices, want.vertices)
+    assert (abs(got.provenance - want.provenance) > 0).nnz == 0
+    value, grad = meshlam.LaplacianLoss(f, n_vertices=head.n_vertices)(v32[None])
+    assert grad.dtype == np.float32 and grad.shape == (1, head.n_vertices, 3)
+    assert np.isfinite(value).all()
+
+
 def test_the_gil_is_released_during_the_work(head):
     # While one long call runs, a Python thread keeps counting; with the GIL held it could not.
     v, f = head.template, head.faces
