@@ -446,8 +446,9 @@ pub fn rerig_loop_cached<E: std::fmt::Display>(
     let n0 = model.n_vertices();
     let mut owned: Option<HeadModel> = None;
     let mut total = crate::carry::identity(n0);
-    let mut clipped_offsets = Vec::with_capacity(iterations);
-    let mut steps = Vec::with_capacity(iterations);
+    // Grown as the loop runs: a huge `iterations` costs time, never an allocation up front.
+    let mut clipped_offsets = Vec::with_capacity(iterations.min(64));
+    let mut steps = Vec::with_capacity(iterations.min(64));
     for iteration in 1..=iterations {
         let current = owned.as_ref().unwrap_or(model);
         let given = offsets_for(IterationInput {

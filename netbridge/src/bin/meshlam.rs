@@ -93,6 +93,8 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
+        // The reader went away (`meshlam inspect --json big.obj | head -c 10`): nothing to say.
+        Err(CliError::ClosedOutput) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("meshlam: error: {e}");
             ExitCode::FAILURE

@@ -194,12 +194,12 @@ pub fn run_job(job: AvatarJob<'_>) -> Result<Value, CliError> {
 /// Prints a job's summary: JSON, or one line.
 pub fn print_summary(json: bool, v: &Value) -> Result<(), CliError> {
     if json {
-        println!("{}", serde_json::to_string(v).map_err(CliError::other)?);
+        crate::cli::out!("{}", serde_json::to_string(v).map_err(CliError::other)?)?;
         return Ok(());
     }
     let its = v["iterations"].as_array().map(Vec::len).unwrap_or(0);
     let last = &v["iterations"][its.saturating_sub(1)];
-    println!(
+    crate::cli::out!(
         "{}: {} vertices, {} faces after {its} iteration(s), {} morph targets, {} frames, {:.2} MB \
          ({:.3} s); open it in any glTF viewer",
         v["out"].as_str().unwrap_or("?"),
@@ -209,7 +209,7 @@ pub fn print_summary(json: bool, v: &Value) -> Result<(), CliError> {
         v["gltf"]["frames"],
         v["file_bytes"].as_f64().unwrap_or(0.0) / 1e6,
         v["seconds"]["total"].as_f64().unwrap_or(f64::NAN),
-    );
+    )?;
     Ok(())
 }
 

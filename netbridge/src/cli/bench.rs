@@ -23,6 +23,13 @@ pub fn time_op<T>(
     repeat: usize,
     mut f: impl FnMut() -> Result<T, CliError>,
 ) -> Result<BenchReport, CliError> {
+    /// More repetitions than anyone waits for: refused instead of allocated.
+    const MAX_REPEAT: usize = 1_000_000;
+    if repeat > MAX_REPEAT {
+        return Err(CliError::Invalid(format!(
+            "--repeat {repeat} exceeds {MAX_REPEAT}"
+        )));
+    }
     if repeat == 0 {
         return Err(CliError::Invalid("--repeat must be at least 1".into()));
     }
@@ -102,10 +109,10 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
         BenchOp::Remesh(a) => super::remesh::bench_remesh(a)?,
         BenchOp::Rerig(a) => super::rerig::bench_rerig(a)?,
     };
-    println!(
+    crate::cli::out!(
         "{}",
         serde_json::to_string(&report).map_err(CliError::other)?
-    );
+    )?;
     Ok(())
 }
 

@@ -93,10 +93,10 @@ pub fn run(args: ClosestArgs) -> Result<(), CliError> {
     let points = read_points(&args.points)?;
     let z = closest_npz(&v, &f, &points)?;
     write_npz(&args.out, &z, Compression::Stored).map_err(CliError::other)?;
-    println!(
+    crate::cli::out!(
         "{}",
         serde_json::json!({ "queries": points.len(), "faces": f.len() })
-    );
+    )?;
     Ok(())
 }
 

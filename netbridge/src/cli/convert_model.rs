@@ -39,7 +39,7 @@ pub fn run(args: ConvertModelArgs) -> Result<(), CliError> {
     };
     let model = load_model_with(&args.model, &side).map_err(CliError::other)?;
     write_model_file(&args.out, &model).map_err(CliError::other)?;
-    println!(
+    crate::cli::out!(
         "wrote {}: {} vertices, {} faces, {} shape + {} expression components, {} joints, {} regions{}{}",
         args.out.display(),
         model.n_vertices(),
@@ -54,6 +54,6 @@ pub fn run(args: ConvertModelArgs) -> Result<(), CliError> {
         } else {
             ""
         },
-    );
+    )?;
     Ok(())
 }

@@ -42,7 +42,7 @@ pub fn run(args: InspectArgs) -> Result<(), CliError> {
     if args.json {
         let mut v = report_to_json(&report);
         v["texcoords"] = json!(data.texcoords.len());
-        println!("{}", serde_json::to_string(&v).map_err(CliError::other)?);
+        crate::cli::out!("{}", serde_json::to_string(&v).map_err(CliError::other)?)?;
     } else {
         print!("{}", report_text(&args.mesh.display().to_string(), &report));
     }

@@ -154,10 +154,10 @@ pub fn run(args: OperatorArgs) -> Result<(), CliError> {
     let (v, f) = load_triangles(&args.mesh)?;
     let (m, summary) = operator_matrix(&v, &f, args.kind)?;
     crate::tensor::write_csr_npz(&args.out, &m).map_err(CliError::other)?;
-    println!(
+    crate::cli::out!(
         "{}",
         serde_json::to_string(&summary).map_err(CliError::other)?
-    );
+    )?;
     Ok(())
 }
 

@@ -412,7 +412,7 @@ pub fn bench_lbs(args: LbsBenchArgs) -> Result<super::bench::BenchReport, CliErr
         "frame_over_memcpy_median": median / copy_median,
         "frame_over_memcpy_min": min / copy_min,
     });
-    println!("{memcpy}");
+    crate::cli::out!("{memcpy}")?;
     Ok(super::bench::BenchReport {
         op: "lbs".into(),
         repeat: args.repeat,

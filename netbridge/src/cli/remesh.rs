@@ -129,7 +129,16 @@ impl RemeshOptionArgs {
     }
 }
 
+/// The most remeshing iterations a command runs (the defaults use 10).
+const MAX_ITERATIONS: usize = 10_000;
+
 fn remesh(mesh: &meshcore::Mesh, options: &RemeshOptions) -> Result<IsotropicRemesh, CliError> {
+    if options.params.iterations > MAX_ITERATIONS {
+        return Err(CliError::Invalid(format!(
+            "--iterations {} exceeds {MAX_ITERATIONS}",
+            options.params.iterations
+        )));
+    }
     let mut line = ProgressLine::new(options.progress);
     let start = IsotropicProgress {
         iteration: 0,

@@ -41,11 +41,11 @@ pub fn run(args: RepairArgs) -> Result<(), CliError> {
     };
     let v = repair_with(&args.input, &args.output, &opts)?;
     if args.json {
-        println!("{}", serde_json::to_string(&v).map_err(CliError::other)?);
+        crate::cli::out!("{}", serde_json::to_string(&v).map_err(CliError::other)?)?;
     } else {
         let r = &v["repaired"];
         let a = &v["after"];
-        println!(
+        crate::cli::out!(
             "{} -> {}: dropped {} faces and {} vertices, split {} vertices, cut {} edges, flipped {} faces \
              ({} closed components turned outward)",
             args.input.display(),
@@ -56,8 +56,8 @@ pub fn run(args: RepairArgs) -> Result<(), CliError> {
             r["cut_edges"],
             r["flipped_faces"],
             r["outward_flipped_components"],
-        );
-        println!(
+        )?;
+        crate::cli::out!(
             "after: {} vertices, {} faces, {} edges, {} components, {} boundary loops, Euler characteristic {}",
             a["vertices"],
             a["faces"],
@@ -65,7 +65,7 @@ pub fn run(args: RepairArgs) -> Result<(), CliError> {
             a["components"],
             a["boundary_loops"],
             a["euler_characteristic"]
-        );
+        )?;
     }
     Ok(())
 }

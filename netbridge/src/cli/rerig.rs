@@ -251,6 +251,13 @@ pub fn run_loop_cached(
         return Err(CliError::Invalid("the offsets file holds no field".into()));
     }
     let iterations = opts.iterations.unwrap_or(fields.len());
+    /// More refinement iterations than any pipeline runs (the paper uses 2).
+    const MAX_ITERATIONS: usize = 1000;
+    if iterations > MAX_ITERATIONS {
+        return Err(CliError::Invalid(format!(
+            "--iterations {iterations} exceeds {MAX_ITERATIONS}"
+        )));
+    }
     if iterations == 0 {
         return Err(CliError::Invalid("--iterations must be at least 1".into()));
     }
@@ -434,9 +441,9 @@ pub fn run(args: RerigArgs) -> Result<(), CliError> {
         &opts,
     )?;
     if args.json {
-        println!("{}", serde_json::to_string(&v).map_err(CliError::other)?);
+        crate::cli::out!("{}", serde_json::to_string(&v).map_err(CliError::other)?)?;
     } else {
-        println!(
+        crate::cli::out!(
             "{} -> {}: {} -> {} vertices in {} iteration(s), {} offsets clipped, regressor {} \
              (residual {:.3e} m) ({:.3} s)",
             args.model,
@@ -452,7 +459,7 @@ pub fn run(args: RerigArgs) -> Result<(), CliError> {
             },
             v["regressor_max_residual"].as_f64().unwrap_or(f64::NAN),
             v["seconds"].as_f64().unwrap_or(f64::NAN),
-        );
+        )?;
     }
     Ok(())
 }

@@ -74,14 +74,14 @@ pub(crate) fn print_report(
     summary: &str,
 ) -> Result<(), CliError> {
     if json {
-        println!("{}", serde_json::to_string(v).map_err(CliError::other)?);
+        crate::cli::out!("{}", serde_json::to_string(v).map_err(CliError::other)?)?;
     } else {
-        println!(
+        crate::cli::out!(
             "{} -> {}: {summary} ({:.3} s)",
             input.display(),
             output.display(),
             v["seconds"].as_f64().unwrap_or(f64::NAN),
-        );
+        )?;
     }
     Ok(())
 }

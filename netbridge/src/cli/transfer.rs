@@ -148,9 +148,9 @@ pub fn run(args: TransferArgs) -> Result<(), CliError> {
     };
     let v = transfer_files(&args.source, &args.target, &args.out, &params)?;
     if args.json {
-        println!("{}", serde_json::to_string(&v).map_err(CliError::other)?);
+        crate::cli::out!("{}", serde_json::to_string(&v).map_err(CliError::other)?)?;
     } else {
-        println!(
+        crate::cli::out!(
             "{} -> {}: {} vertices, {} matched, {} inpainted, {} nearest-filled, regressor \
              residual {:.3e} m ({:.3} s)",
             args.target.display(),
@@ -161,7 +161,7 @@ pub fn run(args: TransferArgs) -> Result<(), CliError> {
             v["nearest_filled"],
             v["regressor_max_residual"].as_f64().unwrap_or(f64::NAN),
             v["seconds"].as_f64().unwrap_or(f64::NAN),
-        );
+        )?;
     }
     Ok(())
 }
