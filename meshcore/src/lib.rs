@@ -16,6 +16,7 @@
 //! - [`remesh`]: topology correction with provenance matrices.
 //! - [`ops`]: differential operators (Laplacians, mass matrices, curvature, losses, smoothing).
 //! - [`spatial`]: BVH closest-point and ray queries.
+//! - [`raster`]: rasterization through a camera (face id, barycentrics, depth per pixel).
 //!
 //! Calling the editors in a loop (a correction every training step): they allocate and free
 //! arrays of megabytes per call. With glibc's default allocator, freed memory of that size goes
@@ -44,6 +45,7 @@ pub mod import;
 pub mod mesh;
 pub mod ops;
 pub mod queries;
+pub mod raster;
 pub mod remesh;
 pub mod spatial;
 mod union_find;

@@ -59,6 +59,8 @@ enum Command {
     Operator(cli::operator::OperatorArgs),
     /// Poses a head model (builtin, FLAME .pkl or .npz) and writes an OBJ with UVs or an .npy.
     Pose(cli::pose::PoseArgs),
+    /// Face id, barycentrics and depth per pixel of a mesh or posed model seen by a camera.
+    Rasterize(cli::rasterize::RasterizeArgs),
     /// Isotropic remeshing (Botsch & Kobbelt) with the provenance of every output vertex.
     Remesh(cli::remesh::RemeshArgs),
     /// Repairs a mesh file (OBJ) into a valid mesh and reports every repair.
@@ -83,6 +85,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
         Command::Pose(args) => cli::pose::run(args),
         Command::Remesh(args) => cli::remesh::run(args),
         Command::Repair(args) => cli::repair::run(args),
+        Command::Rasterize(args) => cli::rasterize::run(args),
         Command::Rerig(args) => cli::rerig::run(args),
         Command::Transfer(args) => cli::transfer::run(args),
     }

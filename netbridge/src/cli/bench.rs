@@ -79,6 +79,8 @@ enum BenchOp {
     Lbs(super::pose::LbsBenchArgs),
     /// The Voronoi mass matrix.
     Mass(super::operator::BenchMeshArgs),
+    /// Rasterization of a mesh or posed model through a camera (loading not timed).
+    Rasterize(super::rasterize::BenchRasterizeArgs),
     /// Isotropic remeshing (import not timed).
     Remesh(super::remesh::BenchRemeshArgs),
     /// The refinement loop on a rig: clip, correct, carry, refit the regressor.
@@ -106,6 +108,7 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
         BenchOp::LapLoss(a) => super::operator::bench_lap_loss(a)?,
         BenchOp::Lbs(a) => super::pose::bench_lbs(a)?,
         BenchOp::Mass(a) => super::operator::bench_mass(a)?,
+        BenchOp::Rasterize(a) => super::rasterize::bench_rasterize(a)?,
         BenchOp::Remesh(a) => super::remesh::bench_remesh(a)?,
         BenchOp::Rerig(a) => super::rerig::bench_rerig(a)?,
     };

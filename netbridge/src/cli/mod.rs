@@ -10,6 +10,7 @@ pub mod demo;
 pub mod inspect;
 pub mod operator;
 pub mod pose;
+pub mod rasterize;
 pub mod remesh;
 pub mod repair;
 pub mod rerig;
