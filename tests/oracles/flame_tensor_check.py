@@ -181,7 +181,23 @@ def compare_dirs(fresh: Path, committed: Path, case):
             case(f"{f.name} present in {committed}", False)
             continue
         if f.suffix == ".safetensors":
-            case(f"{f.name} unchanged", f.read_bytes() == c.read_bytes())
+            # Compared by content: the writer orders the metadata map arbitrarily.
+            if f.name.startswith("bf16"):
+                (ta, ma), (tb, mb) = read_bf16_safetensors(f), read_bf16_safetensors(c)
+                same = ma == mb and sorted(ta) == sorted(tb) and all(
+                    np.array_equal(ta[k].view(np.uint16), tb[k].view(np.uint16)) for k in ta
+                )
+            else:
+                from safetensors import safe_open
+
+                ta, tb = load_file(str(f)), load_file(str(c))
+                with safe_open(str(f), framework="np") as fa, safe_open(str(c), framework="np") as fb:
+                    meta_same = fa.metadata() == fb.metadata()
+                same = meta_same and sorted(ta) == sorted(tb) and all(
+                    ta[k].dtype == tb[k].dtype and ta[k].shape == tb[k].shape and np.array_equal(ta[k], tb[k])
+                    for k in ta
+                )
+            case(f"{f.name} unchanged", same)
         elif f.suffix == ".npy":
             a, b = np.load(f), np.load(c)
             case(f"{f.name} unchanged", a.dtype == b.dtype and a.shape == b.shape and np.array_equal(a, b))
