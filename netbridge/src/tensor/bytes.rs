@@ -80,6 +80,24 @@ pub(crate) fn aligned_buffer<E>(
     Ok(Some(Arc::new(words)))
 }
 
+/// A whole file in an aligned buffer, and its length (`name` is used in errors).
+pub(crate) fn read_aligned(
+    path: &std::path::Path,
+    name: &str,
+) -> Result<(Arc<Vec<u64>>, usize), super::TensorError> {
+    use super::TensorError;
+    use std::io::Read;
+    let mut f = std::fs::File::open(path).map_err(|e| TensorError::io(name, e))?;
+    let len = f.metadata().map_err(|e| TensorError::io(name, e))?.len();
+    let len = usize::try_from(len)
+        .map_err(|_| TensorError::format(name, format!("{len} bytes do not fit in memory")))?;
+    let words = aligned_buffer(len, |b| {
+        f.read_exact(b).map_err(|e| TensorError::io(name, e))
+    })?
+    .ok_or_else(|| TensorError::format(name, format!("no memory for its {len} bytes")))?;
+    Ok((words, len))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

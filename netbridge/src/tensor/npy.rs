@@ -1,7 +1,7 @@
 //! The `.npy` format, versions 1.0, 2.0 and 3.0.
 
 use super::array::{checked_len, Array, DType};
-use super::bytes::{aligned_buffer, Bytes};
+use super::bytes::{read_aligned, Bytes};
 use super::TensorError;
 use std::io::{Read, Write};
 use std::path::Path;
@@ -23,14 +23,7 @@ const MAX_DIMS: usize = 64;
 pub fn read_npy(path: impl AsRef<Path>) -> Result<Array, TensorError> {
     let path = path.as_ref();
     let name = path.display().to_string();
-    let mut f = std::fs::File::open(path).map_err(|e| TensorError::io(&name, e))?;
-    let len = f.metadata().map_err(|e| TensorError::io(&name, e))?.len();
-    let len = usize::try_from(len)
-        .map_err(|_| TensorError::format(&name, format!("{len} bytes do not fit in memory")))?;
-    let words = aligned_buffer(len, |b| {
-        f.read_exact(b).map_err(|e| TensorError::io(&name, e))
-    })?
-    .ok_or_else(|| TensorError::format(&name, format!("no memory for its {len} bytes")))?;
+    let (words, len) = read_aligned(path, &name)?;
     let bytes = &bytemuck::cast_slice::<u64, u8>(&words)[..len];
     let mut r = bytes;
     let h = read_header(&mut r, &name)?;

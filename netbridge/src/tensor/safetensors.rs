@@ -6,12 +6,11 @@
 //! integers, f16, bf16, f32, f64; safetensors' fp8 / fp4 / complex types are refused by name.
 
 use super::array::DType;
-use super::bytes::{aligned_buffer, Bytes};
+use super::bytes::{aligned_buffer, read_aligned, Bytes};
 use super::{Array, TensorError, Tensors};
 use safetensors::{Dtype, SafeTensorError, SafeTensors, View};
 use std::borrow::Cow;
 use std::collections::HashMap;
-use std::io::Read;
 use std::path::Path;
 use std::sync::Arc;
 
@@ -107,14 +106,7 @@ fn parse(words: &Arc<Vec<u64>>, len: usize, name: &str) -> Result<Tensors, Tenso
 pub fn read_safetensors(path: impl AsRef<Path>) -> Result<Tensors, TensorError> {
     let path = path.as_ref();
     let name = path.display().to_string();
-    let mut f = std::fs::File::open(path).map_err(|e| TensorError::io(&name, e))?;
-    let len = f.metadata().map_err(|e| TensorError::io(&name, e))?.len();
-    let len = usize::try_from(len)
-        .map_err(|_| TensorError::format(&name, format!("{len} bytes do not fit in memory")))?;
-    let words = aligned_buffer(len, |b| {
-        f.read_exact(b).map_err(|e| TensorError::io(&name, e))
-    })?
-    .ok_or_else(|| TensorError::format(&name, format!("no memory for its {len} bytes")))?;
+    let (words, len) = read_aligned(path, &name)?;
     parse(&words, len, &name)
 }
 
