@@ -26,12 +26,18 @@
 
 mod band;
 mod camera;
+mod image;
 mod interpolate;
+mod render;
+mod texture;
 mod triangle;
 
 pub use camera::{Camera, Projection};
+pub use image::Image;
 pub use interpolate::{interpolate_corners, interpolate_vertices};
 use rayon::prelude::*;
+pub use render::{render, Shading};
+pub use texture::{sample_uv, unwrap, TexelMap, UnwrapOptions, Unwrapped, Uvs};
 use triangle::{TriangleSet, Triangles};
 
 /// Options of [`rasterize`].
@@ -60,6 +66,33 @@ pub enum RasterError {
     /// A vertex has a non-finite coordinate.
     #[error("vertex {0} has a non-finite coordinate")]
     NonFinite(usize),
+    /// An image is not usable (sizes, non-finite values).
+    #[error("image: {0}")]
+    Image(String),
+    /// The UV faces do not match the faces.
+    #[error("{uv_faces} UV faces for {faces} faces")]
+    UvFaceCount {
+        /// UV faces given.
+        uv_faces: usize,
+        /// Faces given.
+        faces: usize,
+    },
+    /// A UV face refers to a coordinate that does not exist.
+    #[error("UV face {face} refers to coordinate {index}, but there are only {n_coords}")]
+    UvIndex {
+        /// The face.
+        face: usize,
+        /// The index.
+        index: u32,
+        /// Coordinates given.
+        n_coords: usize,
+    },
+    /// A texture coordinate is not finite.
+    #[error("texture coordinate {0} is not finite")]
+    UvNonFinite(usize),
+    /// Buffers that must describe the same image, or the same mesh, do not.
+    #[error("{0}")]
+    Mismatch(String),
     /// The attributes to interpolate do not cover a face the raster shows.
     #[error("the attributes do not cover face {face} (the mesh has {n_faces} faces)")]
     Attributes {
@@ -121,21 +154,7 @@ pub fn rasterize(
     options: &RasterOptions,
 ) -> Result<Raster, RasterError> {
     check_camera(camera)?;
-    if let Some(i) = positions
-        .iter()
-        .position(|p| !p.iter().all(|x| x.is_finite()))
-    {
-        return Err(RasterError::NonFinite(i));
-    }
-    for (face, t) in faces.iter().enumerate() {
-        if let Some(&vertex) = t.iter().find(|&&v| v as usize >= positions.len()) {
-            return Err(RasterError::FaceIndex {
-                face,
-                vertex,
-                n_vertices: positions.len(),
-            });
-        }
-    }
+    check_mesh(positions, faces)?;
     let projected: Vec<triangle::Projected> = positions
         .par_iter()
         .map(|&p| triangle::project(p, camera))
@@ -195,6 +214,26 @@ pub fn rasterize(
     })
 }
 
+/// Finite positions, and faces that refer to them.
+fn check_mesh(positions: &[[f64; 3]], faces: &[[u32; 3]]) -> Result<(), RasterError> {
+    if let Some(i) = positions
+        .iter()
+        .position(|p| !p.iter().all(|x| x.is_finite()))
+    {
+        return Err(RasterError::NonFinite(i));
+    }
+    for (face, t) in faces.iter().enumerate() {
+        if let Some(&vertex) = t.iter().find(|&&v| v as usize >= positions.len()) {
+            return Err(RasterError::FaceIndex {
+                face,
+                vertex,
+                n_vertices: positions.len(),
+            });
+        }
+    }
+    Ok(())
+}
+
 fn check_camera(c: &Camera) -> Result<(), RasterError> {
     let bad = |m: String| Err(RasterError::Camera(m));
     if c.width == 0 || c.height == 0 || c.width > 1 << 15 || c.height > 1 << 15 {
@@ -225,3 +264,5 @@ fn check_camera(c: &Camera) -> Result<(), RasterError> {
 
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod texture_tests;

@@ -3,7 +3,7 @@ use crate::generate;
 use crate::spatial::FaceBvh;
 
 /// A camera at `eye` looking at the origin (OpenCV axes: y down in the image).
-fn looking_at_origin(eye: [f64; 3], size: usize, f: f64) -> Camera {
+pub(super) fn looking_at_origin(eye: [f64; 3], size: usize, f: f64) -> Camera {
     let norm = |v: [f64; 3]| {
         let l = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
         v.map(|x| x / l)
