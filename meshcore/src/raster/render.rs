@@ -32,7 +32,7 @@ pub enum Shading<'a> {
 /// let r = rasterize(&v, &[[0, 1, 2]], &cam, &RasterOptions::default()).unwrap();
 /// let img = render(&v, &[[0, 1, 2]], &cam, &r, Shading::Flat, &[]).unwrap();
 /// assert!((img.pixel(8, 8)[0] - 1.0).abs() < 1e-6);
-/// assert_eq!(img.pixel(0, 0)[0], 0.0);
+/// assert_eq!(img.pixel(15, 0)[0], 0.0);
 /// ```
 pub fn render(
     positions: &[[f64; 3]],
