@@ -88,6 +88,7 @@ impl Image {
     }
 
     /// [`Image::bilinear`] into `out` (`channels` values).
+    #[inline]
     pub fn bilinear_into(&self, x: f64, y: f64, out: &mut [f32]) {
         let (c0, c1, tx) = axis(x, self.width);
         let (r0, r1, ty) = axis(y, self.height);
@@ -98,12 +99,12 @@ impl Image {
             (1.0 - tx) * ty,
             tx * ty,
         ];
-        let px = [(r0, c0), (r0, c1), (r1, c0), (r1, c1)];
-        out.fill(0.0);
-        for (&(r, c), &wk) in px.iter().zip(&w) {
-            for (o, &v) in out.iter_mut().zip(self.pixel(r, c)) {
-                *o += wk * v;
-            }
+        let ch = self.channels;
+        let at = |r: usize, c: usize| (r * self.width + c) * ch;
+        let i = [at(r0, c0), at(r0, c1), at(r1, c0), at(r1, c1)];
+        let d = &self.data;
+        for (k, o) in out.iter_mut().enumerate().take(ch) {
+            *o = w[0] * d[i[0] + k] + w[1] * d[i[1] + k] + w[2] * d[i[2] + k] + w[3] * d[i[3] + k];
         }
     }
 }

@@ -301,41 +301,65 @@ pub fn unwrap(
     })
 }
 
-/// Passes of dilation of `image` from the pixels `filled`.
+/// Passes of dilation of `image` from the pixels `filled`: each pass computes the new values of
+/// the pixels bordering the filled ones from those only, then writes them.
 fn dilate(image: &mut Image, filled: &[bool], passes: usize) {
     let (w, h, ch) = (image.width, image.height, image.channels);
     let mut filled = filled.to_vec();
     for _ in 0..passes {
-        let (src, had) = (image.data.clone(), filled.clone());
-        image
-            .data
-            .par_chunks_mut(w * ch)
-            .zip(filled.par_chunks_mut(w))
-            .enumerate()
-            .for_each(|(row, (dst, now))| {
+        let (src, had) = (&image.data, &filled);
+        // Whether a pixel or its left or right neighbour is filled.
+        let across: Vec<bool> = (0..w * h)
+            .into_par_iter()
+            .with_min_len(4096)
+            .map(|i| {
+                let c = i % w;
+                had[i] || (c > 0 && had[i - 1]) || (c + 1 < w && had[i + 1])
+            })
+            .collect();
+        // Per row: the pixels newly filled and their values, `ch` each.
+        let updates: Vec<(Vec<usize>, Vec<f32>)> = (0..h)
+            .into_par_iter()
+            .map(|row| {
+                let (mut idx, mut vals) = (Vec::new(), Vec::new());
+                let (r0, r1) = (row.saturating_sub(1), (row + 1).min(h - 1));
                 for col in 0..w {
-                    if had[row * w + col] {
+                    let i = row * w + col;
+                    let near = across[r0 * w + col] || across[i] || across[r1 * w + col];
+                    if had[i] || !near {
                         continue;
                     }
+                    let (c0, c1) = (col.saturating_sub(1), (col + 1).min(w - 1));
                     let mut n = 0usize;
-                    let out = &mut dst[col * ch..(col + 1) * ch];
-                    for r in row.saturating_sub(1)..=(row + 1).min(h - 1) {
-                        for c in col.saturating_sub(1)..=(col + 1).min(w - 1) {
-                            if had[r * w + c] {
+                    let start = vals.len();
+                    vals.resize(start + ch, 0.0);
+                    for r in r0..r1 + 1 {
+                        for c in c0..c1 + 1 {
+                            let j = r * w + c;
+                            if had[j] {
                                 n += 1;
-                                let s = &src[(r * w + c) * ch..(r * w + c + 1) * ch];
-                                for (o, &v) in out.iter_mut().zip(s) {
+                                let (dst, from) = (&mut vals[start..], &src[j * ch..(j + 1) * ch]);
+                                for (o, &v) in dst.iter_mut().zip(from) {
                                     *o += v;
                                 }
                             }
                         }
                     }
-                    if n > 0 {
-                        out.iter_mut().for_each(|o| *o /= n as f32);
-                        now[col] = true;
-                    }
+                    vals[start..].iter_mut().for_each(|o| *o /= n as f32);
+                    idx.push(i);
                 }
-            });
+                (idx, vals)
+            })
+            .collect();
+        if updates.iter().all(|(idx, _)| idx.is_empty()) {
+            break;
+        }
+        for (idx, vals) in updates {
+            for (&i, v) in idx.iter().zip(vals.chunks(ch.max(1))) {
+                image.data[i * ch..(i + 1) * ch].copy_from_slice(v);
+                filled[i] = true;
+            }
+        }
     }
 }
 

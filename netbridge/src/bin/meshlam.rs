@@ -67,8 +67,12 @@ enum Command {
     Repair(cli::repair::RepairArgs),
     /// Offsets in, rig out: clip, deform, correct the topology, carry the rig, refit the joints.
     Rerig(cli::rerig::RerigArgs),
+    /// Renders a mesh or posed model through a camera to a PNG: textured, or flat-shaded.
+    Render(cli::texture::RenderArgs),
     /// Carries a rig onto a mesh of any topology (robust skin-weight transfer of every channel).
     Transfer(cli::transfer::TransferArgs),
+    /// Bakes a photo into the UV atlas of a mesh or posed model seen by the photo's camera.
+    Unwrap(cli::texture::UnwrapArgs),
 }
 
 fn run(cli: Cli) -> Result<(), CliError> {
@@ -87,7 +91,9 @@ fn run(cli: Cli) -> Result<(), CliError> {
         Command::Repair(args) => cli::repair::run(args),
         Command::Rasterize(args) => cli::rasterize::run(args),
         Command::Rerig(args) => cli::rerig::run(args),
+        Command::Render(args) => cli::texture::run_render(args),
         Command::Transfer(args) => cli::transfer::run(args),
+        Command::Unwrap(args) => cli::texture::run_unwrap(args),
     }
 }
 

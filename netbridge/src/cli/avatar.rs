@@ -73,6 +73,8 @@ pub struct AvatarJob<'a> {
     pub out: &'a Path,
     /// The rig file.
     pub rig: Option<&'a Path>,
+    /// Where to write the texture as well (the encoded PNG or JPEG).
+    pub texture_out: Option<&'a Path>,
 }
 
 /// Where the animation comes from.
@@ -114,6 +116,12 @@ pub fn run_job(job: AvatarJob<'_>) -> Result<Value, CliError> {
             Some(Texture::from_bytes(png).map_err(|e| CliError::Invalid(e.to_string()))?)
         }
     };
+    if let (Some(path), Some(t)) = (job.texture_out, &texture) {
+        std::fs::write(path, &t.bytes).map_err(|source| CliError::Io {
+            path: path.display().to_string(),
+            source,
+        })?;
+    }
     let paint_seconds = t.elapsed().as_secs_f64();
     let clip = match job.clip {
         None => None,
@@ -240,6 +248,7 @@ pub fn run(args: AvatarArgs) -> Result<(), CliError> {
         clip: args.anim.clone().map(ClipSource::File),
         out: &args.out,
         rig: args.rig.as_deref(),
+        texture_out: None,
     };
     let v = run_job(job)?;
     print_summary(args.json, &v)

@@ -24,6 +24,9 @@ pub struct DemoArgs {
     /// Also write the carried rig (open npz layout, as `meshlam rerig` writes it).
     #[arg(long)]
     rig: Option<PathBuf>,
+    /// Also write the painted texture (PNG), e.g. for `meshlam render RIG.npz --texture`.
+    #[arg(long)]
+    texture_out: Option<PathBuf>,
     /// Print one JSON summary instead of text.
     #[arg(long)]
     json: bool,
@@ -47,6 +50,7 @@ pub fn run(args: DemoArgs) -> Result<(), CliError> {
         clip: Some(ClipSource::Demo),
         out: &args.out,
         rig: args.rig.as_deref(),
+        texture_out: args.texture_out.as_deref(),
     };
     let v = run_job(job)?;
     print_summary(args.json, &v)
@@ -75,6 +79,7 @@ mod tests {
             clip: Some(ClipSource::Demo),
             out: &out,
             rig: None,
+            texture_out: None,
         };
         let v = run_job(job).unwrap();
         assert_eq!(v["iterations"].as_array().unwrap().len(), 2);
@@ -102,6 +107,7 @@ mod tests {
             clip: None,
             out: &gltf_out,
             rig: Some(&dir.join("rig.npz")),
+            texture_out: None,
         };
         let v = run_job(job).unwrap();
         assert!(dir.join("demo.bin").is_file() && dir.join("rig.npz").is_file());

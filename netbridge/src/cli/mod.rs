@@ -15,6 +15,7 @@ pub mod remesh;
 pub mod repair;
 pub mod rerig;
 mod shared;
+pub mod texture;
 pub mod transfer;
 
 /// Prints one line to standard output, as `println!` would, but returns a [`CliError`] instead

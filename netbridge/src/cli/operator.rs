@@ -62,6 +62,15 @@ pub type Triangles = (Vec<[f64; 3]>, Vec<[u32; 3]>);
 /// ```
 pub fn load_triangles(path: &Path) -> Result<Triangles, CliError> {
     let data = meshcore::import::read_obj(path).map_err(CliError::other)?;
+    let faces = checked_faces(path, &data)?;
+    Ok((data.positions, faces))
+}
+
+/// The faces of an OBJ as vertex indices, each checked against the vertices.
+pub(crate) fn checked_faces(
+    path: &Path,
+    data: &meshcore::import::ObjData,
+) -> Result<Vec<[u32; 3]>, CliError> {
     let n = data.positions.len();
     let mut faces = Vec::with_capacity(data.faces.len());
     for (fi, f) in data.faces.iter().enumerate() {
@@ -78,7 +87,7 @@ pub fn load_triangles(path: &Path) -> Result<Triangles, CliError> {
         }
         faces.push(t);
     }
-    Ok((data.positions, faces))
+    Ok(faces)
 }
 
 /// Computes the operator and a JSON summary of it.

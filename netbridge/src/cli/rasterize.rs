@@ -9,7 +9,6 @@
 //! `(col + 0.5, row + 0.5)`. See [`meshcore::raster`] for the fill rule and clipping.
 
 use super::bench::{time_op, BenchReport};
-use super::operator::load_triangles;
 use super::CliError;
 use crate::tensor::{write_npz, Array, Compression, Tensors};
 use meshcore::raster::{rasterize, Camera, Raster, RasterOptions};
@@ -44,29 +43,8 @@ pub(crate) fn input_triangles(
     input: &str,
     params: Option<&Path>,
 ) -> Result<meshcore::generate::Triangles, CliError> {
-    let is_obj = Path::new(input)
-        .extension()
-        .and_then(|e| e.to_str())
-        .is_some_and(|e| e.eq_ignore_ascii_case("obj"));
-    if is_obj {
-        if params.is_some() {
-            return Err(CliError::Invalid(
-                "--params needs a model, not a mesh file".into(),
-            ));
-        }
-        return load_triangles(Path::new(input));
-    }
-    let model = crate::model_io::load_model(input).map_err(CliError::other)?;
-    let p = match params {
-        Some(path) => super::pose::read_params(path)?
-            .0
-            .into_iter()
-            .next()
-            .unwrap_or_default(),
-        None => rig::lbs::Params::default(),
-    };
-    let posed = rig::lbs::forward::<f64>(&model, &p).map_err(CliError::other)?;
-    Ok((posed.vertices, model.faces().to_vec()))
+    let m = super::texture::load_textured(input, params, false)?;
+    Ok((m.positions, m.faces))
 }
 
 /// The buffers as the npz layout of the module docs.
