@@ -1,12 +1,17 @@
 //! Fuzz target: rasterization of arbitrary small meshes through arbitrary cameras (behind the
 //! camera, degenerate projections, huge and tiny coordinates, orthographic) returns `Ok` with
 //! finite values on every covered pixel or a typed error, never panics; a face id is always a
-//! face of the input.
+//! face of the input. The texture operators run on the same mesh with arbitrary UVs (huge,
+//! tiny, NaN, out-of-range indices): unwrap, render and sample_uv return finite values or a
+//! typed error.
 #![no_main]
 
 use arbitrary::Arbitrary;
 use libfuzzer_sys::fuzz_target;
-use meshcore::raster::{rasterize, Camera, Projection, RasterOptions};
+use meshcore::raster::{
+    rasterize, render, sample_uv, unwrap, Camera, Image, Projection, RasterOptions, Shading,
+    TexelMap, UnwrapOptions, Uvs,
+};
 
 #[derive(Debug, Arbitrary)]
 struct Input {
@@ -20,6 +25,12 @@ struct Input {
     translation: (i8, i8, i8),
     orthographic: bool,
     cull: bool,
+    uvs: Vec<(i8, i8)>,
+    uv_faces: Vec<(u8, u8, u8)>,
+    uv_exponent: i8,
+    atlas: (u8, u8),
+    dilation: u8,
+    tolerance: i8,
 }
 
 fuzz_target!(|input: Input| {
@@ -36,7 +47,10 @@ fuzz_target!(|input: Input| {
         .take(24)
         .map(|&(a, b, c)| [a, b, c].map(|i| u32::from(i) % 18))
         .collect();
-    let (w, h) = (usize::from(input.size.0 % 48), usize::from(input.size.1 % 48));
+    let (w, h) = (
+        usize::from(input.size.0 % 48),
+        usize::from(input.size.1 % 48),
+    );
     let mut cam = Camera::pinhole(
         f64::from(input.focal.0),
         f64::from(input.focal.1),
@@ -47,22 +61,96 @@ fuzz_target!(|input: Input| {
     );
     let r = input.rotation.map(|x| f64::from(x) / 64.0);
     cam.rotation = [[r[0], r[1], r[2]], [r[3], r[4], r[5]], [r[6], r[7], r[8]]];
-    cam.translation = [input.translation.0, input.translation.1, input.translation.2]
-        .map(|x| f64::from(x) * scale);
+    cam.translation = [
+        input.translation.0,
+        input.translation.1,
+        input.translation.2,
+    ]
+    .map(|x| f64::from(x) * scale);
     if input.orthographic {
         cam.projection = Projection::Orthographic;
     }
     let options = RasterOptions {
         cull_back_faces: input.cull,
     };
-    if let Ok(out) = rasterize(&v, &f, &cam, &options) {
-        assert_eq!(out.face_id.len(), w * h);
-        for (i, &id) in out.face_id.iter().enumerate() {
-            if id >= 0 {
-                assert!((id as usize) < f.len());
-                assert!(out.depth[i].is_finite() || out.depth[i] == f64::INFINITY);
-                assert!(out.barycentric[i].iter().all(|b| b.is_finite()));
-            }
+    let Ok(out) = rasterize(&v, &f, &cam, &options) else {
+        return;
+    };
+    assert_eq!(out.face_id.len(), w * h);
+    for (i, &id) in out.face_id.iter().enumerate() {
+        if id >= 0 {
+            assert!((id as usize) < f.len());
+            assert!(out.depth[i].is_finite() || out.depth[i] == f64::INFINITY);
+            assert!(out.barycentric[i].iter().all(|b| b.is_finite()));
         }
+    }
+    // Texture space on the same mesh.
+    let uv_scale = 10f64.powi(i32::from(input.uv_exponent) % 320);
+    let coords: Vec<[f64; 2]> = input
+        .uvs
+        .iter()
+        .take(16)
+        .map(|&(a, b)| {
+            let c = [f64::from(a), f64::from(b)].map(|x| x / 64.0 * uv_scale);
+            if a == i8::MIN {
+                [f64::NAN, c[1]]
+            } else {
+                c
+            }
+        })
+        .collect();
+    let mut uv_faces: Vec<[u32; 3]> = input
+        .uv_faces
+        .iter()
+        .map(|&(a, b, c)| [a, b, c].map(|i| u32::from(i) % 18))
+        .collect();
+    uv_faces.resize(f.len(), [0, 0, 0]);
+    let uvs = Uvs {
+        coords: &coords,
+        faces: &uv_faces,
+    };
+    let (aw, ah) = (
+        usize::from(input.atlas.0 % 40),
+        usize::from(input.atlas.1 % 40),
+    );
+    let photo = Image {
+        width: w,
+        height: h,
+        channels: 3,
+        data: (0..w * h * 3).map(|i| (i % 7) as f32 / 7.0).collect(),
+    };
+    let finite = |img: &Image| img.data.iter().all(|x| x.is_finite());
+    if let Ok(s) = sample_uv(&photo, &f, uvs, v.len()) {
+        assert_eq!(s.len(), v.len() * 3);
+        assert!(s.iter().all(|x| x.is_finite()));
+    }
+    if let Ok(img) = render(
+        &v,
+        &f,
+        &cam,
+        &out,
+        Shading::Texture {
+            uvs,
+            texture: &photo,
+        },
+        &[],
+    ) {
+        assert!(finite(&img));
+    }
+    if let Ok(img) = render(&v, &f, &cam, &out, Shading::Flat, &[0.5]) {
+        assert!(finite(&img));
+    }
+    let Ok(map) = TexelMap::new(uvs, aw, ah) else {
+        return;
+    };
+    let opts = UnwrapOptions {
+        depth_tolerance: 10f64.powi(i32::from(input.tolerance) % 8),
+        min_cos: 0.0,
+        dilation: usize::from(input.dilation % 4),
+    };
+    if let Ok(u) = unwrap(&v, &f, &map, &cam, &out, &photo, &opts) {
+        assert_eq!(u.seen.len(), aw * ah);
+        assert!(finite(&u.texture) && u.weight.iter().all(|x| x.is_finite()));
+        assert!(u.texels_seen <= u.texels_on_faces);
     }
 });

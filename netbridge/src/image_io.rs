@@ -51,25 +51,30 @@ pub enum ImageError {
 /// Reads a PNG or JPEG file (the format found from its first bytes).
 pub fn read_image(path: &Path) -> Result<Image, ImageError> {
     let name = path.display().to_string();
-    let decode = |message: String| ImageError::Decode {
+    let bytes = std::fs::read(path).map_err(|source| ImageError::Io {
         path: name.clone(),
+        source,
+    })?;
+    decode_image(&bytes, &name)
+}
+
+/// Decodes PNG or JPEG bytes (the format found from their first bytes); `name` names them in
+/// errors.
+pub fn decode_image(bytes: &[u8], name: &str) -> Result<Image, ImageError> {
+    let decode = |message: String| ImageError::Decode {
+        path: name.to_string(),
         message,
     };
-    let reader = ImageReader::open(path)
-        .map_err(|source| ImageError::Io {
-            path: name.clone(),
-            source,
-        })?
+    let mut reader = ImageReader::new(std::io::Cursor::new(bytes))
         .with_guessed_format()
         .map_err(|source| ImageError::Io {
-            path: name.clone(),
+            path: name.to_string(),
             source,
         })?;
     match reader.format() {
         Some(ImageFormat::Png | ImageFormat::Jpeg) => {}
         _ => return Err(decode("not a PNG or JPEG file".into())),
     }
-    let mut reader = reader;
     let mut limits = Limits::default();
     limits.max_image_width = Some(MAX_SIDE);
     limits.max_image_height = Some(MAX_SIDE);
@@ -84,8 +89,7 @@ pub fn read_image(path: &Path) -> Result<Image, ImageError> {
         3 => img.to_rgb32f().into_raw(),
         _ => img.to_rgba32f().into_raw(),
     };
-    let channels = channels.min(4);
-    Image::from_data(w, h, channels, data).map_err(|e| decode(e.to_string()))
+    Image::from_data(w, h, channels.min(4), data).map_err(|e| decode(e.to_string()))
 }
 
 /// Writes `image` (1 to 4 channels: grey, grey and alpha, RGB, RGBA) as an 8-bit PNG.
