@@ -74,6 +74,7 @@ impl Camera {
         [0, 1, 2].map(|i| r[i][0] * p[0] + r[i][1] * p[1] + r[i][2] * p[2] + t[i])
     }
 
+    #[inline]
     pub(crate) fn project(&self, c: [f64; 3]) -> [f64; 2] {
         match self.projection {
             Projection::Perspective => [

@@ -40,6 +40,9 @@ pub use render::{render, Shading};
 pub use texture::{sample_uv, unwrap, TexelMap, UnwrapOptions, Unwrapped, Uvs};
 use triangle::{TriangleSet, Triangles};
 
+/// The most pixels a raster may have (8192 x 8192).
+pub const MAX_PIXELS: usize = 1 << 26;
+
 /// Options of [`rasterize`].
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct RasterOptions {
@@ -239,6 +242,12 @@ fn check_camera(c: &Camera) -> Result<(), RasterError> {
     if c.width == 0 || c.height == 0 || c.width > 1 << 15 || c.height > 1 << 15 {
         return bad(format!(
             "image size {} x {} not in 1..=32768",
+            c.width, c.height
+        ));
+    }
+    if c.width * c.height > MAX_PIXELS {
+        return bad(format!(
+            "image size {} x {} exceeds {MAX_PIXELS} pixels (the buffers take 40 bytes each)",
             c.width, c.height
         ));
     }

@@ -160,6 +160,10 @@ fn the_result_does_not_depend_on_the_thread_count_and_bad_input_is_an_error() {
     let mut c = cam.clone();
     c.width = 0;
     assert!(rasterize(&v, &f, &c, &RasterOptions::default()).is_err());
+    // 32768 x 32768 would allocate 40 GiB of buffers: refused before allocating.
+    (c.width, c.height) = (32768, 32768);
+    let e = rasterize(&v, &f, &c, &RasterOptions::default()).unwrap_err();
+    assert!(e.to_string().contains("exceeds"), "{e}");
     // Huge coordinates are clipped at the guard band: finite results, never a panic.
     for scale in [1e30, 1e300] {
         let far = [[scale, 0.0, 1.0], [0.0, scale, 1.0], [0.0, 0.0, 1.0]];

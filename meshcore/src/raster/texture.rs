@@ -245,16 +245,18 @@ pub fn unwrap(
                 let Ok(f) = usize::try_from(map.face_id[i]) else {
                     continue;
                 };
-                let b = map.barycentric[i];
-                let t = faces[f];
-                let mut p = [0.0; 3];
-                for k in 0..3 {
-                    let v = positions[t[k] as usize];
-                    for a in 0..3 {
-                        p[a] += b[k] * v[a];
-                    }
-                }
-                let c = camera.to_camera(p);
+                let b = &map.barycentric[i];
+                let t = &faces[f];
+                let (v0, v1, v2) = (
+                    &cam[t[0] as usize],
+                    &cam[t[1] as usize],
+                    &cam[t[2] as usize],
+                );
+                let c = [
+                    b[0] * v0[0] + b[1] * v1[0] + b[2] * v2[0],
+                    b[0] * v0[1] + b[1] * v1[1] + b[2] * v2[1],
+                    b[0] * v0[2] + b[1] * v1[2] + b[2] * v2[2],
+                ];
                 if perspective && c[2] < camera.near {
                     continue;
                 }
@@ -309,14 +311,15 @@ fn dilate(image: &mut Image, filled: &[bool], passes: usize) {
     for _ in 0..passes {
         let (src, had) = (&image.data, &filled);
         // Whether a pixel or its left or right neighbour is filled.
-        let across: Vec<bool> = (0..w * h)
-            .into_par_iter()
-            .with_min_len(4096)
-            .map(|i| {
-                let c = i % w;
-                had[i] || (c > 0 && had[i - 1]) || (c + 1 < w && had[i + 1])
-            })
-            .collect();
+        let mut across = vec![false; w * h];
+        across
+            .par_chunks_mut(w)
+            .zip(had.par_chunks(w))
+            .for_each(|(dst, row)| {
+                for (c, d) in dst.iter_mut().enumerate() {
+                    *d = row[c] || (c > 0 && row[c - 1]) || (c + 1 < w && row[c + 1]);
+                }
+            });
         // Per row: the pixels newly filled and their values, `ch` each.
         let updates: Vec<(Vec<usize>, Vec<f32>)> = (0..h)
             .into_par_iter()
