@@ -11,6 +11,7 @@
 mod convert;
 mod mesh;
 mod model;
+mod raster;
 
 use pyo3::prelude::*;
 
@@ -28,5 +29,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("MeshlamError", m.py().get_type::<MeshlamError>())?;
     mesh::register(m)?;
     model::register(m)?;
+    raster::register(m)?;
     Ok(())
 }

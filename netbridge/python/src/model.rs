@@ -87,6 +87,9 @@ fn table<'py>(
     Ok(Some((b, flat.to_vec(), k)))
 }
 
+/// A UV table and its faces.
+type UvLayoutOut<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<i64>>);
+
 #[pymethods]
 impl Model {
     /// Vertices `N`.
@@ -123,6 +126,16 @@ impl Model {
     #[getter]
     fn faces<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<i64>> {
         faces_out(py, self.model.faces())
+    }
+    /// The UV layout `(uvs (T, 2), uv_faces (F, 3))`, if the model has one.
+    #[getter]
+    fn uv_layout<'py>(&self, py: Python<'py>) -> Option<UvLayoutOut<'py>> {
+        self.model.uvs().map(|u| {
+            let flat: Vec<f64> = u.coords.iter().flatten().copied().collect();
+            let coords = numpy::ndarray::Array2::from_shape_vec((u.coords.len(), 2), flat)
+                .unwrap_or_else(|_| numpy::ndarray::Array2::zeros((0, 2)));
+            (PyArray2::from_owned_array(py, coords), faces_out(py, &u.faces))
+        })
     }
     /// The joint parents (`-1` for a root).
     #[getter]

@@ -481,3 +481,71 @@ def test_non_contiguous_empty_and_huge_declared_arrays_never_crash(head):
         loss(np.zeros((2, 2, 3)))
     with pytest.raises(ValueError, match="1-D"):
         meshlam.correct_topology(v, f, 0.01, locked=np.zeros((2, 2), dtype=np.int64))
+
+
+# ---------------------------------------------------------------- rasterization and texture space
+
+
+def front_camera(size: int = 128) -> dict:
+    # 0.6 m in front of the built-in head, looking back along -z (OpenCV: R flips y and z).
+    return dict(fx=size * 2.5, fy=size * 2.5, cx=size / 2, cy=size / 2, width=size, height=size,
+                R=np.diag([1.0, -1.0, -1.0]), t=[0.0, 0.0, 0.6])
+
+
+def test_rasterize_equals_ray_casting_and_meshlam_rasterize(tmp_path, head):
+    cam = front_camera()
+    v, f = head.template, head.faces
+    r = meshlam.rasterize(v, f, cam)
+    assert r["face_id"].shape == (128, 128) and r["barycentric"].shape == (128, 128, 3)
+    # Pixel-centre rays through the package's own BVH (an independent intersector).
+    cols, rows = np.meshgrid(np.arange(128) + 0.5, np.arange(128) + 0.5)
+    d_cam = np.stack([(cols - 64) / cam["fx"], (rows - 64) / cam["fy"], np.ones_like(cols)], -1).reshape(-1, 3)
+    rot = np.asarray(cam["R"])
+    d = d_cam @ rot
+    o = np.broadcast_to(-rot.T @ np.asarray(cam["t"]), d.shape).copy()
+    hits = meshlam.ray_cast(v, f, o, d)
+    ids = r["face_id"].reshape(-1)
+    same = (ids == hits["face"]) & (ids >= 0)
+    assert same.sum() > 0.98 * (ids >= 0).sum()
+    assert np.abs(r["barycentric"].reshape(-1, 3)[same] - hits["barycentric"][same]).max() < 1e-9
+    assert np.allclose(r["depth"].reshape(-1)[same], hits["t"][same], rtol=1e-9)
+    # The same buffers as the command line's.
+    obj = tmp_path / "head.obj"
+    write_obj(obj, v, f)
+    (tmp_path / "cam.json").write_text(json.dumps({k: np.asarray(x).tolist() for k, x in cam.items()}))
+    run("rasterize", str(obj), "--camera", str(tmp_path / "cam.json"), "--out", str(tmp_path / "r.npz"))
+    z = np.load(tmp_path / "r.npz")
+    assert np.array_equal(z["face_id"], r["face_id"])
+    assert np.array_equal(z["barycentric"], r["barycentric"])
+
+
+def test_unwrap_then_render_gives_back_the_photo_and_sample_uv_reads_the_atlas(head):
+    cam = front_camera()
+    v, f = head.template, head.faces
+    uvs, uv_faces = head.uv_layout
+    flat = meshlam.render(v, f, cam)
+    photo = np.repeat(flat["image"], 3, axis=2)
+    baked = meshlam.unwrap(v, f, uvs, uv_faces, cam, photo, size=512)
+    assert baked["texture"].shape == (512, 512, 3) and baked["seen"].sum() > 5000
+    assert baked["seen"].sum() <= baked["texels_on_faces"]
+    back = meshlam.render(v, f, cam, uvs, uv_faces, baked["texture"])
+    mask = back["mask"] & flat["mask"]
+    err = np.abs(back["image"][..., 0] - flat["image"][..., 0])[mask]
+    assert np.median(err) < 0.02, np.median(err)
+    # A feature map equal to u everywhere samples to each vertex's mean u.
+    u_map = np.tile(((np.arange(64) + 0.5) / 64).astype(np.float32), (64, 1))[:, :, None]
+    s = meshlam.sample_uv(u_map, f, uvs, uv_faces, head.n_vertices)
+    corner_u = uvs[uv_faces.reshape(-1), 0].clip(0.5 / 64, 1 - 0.5 / 64)
+    want = np.zeros(head.n_vertices)
+    count = np.zeros(head.n_vertices)
+    np.add.at(want, f.reshape(-1), corner_u)
+    np.add.at(count, f.reshape(-1), 1)
+    used = count > 0
+    assert np.abs(s[used, 0] - want[used] / count[used]).max() < 1e-5
+    with pytest.raises(ValueError, match="go together"):
+        meshlam.render(v, f, cam, uvs, None, None)
+    with pytest.raises(ValueError, match="camera"):
+        meshlam.rasterize(v, f, {"fx": 1})
+    with pytest.raises(meshlam.MeshlamError):
+        meshlam.unwrap(v, f, uvs, uv_faces[:10], cam, photo, size=64)
+

@@ -47,6 +47,10 @@ __all__ = [
     "laplacian_loss",
     "closest_points",
     "ray_cast",
+    "rasterize",
+    "render",
+    "unwrap",
+    "sample_uv",
     "load_model",
     "Model",
     "Rerig",
@@ -339,6 +343,112 @@ def ray_cast(vertices: ArrayLike, faces: ArrayLike, origins: ArrayLike, directio
     return {"hit": hit, "face": face, "t": t, "barycentric": bary}
 
 
+def _camera(camera: dict) -> str:
+    """A camera dict (the keys of a camera file: ``fx fy cx cy width height R t`` and optional
+    ``convention``, ``projection``, ``near``) as the JSON the engine reads; arrays allowed."""
+    if not isinstance(camera, dict):
+        raise ValueError(f"camera: expected a dict with the keys of a camera file, got {type(camera).__name__}")
+    plain = {k: (np.asarray(v).tolist() if not isinstance(v, str) else v) for k, v in camera.items()}
+    return json.dumps(plain)
+
+
+def _uv_table(x: ArrayLike) -> np.ndarray:
+    a = _numpy(x, "uvs")
+    if a.ndim != 2 or a.shape[1] != 2:
+        raise ValueError(f"uvs: expected shape (T, 2), got {a.shape}")
+    return _contiguous(a, "uvs", np.float64)
+
+
+def _image(x: ArrayLike, name: str) -> np.ndarray:
+    a = _numpy(x, name)
+    if a.ndim == 2:
+        a = a[:, :, None]
+    if a.ndim != 3:
+        raise ValueError(f"{name}: expected shape (H, W) or (H, W, C), got {a.shape}")
+    if a.dtype == np.uint8:
+        a = a.astype(np.float32) / 255.0
+    return _contiguous(a, name, np.float32)
+
+
+def rasterize(vertices: ArrayLike, faces: ArrayLike, camera: dict, cull_back_faces: bool = False) -> dict:
+    """The paper's R operator, the buffers nvdiffrast's ``rasterize`` returns: ``face_id``
+    (H, W) int32, -1 where no face; ``barycentric`` (H, W, 3) float64, the weights of the face's
+    corners in ``faces`` order (perspective-correct); ``depth`` (H, W) float64, camera z, inf
+    where no face. Pixel (row, col) has its centre at (col + 0.5, row + 0.5); ``camera`` holds the
+    keys of a camera file (OpenCV convention unless ``"convention": "opengl"``).
+
+    >>> import numpy as np, meshlam
+    >>> v = np.array([[-1.0, -1, 5], [1, -1, 5], [0, 1, 5]])
+    >>> cam = dict(fx=100, fy=100, cx=32, cy=32, width=64, height=64, R=np.eye(3), t=[0, 0, 0])
+    >>> r = meshlam.rasterize(v, [[0, 1, 2]], cam)
+    >>> int(r["face_id"][32, 32]), float(r["depth"][32, 32])
+    (0, 5.0)
+    """
+    cam = _camera(camera)
+    ids, bary, depth = _native.rasterize(_points(vertices, "vertices"), _faces(faces), cam, bool(cull_back_faces))
+    h, w = int(camera["height"]), int(camera["width"])
+    return {"face_id": ids.reshape(h, w), "barycentric": bary.reshape(h, w, 3), "depth": depth.reshape(h, w)}
+
+
+def render(
+    vertices: ArrayLike,
+    faces: ArrayLike,
+    camera: dict,
+    uvs: Optional[ArrayLike] = None,
+    uv_faces: Optional[ArrayLike] = None,
+    texture: Optional[ArrayLike] = None,
+) -> dict:
+    """The mesh seen by ``camera``: with ``uvs`` (T, 2), ``uv_faces`` (F, 3) and ``texture``
+    (H, W, C; float in [0, 1] or uint8; OBJ convention, v up) the textured image, else flat
+    shading (one grey channel, ``|cos|`` of each face's normal to the view ray). Returns
+    ``image`` (H, W, C) float32, zero where no face, and ``mask`` (H, W) bool."""
+    cam = _camera(camera)
+    args = [None, None, None]
+    if texture is not None or uvs is not None or uv_faces is not None:
+        if texture is None or uvs is None or uv_faces is None:
+            raise ValueError("uvs, uv_faces and texture go together: give all three or none")
+        args = [_uv_table(uvs), _faces(uv_faces, "uv_faces"), _image(texture, "texture")]
+    img, channels, covered = _native.render(_points(vertices, "vertices"), _faces(faces), cam, *args)
+    h, w = int(camera["height"]), int(camera["width"])
+    return {"image": img.reshape(h, w, channels), "mask": covered.reshape(h, w)}
+
+
+def unwrap(
+    vertices: ArrayLike,
+    faces: ArrayLike,
+    uvs: ArrayLike,
+    uv_faces: ArrayLike,
+    camera: dict,
+    image: ArrayLike,
+    size: int = 1024,
+    dilation: int = 2,
+    depth_tolerance: float = 1e-3,
+) -> dict:
+    """The paper's U operator: ``image`` (H, W, C; float in [0, 1] or uint8), taken by
+    ``camera``, baked into the ``size`` x ``size`` UV atlas (OBJ convention: v up, rows down).
+    Returns ``texture`` (size, size, C) float32, ``seen`` (size, size) bool (the texels the
+    camera saw, visibility against the raster with ``depth_tolerance`` a fraction of the depth),
+    ``weight`` (size, size) float32 (``|cos|`` of the view angle on the texels seen) and
+    ``texels_on_faces``; ``dilation`` passes fill a margin around the texels seen."""
+    cam = _camera(camera)
+    img = _image(image, "image")
+    tex, seen, weight, on_faces = _native.unwrap(
+        _points(vertices, "vertices"), _faces(faces), _uv_table(uvs), _faces(uv_faces, "uv_faces"),
+        cam, img, int(size), int(dilation), float(depth_tolerance),
+    )
+    s = int(size)
+    return {"texture": tex.reshape(s, s, img.shape[2]), "seen": seen.reshape(s, s),
+            "weight": weight.reshape(s, s), "texels_on_faces": on_faces}
+
+
+def sample_uv(feature_map: ArrayLike, faces: ArrayLike, uvs: ArrayLike, uv_faces: ArrayLike, n_vertices: int) -> np.ndarray:
+    """The paper's F_{d->v}: a UV feature map (H, W, C) sampled bilinearly at every corner's UV
+    and averaged over each vertex's corners (seams): (n_vertices, C) float32."""
+    m = _image(feature_map, "feature_map")
+    out = _native.sample_uv(m, _faces(faces), _uv_table(uvs), _faces(uv_faces, "uv_faces"), int(n_vertices))
+    return out.reshape(int(n_vertices), m.shape[2])
+
+
 def _table(x: Optional[ArrayLike], name: str) -> Optional[np.ndarray]:
     if x is None:
         return None
@@ -386,6 +496,10 @@ class Model:
     n_expression = property(lambda self: self._m.n_expression, doc="Expression components.")
     template = property(lambda self: self._m.template, doc="The rest template (N, 3).")
     faces = property(lambda self: self._m.faces, doc="The faces (F, 3) int64.")
+    uv_layout = property(
+        lambda self: self._m.uv_layout,
+        doc="``(uvs (T, 2), uv_faces (F, 3))``, the per-corner texture coordinates, or None.",
+    )
     parents = property(lambda self: self._m.parents, doc="Joint parents, -1 for a root.")
     regions = property(lambda self: self._m.regions, doc="Named vertex regions.")
 

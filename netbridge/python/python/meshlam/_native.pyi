@@ -44,6 +44,31 @@ def closest_points(
 def ray_cast(
     vertices: np.ndarray, faces_in: np.ndarray, origins: np.ndarray, directions: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]: ...
+def rasterize(
+    vertices: np.ndarray, faces_in: np.ndarray, camera_json: str, cull_back_faces: bool
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]: ...
+def unwrap(
+    vertices: np.ndarray,
+    faces_in: np.ndarray,
+    uvs: np.ndarray,
+    uv_faces: np.ndarray,
+    camera_json: str,
+    photo: np.ndarray,
+    size: int,
+    dilation: int,
+    depth_tolerance: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]: ...
+def render(
+    vertices: np.ndarray,
+    faces_in: np.ndarray,
+    camera_json: str,
+    uvs: Optional[np.ndarray] = None,
+    uv_faces: Optional[np.ndarray] = None,
+    texture: Optional[np.ndarray] = None,
+) -> tuple[np.ndarray, int, np.ndarray]: ...
+def sample_uv(
+    feature_map: np.ndarray, faces_in: np.ndarray, uvs: np.ndarray, uv_faces: np.ndarray, n_vertices: int
+) -> np.ndarray: ...
 def passthrough(vertices: np.ndarray) -> np.ndarray: ...
 def bench_correct_topology(
     vertices: np.ndarray,
@@ -73,6 +98,7 @@ class Model:
     n_expression: int
     template: np.ndarray
     faces: np.ndarray
+    uv_layout: Optional[tuple[np.ndarray, np.ndarray]]
     parents: list[int]
     skin_weights: CsrParts
     joint_regressor: CsrParts
