@@ -107,6 +107,26 @@ fn resolve(token: &str, count: usize, line: usize) -> Result<i64, ObjError> {
     Ok(if x < 0 { count as i64 + x } else { x - 1 })
 }
 
+/// The lines of `bytes`, each ended by `\n`, `\r\n` or a lone `\r` (classic Mac files), without
+/// their ends.
+fn lines(bytes: &[u8]) -> impl Iterator<Item = &[u8]> {
+    let mut rest = Some(bytes);
+    std::iter::from_fn(move || {
+        let b = rest?;
+        match b.iter().position(|&c| c == b'\n' || c == b'\r') {
+            None => {
+                rest = None;
+                Some(b)
+            }
+            Some(i) => {
+                let skip = if b[i] == b'\r' && b.get(i + 1) == Some(&b'\n') { 2 } else { 1 };
+                rest = Some(&b[i + skip..]);
+                Some(&b[..i])
+            }
+        }
+    })
+}
+
 /// Parses OBJ text from bytes; see the [module doc](self) for what is kept.
 ///
 /// ```
@@ -120,7 +140,7 @@ pub fn parse_obj(bytes: &[u8]) -> Result<ObjData, ObjError> {
     // Whether the faces so far have texture coordinates (None before the first face).
     let mut with_uv: Option<bool> = None;
     let mut corners: Vec<(i64, Option<i64>)> = Vec::new();
-    for (li, raw) in bytes.split(|&b| b == b'\n').enumerate() {
+    for (li, raw) in lines(bytes).enumerate() {
         let line = li + 1;
         let text = std::str::from_utf8(raw).map_err(|_| parse_err(line, "not valid UTF-8"))?;
         let text = text.split('#').next().unwrap_or("");

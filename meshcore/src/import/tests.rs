@@ -844,3 +844,20 @@ f 1/1 2/2 3/3\nf 3/3 2/2 4/4\nf 2/5 5/5 4/5\n";
     assert!(r2.report.flipped_faces.is_empty() && r2.report.dropped_faces.is_empty());
     assert_eq!(corner_uvs(&r2.mesh), corner_uvs(&m));
 }
+
+#[test]
+fn obj_lines_may_end_in_lf_crlf_or_a_lone_cr_and_errors_count_them_alike() {
+    let body = ["v 0 0 0", "v 1 0 0", "v 0 1 0", "vt 0 0", "vt 1 0", "vt 0 1", "f 1/1 2/2 3/3"];
+    for end in ["\n", "\r\n", "\r"] {
+        let text = body.join(end) + end;
+        let d = parse_obj(text.as_bytes()).unwrap();
+        assert_eq!(d.positions.len(), 3, "{end:?}");
+        assert_eq!(d.faces, vec![[0, 1, 2]]);
+        assert_eq!(d.texcoord_faces, Some(vec![[0, 1, 2]]));
+        assert_eq!(d.face_lines, vec![7]);
+        // A bad line is reported by the same number whatever the line ends.
+        let bad = format!("{}{end}v 1 x 0{end}", body[..3].join(end));
+        let e = parse_obj(bad.as_bytes()).unwrap_err().to_string();
+        assert!(e.contains("line 4"), "{end:?}: {e}");
+    }
+}
