@@ -119,7 +119,11 @@ fn lines(bytes: &[u8]) -> impl Iterator<Item = &[u8]> {
                 Some(b)
             }
             Some(i) => {
-                let skip = if b[i] == b'\r' && b.get(i + 1) == Some(&b'\n') { 2 } else { 1 };
+                let skip = if b[i] == b'\r' && b.get(i + 1) == Some(&b'\n') {
+                    2
+                } else {
+                    1
+                };
                 rest = Some(&b[i + skip..]);
                 Some(&b[..i])
             }

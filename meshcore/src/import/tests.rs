@@ -847,7 +847,15 @@ f 1/1 2/2 3/3\nf 3/3 2/2 4/4\nf 2/5 5/5 4/5\n";
 
 #[test]
 fn obj_lines_may_end_in_lf_crlf_or_a_lone_cr_and_errors_count_them_alike() {
-    let body = ["v 0 0 0", "v 1 0 0", "v 0 1 0", "vt 0 0", "vt 1 0", "vt 0 1", "f 1/1 2/2 3/3"];
+    let body = [
+        "v 0 0 0",
+        "v 1 0 0",
+        "v 0 1 0",
+        "vt 0 0",
+        "vt 1 0",
+        "vt 0 1",
+        "f 1/1 2/2 3/3",
+    ];
     for end in ["\n", "\r\n", "\r"] {
         let text = body.join(end) + end;
         let d = parse_obj(text.as_bytes()).unwrap();

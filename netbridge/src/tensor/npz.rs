@@ -27,14 +27,18 @@ pub fn read_npz_from<R: Read + Seek>(r: R, name: &str) -> Result<Tensors, Tensor
     let mut zip = zip::ZipArchive::new(r).map_err(|e| zip_err(name, e))?;
     let mut out = Tensors::new(name);
     for i in 0..zip.len() {
-        let f = zip.by_index(i).map_err(|e| zip_err(name, e))?;
+        let mut f = zip.by_index(i).map_err(|e| zip_err(name, e))?;
         if f.is_dir() {
             continue;
         }
         let fname = f.name().to_string();
         let key = fname.strip_suffix(".npy").unwrap_or(&fname).to_string();
         let ename = format!("{name}:{key}");
-        let a = read_npy_from(f, &ename)?;
+        let a = read_npy_from(&mut f, &ename)?;
+        // Reading the entry to its end checks its CRC-32 (a damaged byte is an error, not a
+        // silently different tensor).
+        std::io::copy(&mut f, &mut std::io::sink())
+            .map_err(|e| TensorError::format(&ename, format!("the entry is damaged: {e}")))?;
         out.insert(&key, a);
     }
     Ok(out)
@@ -107,4 +111,28 @@ pub fn write_npz(
     let name = path.display().to_string();
     let f = std::fs::File::create(path).map_err(|e| TensorError::io(&name, e))?;
     write_npz_to(std::io::BufWriter::new(f), z, compression)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::tensor::Array;
+
+    #[test]
+    fn a_damaged_byte_in_an_entry_is_an_error_naming_it() {
+        for compression in [Compression::Stored, Compression::Deflated] {
+            let mut z = Tensors::new("p.npz");
+            z.insert(
+                "expression",
+                Array::from_vec(&[64], (0..64).map(f64::from).collect()).unwrap(),
+            );
+            let mut bytes = write_npz_bytes(&z, compression).unwrap();
+            assert!(read_npz_bytes(&bytes, "p.npz").is_ok());
+            // A byte of the data, past the local header and the npy header.
+            let i = bytes.len() / 2;
+            bytes[i] ^= 0x5A;
+            let e = read_npz_bytes(&bytes, "p.npz").unwrap_err().to_string();
+            assert!(e.contains("p.npz"), "{compression:?}: {e}");
+        }
+    }
 }
