@@ -13,18 +13,18 @@
 //! - [`generate`]: grids, icospheres, tori for tests and benchmarks.
 //! - [`queries`]: Euler characteristic, components, boundary loops, normals, areas, lengths.
 //! - [`import`]: defect detection on raw arrays, strict and repair import, OBJ read and write.
-//! - [`remesh`]: topology correction with provenance matrices.
+//! - [`remesh`]: the paper's topology correction, continuous and isotropic remeshing, UV seams
+//!   kept, each recording the provenance of every new vertex as a sparse matrix.
 //! - [`ops`]: differential operators (Laplacians, mass matrices, curvature, losses, smoothing).
 //! - [`spatial`]: BVH closest-point and ray queries.
-//! - [`raster`]: rasterization through a camera (face id, barycentrics, depth per pixel).
+//! - [`raster`]: the paper's R and U operators: rasterization through a camera (face id,
+//!   barycentrics, depth per pixel), unwrapping a photo into a UV atlas, rendering, UV maps
+//!   sampled at the vertices.
 //!
-//! Calling the editors in a loop (a correction every training step): they allocate and free
-//! arrays of megabytes per call. With glibc's default allocator, freed memory of that size goes
-//! back to the kernel and faults in again, zeroed, on the next call: the topology correction of
-//! the procedural head took 14.4 to 14.8 ms that way against 7.6 to 9.6 ms with
-//! `MALLOC_MMAP_THRESHOLD_` and `MALLOC_TRIM_THRESHOLD_` set to 1e9 (the same binary, 200 calls).
-//! An allocator that keeps freed memory, such as mimalloc with `purge_delay` -1 (what the
-//! `meshlam` binary uses), or those two glibc settings, avoid it.
+//! The editors allocate and free arrays of megabytes per call. In a loop (a correction every
+//! training step) use an allocator that keeps freed memory for reuse, such as mimalloc with
+//! `purge_delay` -1 (what the `meshlam` binary uses), or glibc with `MALLOC_MMAP_THRESHOLD_` and
+//! `MALLOC_TRIM_THRESHOLD_` raised; `benches/README.md` has the measurement.
 //!
 //! ```
 //! use meshcore::Mesh;
