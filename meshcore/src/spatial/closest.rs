@@ -71,6 +71,28 @@ fn closest_on_edges(p: [f64; 3], t: &[[f64; 3]; 3]) -> ([f64; 3], [f64; 3]) {
 /// assert_eq!(q, [1.0, 0.0, 0.0]);
 /// ```
 pub fn closest_point_on_triangle(p: [f64; 3], t: &[[f64; 3]; 3]) -> ([f64; 3], [f64; 3]) {
+    let a = t[0];
+    let (ab, ac, ap) = (sub(t[1], a), sub(t[2], a), sub(p, a));
+    let extent = [ab, ac, ap]
+        .iter()
+        .flatten()
+        .fold(0.0f64, |m, x| m.max(x.abs()));
+    // The tests multiply four lengths: beyond 1e60 (or below 1e-60) they would overflow (or
+    // underflow). Such a triangle is measured translated to `a` and scaled by a power of two
+    // near 1 / extent (exact), and the point mapped back.
+    if extent.is_finite() && (extent > 1e60 || (extent > 0.0 && extent < 1e-60)) {
+        let s = 2f64.powi(-(extent.log2().round() as i32));
+        let scaled = [[0.0; 3], ab.map(|x| x * s), ac.map(|x| x * s)];
+        let (bary, _) = closest_point_unscaled(ap.map(|x| x * s), &scaled);
+        let q = [0, 1, 2].map(|d| a[d] + ab[d] * bary[1] + ac[d] * bary[2]);
+        if q.iter().all(|x| x.is_finite()) {
+            return (bary, q);
+        }
+    }
+    closest_point_unscaled(p, t)
+}
+
+fn closest_point_unscaled(p: [f64; 3], t: &[[f64; 3]; 3]) -> ([f64; 3], [f64; 3]) {
     let (a, b, c) = (t[0], t[1], t[2]);
     let ab = sub(b, a);
     let ac = sub(c, a);

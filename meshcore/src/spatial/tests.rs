@@ -249,3 +249,23 @@ fn degenerate_meshes_do_not_panic() {
         1.0
     );
 }
+
+#[test]
+fn closest_points_on_triangles_near_the_f64_range_keep_their_precision() {
+    // Four-length products overflow at 1e154 and underflow at 1e-154: the test is scaled.
+    for scale in [1e154, 1e-154, 1e300, 1.0] {
+        let t = [[0.0, 0.0, 0.0], [scale, 0.0, 0.0], [0.0, scale, 0.0]];
+        let p = [0.1 * scale, 0.2 * scale, 0.5 * scale];
+        let (b, q) = closest_point_on_triangle(p, &t);
+        let want = [0.7, 0.1, 0.2];
+        for k in 0..3 {
+            assert!((b[k] - want[k]).abs() < 1e-12, "{scale}: {b:?}");
+        }
+        assert!((q[0] / scale - 0.1).abs() < 1e-12 && (q[1] / scale - 0.2).abs() < 1e-12);
+        assert_eq!(q[2], 0.0);
+    }
+    // A query very near a vertex of a huge triangle.
+    let t = [[0.0, 0.0, 0.0], [1e154, 0.0, 0.0], [0.0, 1e154, 0.0]];
+    let (_, q) = closest_point_on_triangle([0.1, 0.1, 0.1], &t);
+    assert!((q[0] - 0.1).abs() < 1e-12 && (q[1] - 0.1).abs() < 1e-12, "{q:?}");
+}
