@@ -1,6 +1,6 @@
 //! Image files: PNG (8 or 16 bits; grey, grey and alpha, RGB, RGBA) and JPEG read into a
-//! [`meshcore::raster::Image`] with values in `[0, 1]` and the file's channels; PNG written from
-//! one (values clamped to `[0, 1]`, 8 bits).
+//! [`meshcore::raster::Image`] with values in `[0, 1]` and the file's channels; PNG or JPEG
+//! written from one (values clamped to `[0, 1]`, 8 bits; [`write_image`] picks by extension).
 //!
 //! ```
 //! use meshcore::raster::Image;
@@ -136,6 +136,56 @@ pub fn write_png(path: &Path, image: &Image) -> Result<(), ImageError> {
     std::io::Write::flush(&mut out).map_err(|source| ImageError::Io { path: name, source })
 }
 
+/// Writes `image` as a JPEG (quality 95) when `path` ends in `.jpg` / `.jpeg`, else as a PNG. A
+/// JPEG has no alpha: grey and alpha becomes grey, RGBA becomes RGB.
+pub fn write_image(path: &Path, image: &Image) -> Result<(), ImageError> {
+    let jpeg = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("jpg") || e.eq_ignore_ascii_case("jpeg"));
+    if !jpeg {
+        return write_png(path, image);
+    }
+    let name = path.display().to_string();
+    let (color, keep) = match image.channels {
+        1 | 2 => (ExtendedColorType::L8, 1),
+        3 | 4 => (ExtendedColorType::Rgb8, 3),
+        n => {
+            return Err(ImageError::Encode {
+                path: name,
+                message: format!("{n} channels: a JPEG holds 1 or 3"),
+            })
+        }
+    };
+    let (w, h) = match (u32::try_from(image.width), u32::try_from(image.height)) {
+        (Ok(w), Ok(h)) if w > 0 && h > 0 && w <= 65535 && h <= 65535 => (w, h),
+        _ => {
+            return Err(ImageError::Encode {
+                path: name,
+                message: format!("{} x {} pixels", image.width, image.height),
+            })
+        }
+    };
+    let bytes: Vec<u8> = image
+        .data
+        .chunks(image.channels)
+        .flat_map(|p| p[..keep].iter().map(|&x| to_byte(x)))
+        .collect();
+    let file = std::fs::File::create(path).map_err(|source| ImageError::Io {
+        path: name.clone(),
+        source,
+    })?;
+    let mut out = std::io::BufWriter::new(file);
+    let encoder = image::codecs::jpeg::JpegEncoder::new_with_quality(&mut out, 95);
+    image::ImageEncoder::write_image(encoder, &bytes, w, h, color).map_err(|e| {
+        ImageError::Encode {
+            path: name.clone(),
+            message: e.to_string(),
+        }
+    })?;
+    std::io::Write::flush(&mut out).map_err(|source| ImageError::Io { path: name, source })
+}
+
 /// A mask as a one-channel PNG: 255 where `on`, 0 elsewhere.
 pub fn write_mask_png(
     path: &Path,
@@ -181,10 +231,11 @@ mod tests {
             let back = read_image(&p).unwrap();
             assert_eq!(back, img, "{ch} channels");
         }
-        // A JPEG made by the image crate's encoder: a flat colour decodes to about itself.
+        // A JPEG written by write_image: a flat colour decodes to about itself (alpha dropped).
         let p = tmp("flat.jpg");
-        let rgb: Vec<u8> = [200u8, 100, 50].repeat(16 * 16);
-        image::save_buffer(&p, &rgb, 16, 16, ExtendedColorType::Rgb8).unwrap();
+        let rgba: Vec<f32> = [200.0 / 255.0, 100.0 / 255.0, 50.0 / 255.0, 0.5].repeat(16 * 16);
+        write_image(&p, &Image::from_data(16, 16, 4, rgba).unwrap()).unwrap();
+        assert!(std::fs::read(&p).unwrap().starts_with(&[0xFF, 0xD8]));
         let back = read_image(&p).unwrap();
         assert_eq!((back.width, back.height, back.channels), (16, 16, 3));
         for (k, want) in [200.0, 100.0, 50.0].iter().enumerate() {

@@ -180,6 +180,8 @@ fn snap(x: f64) -> i64 {
 pub(crate) struct Projected {
     camera: [f64; 3],
     screen: Option<[f64; 2]>,
+    /// `screen` snapped to 1/256 pixel (zero without `screen`).
+    snapped: [i64; 2],
 }
 
 /// Projects one vertex.
@@ -189,13 +191,20 @@ pub(crate) fn project(p: [f64; 3], camera: &Camera) -> Projected {
     let screen = in_front
         .then(|| camera.project(c))
         .filter(|s| s.iter().all(|x| x.abs() <= GUARD) && c[2].is_finite());
-    Projected { camera: c, screen }
+    let snapped = screen.map_or([0; 2], |s| s.map(snap));
+    Projected {
+        camera: c,
+        screen,
+        snapped,
+    }
 }
 
 /// A projected corner: screen position, depth (`z`) and weights of the original corners.
 #[derive(Debug, Clone, Copy)]
 struct Corner {
     screen: [f64; 2],
+    /// `screen` snapped to 1/256 pixel.
+    snapped: [i64; 2],
     z: f64,
     weights: [f64; 3],
 }
@@ -215,6 +224,7 @@ pub(crate) fn setup(
         let corners = [a, b, c];
         let corners = [0, 1, 2].map(|k| Corner {
             screen: corners[k],
+            snapped: v[k].snapped,
             z: v[k].camera[2],
             weights: IDENTITY[k],
         });
@@ -307,6 +317,7 @@ fn clip(
             };
             Corner {
                 screen: *s,
+                snapped: s.map(snap),
                 z,
                 weights,
             }
@@ -335,12 +346,11 @@ fn push_fan(
     if !finite {
         return;
     }
-    let snap = |s: [f64; 2]| s.map(snap);
     for k in 1..corners.len() - 1 {
         let (p0, p1, p2) = (
-            snap(corners[0].screen),
-            snap(corners[k].screen),
-            snap(corners[k + 1].screen),
+            corners[0].snapped,
+            corners[k].snapped,
+            corners[k + 1].snapped,
         );
         // Wound to negative area (counter-clockwise on the y-down screen: front-facing).
         let area = edge_i(p0, p1, p2);

@@ -267,5 +267,8 @@ fn closest_points_on_triangles_near_the_f64_range_keep_their_precision() {
     // A query very near a vertex of a huge triangle.
     let t = [[0.0, 0.0, 0.0], [1e154, 0.0, 0.0], [0.0, 1e154, 0.0]];
     let (_, q) = closest_point_on_triangle([0.1, 0.1, 0.1], &t);
-    assert!((q[0] - 0.1).abs() < 1e-12 && (q[1] - 0.1).abs() < 1e-12, "{q:?}");
+    assert!(
+        (q[0] - 0.1).abs() < 1e-12 && (q[1] - 0.1).abs() < 1e-12,
+        "{q:?}"
+    );
 }

@@ -13,7 +13,7 @@
 
 use super::bench::{time_op, BenchReport};
 use super::CliError;
-use crate::image_io::{read_image, write_mask_png, write_png};
+use crate::image_io::{read_image, write_image, write_mask_png};
 use meshcore::raster::{
     rasterize, render, unwrap, Camera, Image, RasterOptions, Shading, TexelMap, UnwrapOptions, Uvs,
 };
@@ -142,7 +142,7 @@ pub struct RenderArgs {
     /// Model parameters (as for `meshlam pose`; the first set is used).
     #[arg(long)]
     params: Option<PathBuf>,
-    /// The image to write (.png, RGBA).
+    /// The image to write: .png (RGBA, transparent where no face) or .jpg (RGB).
     #[arg(long)]
     out: PathBuf,
     /// Print one JSON report instead of text.
@@ -173,7 +173,7 @@ pub fn run_render(args: RenderArgs) -> Result<(), CliError> {
     let img = render(&mesh.positions, &mesh.faces, &cam, &raster, shading, &[]).map_err(invalid)?;
     let seconds = start.elapsed().as_secs_f64();
     let covered: Vec<bool> = raster.face_id.iter().map(|&f| f >= 0).collect();
-    write_png(&args.out, &rgba(&img, &covered)).map_err(invalid)?;
+    write_image(&args.out, &rgba(&img, &covered)).map_err(invalid)?;
     let report = json!({
         "width": img.width,
         "height": img.height,
@@ -244,7 +244,7 @@ pub struct UnwrapArgs {
     /// Visibility tolerance, a fraction of the depth (see `meshcore::raster::UnwrapOptions`).
     #[arg(long, default_value_t = 1e-3)]
     depth_tolerance: f64,
-    /// The atlas to write (.png, the photo's channels).
+    /// The atlas to write: .png (the photo's channels) or .jpg.
     #[arg(long)]
     out: PathBuf,
     /// Also write the mask of the texels seen (.png, 255 seen, 0 elsewhere).
@@ -347,7 +347,7 @@ pub fn run_unwrap(args: UnwrapArgs) -> Result<(), CliError> {
     )
     .map_err(invalid)?;
     let unwrap_seconds = t.elapsed().as_secs_f64();
-    write_png(&args.out, &u.texture).map_err(invalid)?;
+    write_image(&args.out, &u.texture).map_err(invalid)?;
     if let Some(m) = &args.mask {
         write_mask_png(m, args.size, args.size, &u.seen).map_err(invalid)?;
     }
@@ -462,7 +462,7 @@ mod tests {
                 .flat_map(|p| [p[0], p[1], p[2]])
                 .collect(),
         };
-        write_png(&photo, &grey).unwrap();
+        crate::image_io::write_png(&photo, &grey).unwrap();
         let (tex, mask) = (dir.join("tex.png"), dir.join("mask.png"));
         run_unwrap(UnwrapArgs {
             input: "builtin".into(),
@@ -500,7 +500,7 @@ mod tests {
         assert!(close * 10 > covered * 8, "{close} of {covered}");
         // A photo of the wrong size, and a mesh without UVs, are refused with messages.
         let small = dir.join("small.png");
-        write_png(&small, &Image::new(8, 8, 3)).unwrap();
+        crate::image_io::write_png(&small, &Image::new(8, 8, 3)).unwrap();
         let e = prepare(
             "builtin",
             None,
