@@ -134,7 +134,10 @@ impl Model {
             let flat: Vec<f64> = u.coords.iter().flatten().copied().collect();
             let coords = numpy::ndarray::Array2::from_shape_vec((u.coords.len(), 2), flat)
                 .unwrap_or_else(|_| numpy::ndarray::Array2::zeros((0, 2)));
-            (PyArray2::from_owned_array(py, coords), faces_out(py, &u.faces))
+            (
+                PyArray2::from_owned_array(py, coords),
+                faces_out(py, &u.faces),
+            )
         })
     }
     /// The joint parents (`-1` for a root).
