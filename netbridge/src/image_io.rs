@@ -92,48 +92,16 @@ pub fn decode_image(bytes: &[u8], name: &str) -> Result<Image, ImageError> {
     Image::from_data(w, h, channels.min(4), data).map_err(|e| decode(e.to_string()))
 }
 
+/// The two encoders [`write_image`] chooses from.
+#[derive(Clone, Copy, PartialEq)]
+enum Format {
+    Png,
+    Jpeg,
+}
+
 /// Writes `image` (1 to 4 channels: grey, grey and alpha, RGB, RGBA) as an 8-bit PNG.
 pub fn write_png(path: &Path, image: &Image) -> Result<(), ImageError> {
-    let name = path.display().to_string();
-    let color = match image.channels {
-        1 => ExtendedColorType::L8,
-        2 => ExtendedColorType::La8,
-        3 => ExtendedColorType::Rgb8,
-        4 => ExtendedColorType::Rgba8,
-        n => {
-            return Err(ImageError::Encode {
-                path: name,
-                message: format!("{n} channels: a PNG holds 1 to 4"),
-            })
-        }
-    };
-    let (w, h) = match (u32::try_from(image.width), u32::try_from(image.height)) {
-        (Ok(w), Ok(h)) if w > 0 && h > 0 => (w, h),
-        _ => {
-            return Err(ImageError::Encode {
-                path: name,
-                message: format!("{} x {} pixels", image.width, image.height),
-            })
-        }
-    };
-    let bytes: Vec<u8> = image.data.iter().map(|&x| to_byte(x)).collect();
-    let file = std::fs::File::create(path).map_err(|source| ImageError::Io {
-        path: name.clone(),
-        source,
-    })?;
-    let mut out = std::io::BufWriter::new(file);
-    let encoder = image::codecs::png::PngEncoder::new_with_quality(
-        &mut out,
-        image::codecs::png::CompressionType::Fast,
-        image::codecs::png::FilterType::Adaptive,
-    );
-    image::ImageEncoder::write_image(encoder, &bytes, w, h, color).map_err(|e| {
-        ImageError::Encode {
-            path: name.clone(),
-            message: e.to_string(),
-        }
-    })?;
-    std::io::Write::flush(&mut out).map_err(|source| ImageError::Io { path: name, source })
+    write_as(path, image, Format::Png)
 }
 
 /// Writes `image` as a JPEG (quality 95) when `path` ends in `.jpg` / `.jpeg`, else as a PNG. A
@@ -143,46 +111,75 @@ pub fn write_image(path: &Path, image: &Image) -> Result<(), ImageError> {
         .extension()
         .and_then(|e| e.to_str())
         .is_some_and(|e| e.eq_ignore_ascii_case("jpg") || e.eq_ignore_ascii_case("jpeg"));
-    if !jpeg {
-        return write_png(path, image);
-    }
+    write_as(path, image, if jpeg { Format::Jpeg } else { Format::Png })
+}
+
+fn write_as(path: &Path, image: &Image, format: Format) -> Result<(), ImageError> {
     let name = path.display().to_string();
-    let (color, keep) = match image.channels {
-        1 | 2 => (ExtendedColorType::L8, 1),
-        3 | 4 => (ExtendedColorType::Rgb8, 3),
-        n => {
-            return Err(ImageError::Encode {
-                path: name,
-                message: format!("{n} channels: a JPEG holds 1 or 3"),
-            })
-        }
+    let encode_err = |message: String| ImageError::Encode {
+        path: name.clone(),
+        message,
+    };
+    // The colour type written and the channels of each pixel kept.
+    let (color, keep) = match (format, image.channels) {
+        (Format::Png, 1) => (ExtendedColorType::L8, 1),
+        (Format::Png, 2) => (ExtendedColorType::La8, 2),
+        (Format::Png, 3) => (ExtendedColorType::Rgb8, 3),
+        (Format::Png, 4) => (ExtendedColorType::Rgba8, 4),
+        (Format::Jpeg, 1 | 2) => (ExtendedColorType::L8, 1),
+        (Format::Jpeg, 3 | 4) => (ExtendedColorType::Rgb8, 3),
+        (Format::Png, n) => return Err(encode_err(format!("{n} channels: a PNG holds 1 to 4"))),
+        (Format::Jpeg, n) => return Err(encode_err(format!("{n} channels: a JPEG holds 1 or 3"))),
+    };
+    let max_side = if format == Format::Jpeg {
+        65535
+    } else {
+        u32::MAX
     };
     let (w, h) = match (u32::try_from(image.width), u32::try_from(image.height)) {
-        (Ok(w), Ok(h)) if w > 0 && h > 0 && w <= 65535 && h <= 65535 => (w, h),
+        (Ok(w), Ok(h)) if w > 0 && h > 0 && w <= max_side && h <= max_side => (w, h),
         _ => {
-            return Err(ImageError::Encode {
-                path: name,
-                message: format!("{} x {} pixels", image.width, image.height),
-            })
+            return Err(encode_err(format!(
+                "{} x {} pixels",
+                image.width, image.height
+            )))
         }
     };
-    let bytes: Vec<u8> = image
-        .data
-        .chunks(image.channels)
-        .flat_map(|p| p[..keep].iter().map(|&x| to_byte(x)))
-        .collect();
+    let bytes: Vec<u8> = if keep == image.channels {
+        image.data.iter().map(|&x| to_byte(x)).collect()
+    } else {
+        image
+            .data
+            .chunks(image.channels)
+            .flat_map(|p| p[..keep].iter().map(|&x| to_byte(x)))
+            .collect()
+    };
     let file = std::fs::File::create(path).map_err(|source| ImageError::Io {
         path: name.clone(),
         source,
     })?;
     let mut out = std::io::BufWriter::new(file);
-    let encoder = image::codecs::jpeg::JpegEncoder::new_with_quality(&mut out, 95);
-    image::ImageEncoder::write_image(encoder, &bytes, w, h, color).map_err(|e| {
-        ImageError::Encode {
-            path: name.clone(),
-            message: e.to_string(),
-        }
-    })?;
+    let written = match format {
+        Format::Png => image::ImageEncoder::write_image(
+            image::codecs::png::PngEncoder::new_with_quality(
+                &mut out,
+                image::codecs::png::CompressionType::Fast,
+                image::codecs::png::FilterType::Adaptive,
+            ),
+            &bytes,
+            w,
+            h,
+            color,
+        ),
+        Format::Jpeg => image::ImageEncoder::write_image(
+            image::codecs::jpeg::JpegEncoder::new_with_quality(&mut out, 95),
+            &bytes,
+            w,
+            h,
+            color,
+        ),
+    };
+    written.map_err(|e| encode_err(e.to_string()))?;
     std::io::Write::flush(&mut out).map_err(|source| ImageError::Io { path: name, source })
 }
 

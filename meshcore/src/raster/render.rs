@@ -1,8 +1,9 @@
 //! Rendering a raster: the textured mesh (the paper's `I_rendered`, and previews) or flat
 //! shading, pixel for pixel from the same [`Raster`] as [`super::unwrap`] uses.
 
-use super::texture::{cross, dot, rotate, sub};
+use super::texture::rotate;
 use super::{check_mesh, Camera, Image, Projection, Raster, RasterError, Uvs};
+use crate::ops::geometry::{cross, dot, sub};
 use rayon::prelude::*;
 
 /// How [`render`] colours a covered pixel.

@@ -10,6 +10,7 @@ use super::{
     check_camera, check_mesh, rasterize, Camera, Image, Projection, Raster, RasterError,
     RasterOptions,
 };
+use crate::ops::geometry::{cross, dot, sub};
 use rayon::prelude::*;
 
 /// A UV layout: texture coordinates and, per face, the coordinate index of each corner (FLAME's
@@ -421,22 +422,6 @@ pub fn sample_uv(
             })
         })
         .collect())
-}
-
-pub(crate) fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-pub(crate) fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
-pub(crate) fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
 pub(crate) fn rotate(r: &[[f64; 3]; 3], v: [f64; 3]) -> [f64; 3] {

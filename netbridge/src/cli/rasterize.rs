@@ -79,7 +79,8 @@ pub fn raster_npz(r: &Raster, faces: &[[u32; 3]], name: &str) -> Result<Tensors,
     Ok(z)
 }
 
-fn camera(path: &Path) -> Result<Camera, CliError> {
+/// The camera file at `path`, its errors as [`CliError::Invalid`].
+pub(crate) fn camera(path: &Path) -> Result<Camera, CliError> {
     crate::camera::read_camera(path).map_err(|e| CliError::Invalid(e.to_string()))
 }
 

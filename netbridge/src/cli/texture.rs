@@ -115,9 +115,7 @@ pub(crate) fn load_textured(
     })
 }
 
-fn camera(path: &Path) -> Result<Camera, CliError> {
-    crate::camera::read_camera(path).map_err(|e| CliError::Invalid(e.to_string()))
-}
+use super::rasterize::camera;
 
 fn image(path: &Path) -> Result<Image, CliError> {
     read_image(path).map_err(|e| CliError::Invalid(e.to_string()))
@@ -265,6 +263,22 @@ struct Prepared {
     seconds: [f64; 2],
 }
 
+impl Prepared {
+    /// The unwrap of the prepared photo.
+    fn unwrap(&self) -> Result<meshcore::raster::Unwrapped, CliError> {
+        unwrap(
+            &self.mesh.positions,
+            &self.mesh.faces,
+            &self.texels,
+            &self.camera,
+            &self.raster,
+            &self.photo,
+            &self.options,
+        )
+        .map_err(invalid)
+    }
+}
+
 fn prepare(
     input: &str,
     params: Option<&Path>,
@@ -336,16 +350,7 @@ pub fn run_unwrap(args: UnwrapArgs) -> Result<(), CliError> {
         options,
     )?;
     let t = Instant::now();
-    let u = unwrap(
-        &p.mesh.positions,
-        &p.mesh.faces,
-        &p.texels,
-        &p.camera,
-        &p.raster,
-        &p.photo,
-        &p.options,
-    )
-    .map_err(invalid)?;
+    let u = p.unwrap()?;
     let unwrap_seconds = t.elapsed().as_secs_f64();
     write_image(&args.out, &u.texture).map_err(invalid)?;
     if let Some(m) = &args.mask {
@@ -406,18 +411,7 @@ pub fn bench_unwrap(args: BenchUnwrapArgs) -> Result<BenchReport, CliError> {
         args.size,
         UnwrapOptions::default(),
     )?;
-    time_op("unwrap", args.repeat, || {
-        unwrap(
-            &p.mesh.positions,
-            &p.mesh.faces,
-            &p.texels,
-            &p.camera,
-            &p.raster,
-            &p.photo,
-            &p.options,
-        )
-        .map_err(invalid)
-    })
+    time_op("unwrap", args.repeat, || p.unwrap())
 }
 
 #[cfg(test)]
