@@ -67,6 +67,24 @@ impl Image {
         })
     }
 
+    /// Checks that the sizes are non-zero and describe the values (the fields are public).
+    pub(crate) fn check(&self) -> Result<(), RasterError> {
+        let n = self
+            .width
+            .checked_mul(self.height)
+            .and_then(|n| n.checked_mul(self.channels));
+        if n != Some(self.data.len()) || n == Some(0) {
+            return Err(RasterError::Image(format!(
+                "{} x {} x {} does not describe {} values",
+                self.width,
+                self.height,
+                self.channels,
+                self.data.len()
+            )));
+        }
+        Ok(())
+    }
+
     /// The values of pixel `(row, col)`.
     pub fn pixel(&self, row: usize, col: usize) -> &[f32] {
         let i = (row * self.width + col) * self.channels;

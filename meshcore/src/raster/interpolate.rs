@@ -44,7 +44,17 @@ fn interpolate<'a>(
     channels: usize,
     corner: impl Fn(usize, usize) -> Option<&'a [f64]> + Sync,
 ) -> Result<Vec<f64>, RasterError> {
-    let mut out = vec![0.0; raster.face_id.len() * channels];
+    raster.check()?;
+    // At most 2^31 values (16 GiB), refused rather than left to abort the process.
+    let len = raster
+        .face_id
+        .len()
+        .checked_mul(channels)
+        .filter(|&n| n <= 1 << 31)
+        .ok_or_else(|| {
+            RasterError::Mismatch(format!("{channels} channels per pixel are too many"))
+        })?;
+    let mut out = vec![0.0; len];
     if channels == 0 {
         return Ok(out);
     }

@@ -117,8 +117,9 @@ pub struct Pixel {
     pub depth: f64,
 }
 
-/// The buffers of [`rasterize`], row-major (`row * width + col`).
-#[derive(Debug, Clone, PartialEq)]
+/// The buffers of [`rasterize`], row-major (`row * width + col`); the default is an empty
+/// raster to rasterize into.
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct Raster {
     /// Image width.
     pub width: usize,
@@ -143,6 +144,50 @@ impl Raster {
         }
     }
 
+    /// Gives the buffers `width x height` pixels, keeping them when they have that size (their
+    /// contents are then stale until written).
+    fn resize(&mut self, width: usize, height: usize) {
+        let n = width * height;
+        (self.width, self.height) = (width, height);
+        if self.face_id.len() != n {
+            self.face_id = vec![0; n];
+        }
+        if self.barycentric.len() != n {
+            self.barycentric = vec![[0.0; 3]; n];
+        }
+        if self.depth.len() != n {
+            self.depth = vec![0.0; n];
+        }
+    }
+
+    /// Checks that the buffers have `width * height` entries each (the fields are public).
+    pub(crate) fn check(&self) -> Result<(), RasterError> {
+        let n = self.width.checked_mul(self.height);
+        let lens = [self.face_id.len(), self.barycentric.len(), self.depth.len()];
+        if lens.iter().any(|&l| Some(l) != n) {
+            return Err(RasterError::Mismatch(format!(
+                "a {} x {} raster has buffers of {lens:?} entries",
+                self.width, self.height
+            )));
+        }
+        Ok(())
+    }
+
+    /// Checks that the face ids shown are below `n_faces`.
+    pub(crate) fn check_faces(&self, n_faces: usize) -> Result<(), RasterError> {
+        let bad = self
+            .face_id
+            .par_iter()
+            .position_first(|&f| f >= 0 && f as usize >= n_faces);
+        match bad {
+            Some(i) => Err(RasterError::Attributes {
+                face: self.face_id[i] as usize,
+                n_faces,
+            }),
+            None => Ok(()),
+        }
+    }
+
     /// Pixels covered by some face.
     pub fn covered(&self) -> usize {
         self.face_id.iter().filter(|&&f| f >= 0).count()
@@ -156,25 +201,51 @@ pub fn rasterize(
     camera: &Camera,
     options: &RasterOptions,
 ) -> Result<Raster, RasterError> {
+    let mut raster = Raster::default();
+    rasterize_into(positions, faces, camera, options, &mut raster)?;
+    Ok(raster)
+}
+
+/// [`rasterize`] into `out`, whose buffers are reused when they have the camera's size already,
+/// so that rasterizing frame after frame allocates no image. On error `out` is unchanged.
+///
+/// ```
+/// use meshcore::raster::{rasterize_into, Camera, Raster, RasterOptions};
+/// let f = [[0, 1, 2]];
+/// let cam = Camera::pinhole(100.0, 100.0, 32.0, 32.0, 64, 64);
+/// let mut raster = Raster::default();
+/// for z in [5.0, 6.0] {
+///     let v = [[-1.0, -1.0, z], [1.0, -1.0, z], [0.0, 1.0, z]];
+///     rasterize_into(&v, &f, &cam, &RasterOptions::default(), &mut raster).unwrap();
+///     assert!((raster.pixel(32, 32).depth - z).abs() < 1e-12);
+/// }
+/// ```
+pub fn rasterize_into(
+    positions: &[[f64; 3]],
+    faces: &[[u32; 3]],
+    camera: &Camera,
+    options: &RasterOptions,
+    out: &mut Raster,
+) -> Result<(), RasterError> {
     check_camera(camera)?;
     check_mesh(positions, faces)?;
-    let projected: Vec<triangle::Projected> = positions
-        .par_iter()
-        .map(|&p| triangle::project(p, camera))
-        .collect();
     if !TriangleSet::fits(faces.len()) {
         return Err(RasterError::Camera(format!(
             "{} faces are more than rasterization numbers",
             faces.len()
         )));
     }
+    let projected: Vec<triangle::Projected> = positions
+        .par_iter()
+        .map(|&p| triangle::project(p, camera))
+        .collect();
     let chunk = triangle::FACES_PER_PART;
     let tris = TriangleSet {
         parts: faces
             .par_chunks(chunk)
             .enumerate()
             .map(|(part, fs)| {
-                let mut out = Triangles::default();
+                let mut out = Triangles::with_capacity(fs.len());
                 for (k, t) in fs.iter().enumerate() {
                     let face = (part * chunk + k) as u32;
                     let v = t.map(|v| projected[v as usize]);
@@ -186,35 +257,28 @@ pub fn rasterize(
     };
     let (w, h) = (camera.width, camera.height);
     let bins = band::bin(&tris, w, h);
-    let mut winner = vec![0u32; w * h];
-    winner
-        .par_chunks_mut(w * band::BAND)
-        .zip(&bins)
+    out.resize(w, h);
+    let rows = w * band::BAND;
+    out.face_id
+        .par_chunks_mut(rows)
+        .zip(out.barycentric.par_chunks_mut(rows))
+        .zip(out.depth.par_chunks_mut(rows))
+        .zip(bins.par_iter())
         .enumerate()
-        .for_each_init(Vec::new, |key, (b, (win, list))| {
-            band::visibility(&tris, list, w, b * band::BAND, win, key);
-        });
-    let (face_id, (barycentric, depth)): (Vec<_>, (Vec<_>, Vec<_>)) = winner
-        .par_iter()
-        .with_min_len(4096)
-        .enumerate()
-        .map(|(i, &t)| {
-            let sample = (t != band::NONE)
-                .then(|| tris.interpolation_of(t))
-                .and_then(|t| {
-                    let (depth, b) = t.sample((i / w) as i64, (i % w) as i64)?;
-                    Some((t.face as i32, (b, depth)))
-                });
-            sample.unwrap_or((-1, ([0.0; 3], f64::INFINITY)))
-        })
-        .unzip();
-    Ok(Raster {
-        width: w,
-        height: h,
-        face_id,
-        barycentric,
-        depth,
-    })
+        .for_each_init(
+            band::Scratch::default,
+            |scratch, (b, (((f, bc), d), list))| {
+                let out = band::BandOut {
+                    y0: b * band::BAND,
+                    width: w,
+                    face_id: f,
+                    barycentric: bc,
+                    depth: d,
+                };
+                band::draw(&tris, list, out, scratch);
+            },
+        );
+    Ok(())
 }
 
 /// Finite positions, and faces that refer to them.

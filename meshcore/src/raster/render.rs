@@ -44,28 +44,18 @@ pub fn render(
     background: &[f32],
 ) -> Result<Image, RasterError> {
     check_mesh(positions, faces)?;
+    raster.check()?;
     if (raster.width, raster.height) != (camera.width, camera.height) {
         return Err(RasterError::Mismatch(format!(
             "the raster is {} x {}, the camera {} x {}",
             raster.width, raster.height, camera.width, camera.height
         )));
     }
-    if let Some(&f) = raster
-        .face_id
-        .iter()
-        .find(|&&f| f >= 0 && f as usize >= faces.len())
-    {
-        return Err(RasterError::Attributes {
-            face: f as usize,
-            n_faces: faces.len(),
-        });
-    }
+    raster.check_faces(faces.len())?;
     let channels = match shading {
         Shading::Texture { uvs, texture } => {
             uvs.check(faces.len())?;
-            if texture.width == 0 || texture.height == 0 || texture.channels == 0 {
-                return Err(RasterError::Image("the texture is empty".into()));
-            }
+            texture.check()?;
             texture.channels
         }
         Shading::Flat => 1,

@@ -225,3 +225,45 @@ fn huge_orthographic_coordinates_are_clipped_exactly_to_the_guard_band() {
     cam.projection = Projection::Orthographic;
     let _ = rasterize(&v, &f, &cam, &RasterOptions::default());
 }
+
+#[test]
+fn buffers_built_by_hand_that_do_not_fit_are_errors_not_panics() {
+    let (v, f) = generate::icosphere(1);
+    let cam = looking_at_origin([0.0, 0.0, 3.0], 16, 20.0);
+    let good = rasterize(&v, &f, &cam, &RasterOptions::default()).unwrap();
+    let uv = vec![[0.5, 0.5]; 3];
+    let ft = vec![[0u32, 1, 2]; f.len()];
+    let uvs = Uvs {
+        coords: &uv,
+        faces: &ft,
+    };
+    let map = TexelMap::new(uvs, 8, 8).unwrap();
+    let image = Image::from_data(16, 16, 1, vec![0.5; 256]).unwrap();
+    let o = UnwrapOptions::default();
+    let mut short = good.clone();
+    short.barycentric.pop();
+    let mut foreign = good.clone();
+    let covered = foreign.face_id.iter().position(|&x| x >= 0).unwrap();
+    foreign.face_id[covered] = f.len() as i32;
+    let empty = Image {
+        channels: 0,
+        data: Vec::new(),
+        ..image.clone()
+    };
+    for bad in [&short, &foreign] {
+        assert!(interpolate_vertices(bad, &f, &vec![0.0; v.len()], 1).is_err());
+        assert!(render(&v, &f, &cam, bad, Shading::Flat, &[]).is_err());
+        assert!(unwrap(&v, &f, &map, &cam, bad, &image, &o).is_err());
+    }
+    let tex = Shading::Texture {
+        uvs,
+        texture: &empty,
+    };
+    assert!(render(&v, &f, &cam, &good, tex, &[]).is_err());
+    assert!(unwrap(&v, &f, &map, &cam, &good, &empty, &o).is_err());
+    assert!(sample_uv(&empty, &f, uvs, v.len()).is_err());
+    let huge = interpolate_corners(&good, f.len(), &[], usize::MAX / 2);
+    assert!(matches!(huge, Err(RasterError::Mismatch(_))));
+    // The same calls on consistent buffers succeed.
+    assert!(unwrap(&v, &f, &map, &cam, &good, &image, &o).is_ok());
+}

@@ -182,6 +182,11 @@ pub fn unwrap(
             faces.len()
         )));
     }
+    raster.check()?;
+    texels.raster.check()?;
+    image.check()?;
+    raster.check_faces(faces.len())?;
+    texels.raster.check_faces(faces.len())?;
     let sizes = [
         (raster.width, raster.height, "raster"),
         (image.width, image.height, "image"),
@@ -215,18 +220,14 @@ pub fn unwrap(
             }
         })
         .collect();
-    let perspective = camera.projection == Projection::Perspective;
-    // The depth of face `g`'s plane along the ray through image point (x, y), if defined.
-    let plane_depth = |g: usize, x: f64, y: f64| -> Option<f64> {
-        let n = normals[g];
-        let a = cam[faces[g][0] as usize];
-        let (rx, ry) = ((x - camera.cx) / camera.fx, (y - camera.cy) / camera.fy);
-        let z = if perspective {
-            dot(n, a) / (n[0] * rx + n[1] * ry + n[2])
-        } else {
-            (dot(n, a) - n[0] * rx - n[1] * ry) / n[2]
-        };
-        z.is_finite().then_some(z)
+    let view = View {
+        positions: &cam,
+        faces,
+        normals: &normals,
+        camera,
+        raster,
+        image,
+        options,
     };
     let map = &texels.raster;
     let (aw, ah) = (map.width, map.height);
@@ -234,66 +235,18 @@ pub fn unwrap(
     let mut texture = Image::new(aw, ah, ch);
     let mut seen = vec![false; aw * ah];
     let mut weight = vec![0.0f32; aw * ah];
-    texture
+    let (texels_on_faces, texels_seen) = texture
         .data
         .par_chunks_mut(aw * ch)
         .zip(seen.par_chunks_mut(aw))
         .zip(weight.par_chunks_mut(aw))
         .enumerate()
-        .for_each(|(row, ((tex, seen), weight))| {
-            for col in 0..aw {
-                let i = row * aw + col;
-                let Ok(f) = usize::try_from(map.face_id[i]) else {
-                    continue;
-                };
-                let b = &map.barycentric[i];
-                let t = &faces[f];
-                let (v0, v1, v2) = (
-                    &cam[t[0] as usize],
-                    &cam[t[1] as usize],
-                    &cam[t[2] as usize],
-                );
-                let c = [
-                    b[0] * v0[0] + b[1] * v1[0] + b[2] * v2[0],
-                    b[0] * v0[1] + b[1] * v1[1] + b[2] * v2[1],
-                    b[0] * v0[2] + b[1] * v1[2] + b[2] * v2[2],
-                ];
-                if perspective && c[2] < camera.near {
-                    continue;
-                }
-                let [x, y] = camera.project(c);
-                let inside =
-                    x >= 0.0 && y >= 0.0 && x < camera.width as f64 && y < camera.height as f64;
-                if !inside {
-                    continue;
-                }
-                let pixel = (y as usize) * camera.width + x as usize;
-                let shown = raster.face_id[pixel];
-                let Ok(shown) = usize::try_from(shown) else {
-                    continue;
-                };
-                let visible = shown == f
-                    || plane_depth(shown, x, y).is_none_or(|z| c[2] <= z + tolerance * c[2].abs());
-                if !visible {
-                    continue;
-                }
-                let n = normals[f];
-                let cos = if perspective {
-                    let l = dot(c, c).sqrt();
-                    (dot(n, c) / l).abs()
-                } else {
-                    n[2].abs()
-                };
-                if cos.partial_cmp(&options.min_cos) != Some(std::cmp::Ordering::Greater) {
-                    continue;
-                }
-                image.bilinear_into(x, y, &mut tex[col * ch..(col + 1) * ch]);
-                seen[col] = true;
-                weight[col] = cos as f32;
-            }
-        });
-    let texels_on_faces = map.covered();
-    let texels_seen = seen.iter().filter(|&&s| s).count();
+        .map(|(row, ((tex, seen), weight))| {
+            let texels = row * aw..(row + 1) * aw;
+            let out = RowOut { tex, seen, weight };
+            view.unwrap_row(&map.face_id[texels.clone()], &map.barycentric[texels], out)
+        })
+        .reduce(|| (0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
     dilate(&mut texture, &seen, options.dilation);
     Ok(Unwrapped {
         texture,
@@ -304,66 +257,192 @@ pub fn unwrap(
     })
 }
 
-/// Passes of dilation of `image` from the pixels `filled`: each pass computes the new values of
-/// the pixels bordering the filled ones from those only, then writes them.
-fn dilate(image: &mut Image, filled: &[bool], passes: usize) {
+/// A camera's view of a mesh, in camera axes, and the photo it took.
+struct View<'a> {
+    positions: &'a [[f64; 3]],
+    faces: &'a [[u32; 3]],
+    /// Unit face normals (zero for degenerate faces).
+    normals: &'a [[f64; 3]],
+    camera: &'a Camera,
+    raster: &'a Raster,
+    image: &'a Image,
+    options: &'a UnwrapOptions,
+}
+
+/// One atlas row of [`unwrap`]'s outputs.
+struct RowOut<'a> {
+    tex: &'a mut [f32],
+    seen: &'a mut [bool],
+    weight: &'a mut [f32],
+}
+
+impl View<'_> {
+    /// Unwraps one atlas row (its texels' faces and barycentric coordinates) into `out`; the
+    /// texels on a face and the texels seen.
+    fn unwrap_row(&self, face_id: &[i32], bary: &[[f64; 3]], out: RowOut<'_>) -> (usize, usize) {
+        let cam = self.camera;
+        let perspective = cam.projection == Projection::Perspective;
+        let (w, h) = (cam.width as f64, cam.height as f64);
+        let ch = self.image.channels;
+        let (mut on_faces, mut seen) = (0, 0);
+        for (col, (&f, b)) in face_id.iter().zip(bary).enumerate() {
+            let Ok(f) = usize::try_from(f) else {
+                continue;
+            };
+            on_faces += 1;
+            let [v0, v1, v2] = self.faces[f].map(|i| &self.positions[i as usize]);
+            let c = [0, 1, 2].map(|k| b[0] * v0[k] + b[1] * v1[k] + b[2] * v2[k]);
+            if perspective && c[2] < cam.near {
+                continue;
+            }
+            let [x, y] = cam.project(c);
+            let inside = x >= 0.0 && y >= 0.0 && x < w && y < h;
+            if !inside {
+                continue;
+            }
+            let pixel = (y as usize) * cam.width + x as usize;
+            let Ok(shown) = usize::try_from(self.raster.face_id[pixel]) else {
+                continue;
+            };
+            if shown != f && !self.in_front_of(shown, c, x, y) {
+                continue;
+            }
+            let n = self.normals[f];
+            let cos = if perspective {
+                (dot(n, c) / dot(c, c).sqrt()).abs()
+            } else {
+                n[2].abs()
+            };
+            if cos.partial_cmp(&self.options.min_cos) != Some(std::cmp::Ordering::Greater) {
+                continue;
+            }
+            self.image
+                .bilinear_into(x, y, &mut out.tex[col * ch..(col + 1) * ch]);
+            out.seen[col] = true;
+            out.weight[col] = cos as f32;
+            seen += 1;
+        }
+        (on_faces, seen)
+    }
+
+    /// Whether camera point `c`, seen at image point `(x, y)` where the raster shows face `g`,
+    /// is not behind `g`'s plane by more than the depth tolerance (or the plane's depth along
+    /// the ray is undefined).
+    fn in_front_of(&self, g: usize, c: [f64; 3], x: f64, y: f64) -> bool {
+        let cam = self.camera;
+        let n = self.normals[g];
+        let a = self.positions[self.faces[g][0] as usize];
+        let (rx, ry) = ((x - cam.cx) / cam.fx, (y - cam.cy) / cam.fy);
+        let z = if cam.projection == Projection::Perspective {
+            dot(n, a) / (n[0] * rx + n[1] * ry + n[2])
+        } else {
+            (dot(n, a) - n[0] * rx - n[1] * ry) / n[2]
+        };
+        !z.is_finite() || c[2] <= z + self.options.depth_tolerance * c[2].abs()
+    }
+}
+
+/// Passes of dilation of `image` from the pixels `filled`: each pass gives every pixel that is
+/// not filled but has a filled 8-neighbour the mean of its filled neighbours, then counts it
+/// filled.
+pub(super) fn dilate(image: &mut Image, filled: &[bool], passes: usize) {
     let (w, h, ch) = (image.width, image.height, image.channels);
-    let mut filled = filled.to_vec();
+    let mut bits = Bits::new(w, h, filled);
+    let mut sum = vec![0.0f32; ch];
     for _ in 0..passes {
-        let (src, had) = (&image.data, &filled);
-        // Whether a pixel or its left or right neighbour is filled.
-        let mut across = vec![false; w * h];
-        across
-            .par_chunks_mut(w)
-            .zip(had.par_chunks(w))
-            .for_each(|(dst, row)| {
-                for (c, d) in dst.iter_mut().enumerate() {
-                    *d = row[c] || (c > 0 && row[c - 1]) || (c + 1 < w && row[c + 1]);
-                }
-            });
-        // Per row: the pixels newly filled and their values, `ch` each.
-        let updates: Vec<(Vec<usize>, Vec<f32>)> = (0..h)
-            .into_par_iter()
-            .map(|row| {
-                let (mut idx, mut vals) = (Vec::new(), Vec::new());
-                let (r0, r1) = (row.saturating_sub(1), (row + 1).min(h - 1));
-                for col in 0..w {
-                    let i = row * w + col;
-                    let near = across[r0 * w + col] || across[i] || across[r1 * w + col];
-                    if had[i] || !near {
-                        continue;
-                    }
-                    let (c0, c1) = (col.saturating_sub(1), (col + 1).min(w - 1));
-                    let mut n = 0usize;
-                    let start = vals.len();
-                    vals.resize(start + ch, 0.0);
-                    for r in r0..r1 + 1 {
-                        for c in c0..c1 + 1 {
-                            let j = r * w + c;
-                            if had[j] {
-                                n += 1;
-                                let (dst, from) = (&mut vals[start..], &src[j * ch..(j + 1) * ch]);
-                                for (o, &v) in dst.iter_mut().zip(from) {
-                                    *o += v;
-                                }
-                            }
-                        }
-                    }
-                    vals[start..].iter_mut().for_each(|o| *o /= n as f32);
-                    idx.push(i);
-                }
-                (idx, vals)
-            })
-            .collect();
-        if updates.iter().all(|(idx, _)| idx.is_empty()) {
+        let border = bits.border();
+        if border.is_empty() {
             break;
         }
-        for (idx, vals) in updates {
-            for (&i, v) in idx.iter().zip(vals.chunks(ch.max(1))) {
-                image.data[i * ch..(i + 1) * ch].copy_from_slice(v);
-                filled[i] = true;
+        // Every pixel of the border reads only pixels filled before this pass, so the values
+        // can be written in place.
+        for &i in &border {
+            let (row, col) = (i / w, i % w);
+            sum.fill(0.0);
+            let mut n = 0u32;
+            for r in row.saturating_sub(1)..(row + 2).min(h) {
+                for c in col.saturating_sub(1)..(col + 2).min(w) {
+                    if bits.get(r, c) {
+                        n += 1;
+                        let from = &image.data[(r * w + c) * ch..(r * w + c + 1) * ch];
+                        sum.iter_mut().zip(from).for_each(|(s, &v)| *s += v);
+                    }
+                }
+            }
+            let to = &mut image.data[i * ch..(i + 1) * ch];
+            to.iter_mut()
+                .zip(&sum)
+                .for_each(|(t, &s)| *t = s / n as f32);
+        }
+        for &i in &border {
+            bits.set(i / w, i % w);
+        }
+    }
+}
+
+/// A `w x h` mask, a bit per pixel, each row in whole 64-bit words.
+struct Bits {
+    w: usize,
+    h: usize,
+    words: usize,
+    data: Vec<u64>,
+}
+
+impl Bits {
+    fn new(w: usize, h: usize, set: &[bool]) -> Self {
+        let words = w.div_ceil(64);
+        let mut data = vec![0u64; words * h];
+        for (row, bits) in set.chunks(w).zip(data.chunks_mut(words)) {
+            for (c, &on) in row.iter().enumerate() {
+                bits[c / 64] |= u64::from(on) << (c % 64);
             }
         }
+        Bits { w, h, words, data }
+    }
+
+    fn get(&self, row: usize, col: usize) -> bool {
+        self.data[row * self.words + col / 64] >> (col % 64) & 1 == 1
+    }
+
+    fn set(&mut self, row: usize, col: usize) {
+        self.data[row * self.words + col / 64] |= 1 << (col % 64);
+    }
+
+    /// Row `row` spread one pixel left and right, word `k`.
+    fn spread(&self, row: usize, k: usize) -> u64 {
+        let r = &self.data[row * self.words..(row + 1) * self.words];
+        let left = if k > 0 { r[k - 1] >> 63 } else { 0 };
+        let right = if k + 1 < self.words {
+            r[k + 1] << 63
+        } else {
+            0
+        };
+        r[k] | r[k] << 1 | left | r[k] >> 1 | right
+    }
+
+    /// The pixels, in row-major order, that are not set but have a set 8-neighbour.
+    fn border(&self) -> Vec<usize> {
+        let mut out = Vec::new();
+        for row in 0..self.h {
+            for k in 0..self.words {
+                let mut near = self.spread(row, k);
+                if row > 0 {
+                    near |= self.spread(row - 1, k);
+                }
+                if row + 1 < self.h {
+                    near |= self.spread(row + 1, k);
+                }
+                let mut new = near & !self.data[row * self.words + k];
+                while new != 0 {
+                    let col = k * 64 + new.trailing_zeros() as usize;
+                    if col < self.w {
+                        out.push(row * self.w + col);
+                    }
+                    new &= new - 1;
+                }
+            }
+        }
+        out
     }
 }
 
@@ -385,6 +464,7 @@ pub fn sample_uv(
     n_vertices: usize,
 ) -> Result<Vec<f32>, RasterError> {
     uvs.check(faces.len())?;
+    map.check()?;
     for (face, t) in faces.iter().enumerate() {
         if let Some(&vertex) = t.iter().find(|&&v| v as usize >= n_vertices) {
             return Err(RasterError::FaceIndex {

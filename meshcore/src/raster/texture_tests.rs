@@ -253,6 +253,58 @@ fn dilation_fills_a_margin_around_the_charts_and_nothing_else() {
 }
 
 #[test]
+fn dilation_gives_each_new_texel_the_mean_of_its_filled_neighbours() {
+    // Widths on both sides of a 64-bit word, random values and masks; the reference recomputes
+    // every texel from the previous pass's state.
+    let mut state = 12345u64;
+    let mut next = move || {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (state >> 33) as u32
+    };
+    for (w, h, ch) in [(1, 1, 1), (7, 5, 2), (64, 3, 1), (65, 9, 3), (130, 4, 1)] {
+        let data: Vec<f32> = (0..w * h * ch).map(|_| (next() % 1000) as f32).collect();
+        let filled: Vec<bool> = (0..w * h).map(|_| next() % 9 == 0).collect();
+        let image = Image::from_data(w, h, ch, data).unwrap();
+        for passes in 0..4 {
+            let (mut expect, mut had) = (image.clone(), filled.clone());
+            for _ in 0..passes {
+                let (before, was) = (expect.clone(), had.clone());
+                for i in 0..w * h {
+                    let (r, c) = ((i / w) as i64, (i % w) as i64);
+                    if was[i] {
+                        continue;
+                    }
+                    let mut sum = vec![0.0f32; ch];
+                    let mut n = 0;
+                    for (dr, dc) in (-1..=1).flat_map(|a| (-1..=1).map(move |b| (a, b))) {
+                        let (rr, cc) = (r + dr, c + dc);
+                        let inside = rr >= 0 && cc >= 0 && rr < h as i64 && cc < w as i64;
+                        let j = (rr * w as i64 + cc) as usize;
+                        if inside && was[j] {
+                            n += 1;
+                            let from = &before.data[j * ch..(j + 1) * ch];
+                            sum.iter_mut().zip(from).for_each(|(s, &x)| *s += x);
+                        }
+                    }
+                    if n > 0 {
+                        let to = &mut expect.data[i * ch..(i + 1) * ch];
+                        to.iter_mut()
+                            .zip(&sum)
+                            .for_each(|(t, &s)| *t = s / n as f32);
+                        had[i] = true;
+                    }
+                }
+            }
+            let mut got = image.clone();
+            super::texture::dilate(&mut got, &filled, passes);
+            assert_eq!(got, expect, "{w} x {h} x {ch}, {passes} passes");
+        }
+    }
+}
+
+#[test]
 fn every_pixel_inside_a_closed_meshs_silhouette_is_covered_once_by_front_faces() {
     let (v, f) = generate::icosphere(3);
     let cam = looking_at_origin([1.2, -0.7, 2.4], 64, 70.0);

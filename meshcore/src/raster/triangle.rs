@@ -109,6 +109,16 @@ pub(crate) struct Triangles {
     pub interpolation: Vec<Interpolation>,
 }
 
+impl Triangles {
+    /// Room for `n` triangles (the faces of a part, most of which give one).
+    pub(crate) fn with_capacity(n: usize) -> Self {
+        Triangles {
+            coverage: Vec::with_capacity(n),
+            interpolation: Vec::with_capacity(n),
+        }
+    }
+}
+
 /// Faces per [`Triangles`] part.
 pub(crate) const FACES_PER_PART: usize = 2048;
 /// Bits of a triangle id that index within a part (a face gives at most five triangles).

@@ -11,7 +11,7 @@
 use super::bench::{time_op, BenchReport};
 use super::CliError;
 use crate::tensor::{write_npz, Array, Compression, Tensors};
-use meshcore::raster::{rasterize, Camera, Raster, RasterOptions};
+use meshcore::raster::{rasterize, rasterize_into, Camera, Raster, RasterError, RasterOptions};
 use serde_json::json;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -130,16 +130,29 @@ pub struct BenchRasterizeArgs {
     /// Timed repetitions.
     #[arg(long, default_value_t = 20)]
     repeat: usize,
+    /// Rasterize into the same buffers each time (`rasterize_into`, as a loop over frames
+    /// does) instead of allocating new ones.
+    #[arg(long)]
+    reuse: bool,
 }
 
-/// Runs `meshlam bench rasterize`: times [`rasterize`]; loading happens once, before.
+/// Runs `meshlam bench rasterize`: times [`rasterize`] (or `rasterize_into` with `--reuse`);
+/// loading happens once, before.
 pub fn bench_rasterize(args: BenchRasterizeArgs) -> Result<BenchReport, CliError> {
     let cam = camera(&args.camera)?;
     let (v, f) = input_triangles(&args.input, None)?;
-    time_op("rasterize", args.repeat, || {
-        rasterize(&v, &f, &cam, &RasterOptions::default())
-            .map_err(|e| CliError::Invalid(e.to_string()))
-    })
+    let options = RasterOptions::default();
+    let invalid = |e: RasterError| CliError::Invalid(e.to_string());
+    if args.reuse {
+        let mut raster = Raster::default();
+        time_op("rasterize_into", args.repeat, || {
+            rasterize_into(&v, &f, &cam, &options, &mut raster).map_err(invalid)
+        })
+    } else {
+        time_op("rasterize", args.repeat, || {
+            rasterize(&v, &f, &cam, &options).map_err(invalid)
+        })
+    }
 }
 
 #[cfg(test)]
