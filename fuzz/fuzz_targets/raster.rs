@@ -9,8 +9,8 @@
 use arbitrary::Arbitrary;
 use libfuzzer_sys::fuzz_target;
 use meshcore::raster::{
-    rasterize, render, sample_uv, unwrap, Camera, Image, Projection, RasterOptions, Shading,
-    TexelMap, UnwrapOptions, Uvs,
+    rasterize, rasterize_into, render, sample_uv, unwrap, Camera, Image, Projection, Raster,
+    RasterOptions, Shading, TexelMap, UnwrapOptions, Uvs,
 };
 
 #[derive(Debug, Arbitrary)]
@@ -83,6 +83,20 @@ fuzz_target!(|input: Input| {
             assert!(out.depth[i].is_finite() || out.depth[i] == f64::INFINITY);
             assert!(out.barycentric[i].iter().all(|b| b.is_finite()));
         }
+    }
+    // Into buffers of another size, then into the same (stale) ones: every pixel is rewritten.
+    let mut reused = Raster {
+        width: 3,
+        height: 2,
+        face_id: vec![7; 6],
+        barycentric: vec![[9.0; 3]; 6],
+        depth: vec![1.0; 6],
+    };
+    for _ in 0..2 {
+        rasterize_into(&v, &f, &cam, &options, &mut reused).unwrap();
+        assert!(reused == out);
+        reused.face_id.iter_mut().for_each(|x| *x = 7);
+        reused.depth.iter_mut().for_each(|x| *x = -1.0);
     }
     // Texture space on the same mesh.
     let uv_scale = 10f64.powi(i32::from(input.uv_exponent) % 320);

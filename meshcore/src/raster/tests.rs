@@ -267,3 +267,24 @@ fn buffers_built_by_hand_that_do_not_fit_are_errors_not_panics() {
     // The same calls on consistent buffers succeed.
     assert!(unwrap(&v, &f, &map, &cam, &good, &image, &o).is_ok());
 }
+
+#[test]
+fn rasterizing_into_stale_buffers_of_any_size_rewrites_every_pixel() {
+    let (v, f) = generate::icosphere(2);
+    let mut reused = Raster::default();
+    for (size, eye) in [(40, [0.0, 0.0, 3.0]), (40, [2.0, 0.5, 2.0]), (33, [0.0, 1.0, 2.5])] {
+        let cam = looking_at_origin(eye, size, 30.0);
+        let fresh = rasterize(&v, &f, &cam, &RasterOptions::default()).unwrap();
+        assert!(fresh.covered() > 100);
+        reused.face_id.iter_mut().for_each(|x| *x = 3);
+        reused.barycentric.iter_mut().for_each(|b| *b = [0.5; 3]);
+        reused.depth.iter_mut().for_each(|d| *d = 1.0);
+        rasterize_into(&v, &f, &cam, &RasterOptions::default(), &mut reused).unwrap();
+        assert_eq!(reused, fresh);
+    }
+    // An error leaves the buffers as they were.
+    let before = reused.clone();
+    let bad = Camera::pinhole(0.0, 1.0, 0.0, 0.0, 8, 8);
+    assert!(rasterize_into(&v, &f, &bad, &RasterOptions::default(), &mut reused).is_err());
+    assert_eq!(reused, before);
+}
