@@ -2,7 +2,7 @@
 //! face order, keeps per pixel the nearest one by the depth key, then writes the winner's face,
 //! barycentric coordinates and depth.
 
-use super::triangle::{Coverage, TriangleSet};
+use super::triangle::TriangleSet;
 
 /// Rows per band.
 pub(crate) const BAND: usize = 16;
@@ -79,115 +79,88 @@ fn visibility(
         if c0 > c1 {
             continue;
         }
+        let steps = [t.step(0), t.step(1), t.step(2)];
+        let inv = steps.map(|s| 1.0 / s as f64);
         let len = c1 - c0;
-        let edges = [0, 1, 2].map(|k| RowEdge::new(t, k, c0));
         for row in t.rows[0].max(top)..=t.rows[1].min(bottom) {
-            let Some((lo, hi)) = span(&edges, row, len) else {
+            let e = [0, 1, 2].map(|k| t.edge(k, row, c0));
+            let (lo, hi) = span(&e, &steps, &inv, len);
+            if lo > hi {
                 continue;
-            };
+            }
             let (k0, dk) = t.key(row, c0);
-            let start = (row - top) as usize * width + (c0 + lo) as usize;
-            let count = (hi - lo + 1) as usize;
-            let slots = key[start..start + count].iter_mut();
-            for (j, (slot, win)) in slots.zip(&mut winner[start..]).enumerate() {
+            let start = (row - top) as usize * width + c0 as usize;
+            let run = start + lo as usize..=start + hi as usize;
+            let pixels = key[run.clone()].iter_mut().zip(&mut winner[run]);
+            for (j, (slot, win)) in (lo..).zip(pixels) {
                 // Strictly nearer, so that on equal keys the earlier (lower) face stays.
-                let k = k0 + dk * (lo + j as i64) as f64;
-                if k > *slot {
-                    *slot = k;
-                    *win = ti;
-                }
+                let k = k0 + dk * j as f64;
+                let nearer = k > *slot;
+                *slot = if nearer { k } else { *slot };
+                *win = if nearer { ti } else { *win };
             }
         }
     }
 }
 
-/// One edge function of a triangle along the rows of its bounding box, from column `c0`.
-struct RowEdge<'a> {
-    t: &'a Coverage,
-    k: usize,
-    c0: i64,
-    /// The change per column, and its reciprocal.
-    step: i64,
-    inv_step: f64,
-}
-
-impl<'a> RowEdge<'a> {
-    fn new(t: &'a Coverage, k: usize, c0: i64) -> Self {
-        let step = t.step(k);
-        RowEdge {
-            t,
-            k,
-            c0,
-            step,
-            inv_step: 1.0 / step as f64,
-        }
-    }
-
-    /// The columns `c0 + d`, `d` in `0..=len`, of row `row` where the edge function is negative:
-    /// `lo..=hi` in `d` (empty when `lo > hi`).
-    fn inside(&self, row: i64, len: i64) -> (i64, i64) {
-        let e = self.t.edge(self.k, row, self.c0);
-        let s = self.step;
-        let neg = |d: i64| e + s * d < 0;
-        if s == 0 {
-            return if e < 0 { (0, len) } else { (1, 0) };
-        }
-        // The crossing estimated in floating point (truncated), then made exact in integers:
-        // once clamped to the range the estimate is off by at most one or two.
-        let g = ((-e) as f64 * self.inv_step).clamp(-1.0, (len + 1) as f64) as i64;
-        if s > 0 {
-            // Negative for d below the crossing: the last such d.
-            let mut d = g;
-            while d < len && neg(d + 1) {
-                d += 1;
-            }
-            while d >= 0 && !neg(d) {
-                d -= 1;
-            }
-            (0, d)
-        } else {
-            // Negative for d above the crossing: the first such d.
-            let mut d = g;
-            while d > 0 && neg(d - 1) {
-                d -= 1;
-            }
-            while d <= len && !neg(d) {
-                d += 1;
-            }
-            (d, len)
-        }
-    }
-}
-
-/// The columns (offsets from the bounding box's first) of row `row` inside all three edges.
-#[inline]
-fn span(edges: &[RowEdge<'_>; 3], row: i64, len: i64) -> Option<(i64, i64)> {
+/// The columns `d` in `0..=len` (offsets from the bounding box's first) where the three edge
+/// functions, `e[k] + steps[k] d`, are all negative: `lo..=hi`, empty when `lo > hi`. `inv`
+/// holds the steps' reciprocals.
+#[inline(always)]
+pub(crate) fn span(e: &[i64; 3], steps: &[i64; 3], inv: &[f64; 3], len: i64) -> (i64, i64) {
     let (mut lo, mut hi) = (0, len);
-    for e in edges {
-        let (a, b) = e.inside(row, len);
-        lo = lo.max(a);
-        hi = hi.min(b);
-        if lo > hi {
-            return None;
+    for k in 0..3 {
+        let (e, s) = (e[k], steps[k]);
+        let neg = |d: i64| i64::from(e + s * d < 0);
+        if s == 0 {
+            hi -= (1 - neg(0)) * (len + 1);
+            continue;
+        }
+        // Where the function crosses zero, in floating point and truncated; clamped to the
+        // range it is within two columns of the exact bound, which integer tests then give.
+        let mut d = ((-e) as f64 * inv[k]).clamp(-1.0, (len + 1) as f64) as i64;
+        if s > 0 {
+            // Negative up to the crossing: the last such column.
+            for _ in 0..2 {
+                d += neg(d + 1);
+                d -= 1 - neg(d);
+            }
+            hi = hi.min(d);
+        } else {
+            // Negative from the crossing on: the first such column.
+            for _ in 0..2 {
+                d -= neg(d - 1);
+                d += 1 - neg(d);
+            }
+            lo = lo.max(d);
         }
     }
-    Some((lo, hi))
+    (lo, hi)
 }
 
 /// Writes each pixel's winner, its barycentric coordinates and depth into the band's output.
 fn shade(tris: &TriangleSet, winner: &[u32], out: BandOut<'_>) {
     let w = out.width;
-    let pixels = out
-        .face_id
-        .iter_mut()
-        .zip(out.barycentric.iter_mut())
-        .zip(out.depth.iter_mut());
-    for (i, ((face, bary), depth)) in pixels.enumerate() {
-        let t = winner[i];
-        let sample = (t != NONE).then(|| tris.interpolation_of(t)).and_then(|t| {
-            let (d, b) = t.sample((out.y0 + i / w) as i64, (i % w) as i64)?;
-            Some((t.face as i32, b, d))
-        });
-        (*face, *bary, *depth) = sample.unwrap_or((-1, [0.0; 3], f64::INFINITY));
+    let rows = winner
+        .chunks_exact(w)
+        .zip(out.face_id.chunks_exact_mut(w))
+        .zip(out.barycentric.chunks_exact_mut(w))
+        .zip(out.depth.chunks_exact_mut(w));
+    for (r, (((win, face), bary), depth)) in rows.enumerate() {
+        let row = (out.y0 + r) as i64;
+        let mut last = (NONE, None);
+        let pixels = win.iter().zip(face).zip(bary).zip(depth);
+        for (col, (((&t, face), bary), depth)) in pixels.enumerate() {
+            if t != last.0 {
+                last = (t, (t != NONE).then(|| tris.interpolation_of(t)));
+            }
+            let sample = last
+                .1
+                .and_then(|p| Some((p.face, p.sample(row, col as i64)?)));
+            (*face, *bary, *depth) = match sample {
+                Some((f, (d, b))) => (f as i32, b, d),
+                None => (-1, [0.0; 3], f64::INFINITY),
+            };
+        }
     }
 }

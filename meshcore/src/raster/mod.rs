@@ -175,13 +175,20 @@ impl Raster {
 
     /// Checks that the face ids shown are below `n_faces`.
     pub(crate) fn check_faces(&self, n_faces: usize) -> Result<(), RasterError> {
+        let chunk = 1 << 16;
         let bad = self
             .face_id
-            .par_iter()
-            .position_first(|&f| f >= 0 && f as usize >= n_faces);
+            .par_chunks(chunk)
+            .map(|ids| {
+                ids.iter()
+                    .copied()
+                    .find(|&f| f >= 0 && f as usize >= n_faces)
+            })
+            .find_first(Option::is_some)
+            .flatten();
         match bad {
-            Some(i) => Err(RasterError::Attributes {
-                face: self.face_id[i] as usize,
+            Some(f) => Err(RasterError::Attributes {
+                face: f as usize,
                 n_faces,
             }),
             None => Ok(()),

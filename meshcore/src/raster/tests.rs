@@ -272,7 +272,11 @@ fn buffers_built_by_hand_that_do_not_fit_are_errors_not_panics() {
 fn rasterizing_into_stale_buffers_of_any_size_rewrites_every_pixel() {
     let (v, f) = generate::icosphere(2);
     let mut reused = Raster::default();
-    for (size, eye) in [(40, [0.0, 0.0, 3.0]), (40, [2.0, 0.5, 2.0]), (33, [0.0, 1.0, 2.5])] {
+    for (size, eye) in [
+        (40, [0.0, 0.0, 3.0]),
+        (40, [2.0, 0.5, 2.0]),
+        (33, [0.0, 1.0, 2.5]),
+    ] {
         let cam = looking_at_origin(eye, size, 30.0);
         let fresh = rasterize(&v, &f, &cam, &RasterOptions::default()).unwrap();
         assert!(fresh.covered() > 100);
@@ -287,4 +291,45 @@ fn rasterizing_into_stale_buffers_of_any_size_rewrites_every_pixel() {
     let bad = Camera::pinhole(0.0, 1.0, 0.0, 0.0, 8, 8);
     assert!(rasterize_into(&v, &f, &bad, &RasterOptions::default(), &mut reused).is_err());
     assert_eq!(reused, before);
+}
+
+#[test]
+fn row_spans_equal_testing_every_column() {
+    let mut state = 0x9e3779b97f4a7c15u64;
+    let mut next = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        state
+    };
+    for case in 0..200_000 {
+        let len = (next() % [4, 40, 3000][case % 3]) as i64;
+        // Steps from tiny to the largest the guard band allows; values near the crossing.
+        let step = |r: u64| {
+            let mag = 1i64 << (r % 38);
+            let s = (r >> 8) as i64 % mag;
+            if r & 1 << 7 == 0 {
+                s
+            } else {
+                -s
+            }
+        };
+        let steps = [step(next()), step(next()), step(next())];
+        let e = steps.map(|s| {
+            let d = (next() % (len as u64 + 3)) as i64 - 1;
+            -s * d + (next() % 513) as i64 - 256 + if next() % 50 == 0 { 1 << 40 } else { 0 }
+        });
+        let inv = steps.map(|s| 1.0 / s as f64);
+        let (lo, hi) = band::span(&e, &steps, &inv, len);
+        let inside: Vec<i64> = (0..=len)
+            .filter(|&d| (0..3).all(|k| e[k] + steps[k] * d < 0))
+            .collect();
+        match (inside.first(), inside.last()) {
+            (Some(&a), Some(&b)) => {
+                assert_eq!((lo, hi), (a, b), "{e:?} {steps:?} {len}");
+                assert_eq!(inside.len() as i64, b - a + 1);
+            }
+            _ => assert!(lo > hi, "{e:?} {steps:?} {len}: {lo} {hi}"),
+        }
+    }
 }

@@ -290,8 +290,17 @@ impl View<'_> {
                 continue;
             };
             on_faces += 1;
-            let [v0, v1, v2] = self.faces[f].map(|i| &self.positions[i as usize]);
-            let c = [0, 1, 2].map(|k| b[0] * v0[k] + b[1] * v1[k] + b[2] * v2[k]);
+            let t = &self.faces[f];
+            let (v0, v1, v2) = (
+                &self.positions[t[0] as usize],
+                &self.positions[t[1] as usize],
+                &self.positions[t[2] as usize],
+            );
+            let c = [
+                b[0] * v0[0] + b[1] * v1[0] + b[2] * v2[0],
+                b[0] * v0[1] + b[1] * v1[1] + b[2] * v2[1],
+                b[0] * v0[2] + b[1] * v1[2] + b[2] * v2[2],
+            ];
             if perspective && c[2] < cam.near {
                 continue;
             }

@@ -58,46 +58,35 @@ pub(crate) struct Interpolation {
     pub face: u32,
     /// The screen position the planes are relative to.
     origin: [f64; 2],
-    /// Per corner `k`, the affine function `q_k = value + d/dx dx + d/dy dy`: the screen-space
-    /// barycentric weight over `z_k` (perspective), or the weight itself (orthographic).
+    /// Per corner `k` of the face, the affine function `q_k = value + d/dx dx + d/dy dy`: the
+    /// barycentric weight over `z` (perspective), or the weight itself (orthographic).
     planes: [[f64; 3]; 3],
-    /// Corner depths (orthographic only).
-    z: [f64; 3],
+    /// The depth as an affine function the same way (orthographic only).
+    depth: [f64; 3],
     perspective: bool,
-    /// How the corners relate to the original face's.
-    weights: Weights,
-}
-
-/// The corners of a screen triangle in terms of the original face's.
-#[derive(Debug, Clone)]
-enum Weights {
-    /// The face's corner `k` is corner `from[k]`.
-    Permuted([usize; 3]),
-    /// Corner `i` is the combination `w[i]` of the face's corners (a clipped face).
-    Mixed([[f64; 3]; 3]),
 }
 
 impl Interpolation {
     /// Depth and perspective-correct barycentric coordinates (in the face's corner order) at
     /// the centre of pixel `(row, col)`; `None` where they are not finite.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn sample(&self, row: i64, col: i64) -> Option<(f64, [f64; 3])> {
         let dx = col as f64 + 0.5 - self.origin[0];
         let dy = row as f64 + 0.5 - self.origin[1];
-        let q = self.planes.map(|p| p[0] + p[1] * dx + p[2] * dy);
-        let (depth, pc) = if self.perspective {
+        let at = |p: &[f64; 3]| p[0] + p[1] * dx + p[2] * dy;
+        let q = [
+            at(&self.planes[0]),
+            at(&self.planes[1]),
+            at(&self.planes[2]),
+        ];
+        let (depth, b) = if self.perspective {
             let inv = 1.0 / (q[0] + q[1] + q[2]);
-            (inv, q.map(|x| x * inv))
+            (inv, [q[0] * inv, q[1] * inv, q[2] * inv])
         } else {
-            (q[0] * self.z[0] + q[1] * self.z[1] + q[2] * self.z[2], q)
+            (at(&self.depth), q)
         };
-        let b = match &self.weights {
-            Weights::Permuted(from) => from.map(|i| pc[i]),
-            Weights::Mixed(w) => {
-                [0, 1, 2].map(|k| pc[0] * w[0][k] + pc[1] * w[1][k] + pc[2] * w[2][k])
-            }
-        };
-        let finite = depth.is_finite() && b.iter().all(|x| x.is_finite());
+        // `0 x` is zero exactly when `x` is finite (NaN for infinities and NaN).
+        let finite = 0.0 * depth + 0.0 * b[0] + 0.0 * b[1] + 0.0 * b[2] == 0.0;
         (finite && (!self.perspective || depth > 0.0)).then_some((depth, b))
     }
 }
@@ -238,7 +227,7 @@ pub(crate) fn setup(
             z: v[k].camera[2],
             weights: IDENTITY[k],
         });
-        push_fan(face, &corners, perspective, false, options, out);
+        push_fan(face, &corners, perspective, options, out);
         return;
     }
     clip(face, v.map(|p| p.camera), camera, options, out);
@@ -333,7 +322,7 @@ fn clip(
             }
         })
         .collect();
-    push_fan(face, &corners, perspective, true, options, out);
+    push_fan(face, &corners, perspective, options, out);
 }
 
 /// Pushes the fan of triangles `(0, k, k + 1)` of a convex polygon, each wound front-facing.
@@ -341,7 +330,6 @@ fn push_fan(
     face: u32,
     corners: &[Corner],
     perspective: bool,
-    clipped: bool,
     options: &RasterOptions,
     out: &mut Triangles,
 ) {
@@ -371,19 +359,10 @@ fn push_fan(
         if options.cull_back_faces && !front {
             continue;
         }
-        let (idx, from) = if front {
-            ([0, k, k + 1], [0, 1, 2])
-        } else {
-            ([0, k + 1, k], [0, 2, 1])
-        };
+        let idx = if front { [0, k, k + 1] } else { [0, k + 1, k] };
         let q = idx.map(|i| corners[i]);
         let xy = if front { [p0, p1, p2] } else { [p0, p2, p1] };
-        let weights = if clipped {
-            Weights::Mixed(q.map(|c| c.weights))
-        } else {
-            Weights::Permuted(from)
-        };
-        if let Some((c, i)) = triangle(face, q, xy, perspective, weights) {
+        if let Some((c, i)) = triangle(face, q, xy, perspective) {
             out.coverage.push(c);
             out.interpolation.push(i);
         }
@@ -395,7 +374,6 @@ fn triangle(
     q: [Corner; 3],
     xy: [[i64; 2]; 3],
     perspective: bool,
-    weights: Weights,
 ) -> Option<(Coverage, Interpolation)> {
     let s = SUBPIXEL;
     let pixel = |v: i64| (v - s / 2).div_euclid(s);
@@ -455,13 +433,17 @@ fn triangle(
         edges,
         key,
     };
+    // The planes of the face's corners: each screen corner's weights of the face's corners
+    // (a permutation for an unclipped face, so the planes are carried over exactly).
+    let mix =
+        |k: usize| [0, 1, 2].map(|j| (0..3).map(|i| q[i].weights[k] * planes[i][j]).sum::<f64>());
+    let depth = [0, 1, 2].map(|j| (0..3).map(|i| q[i].z * planes[i][j]).sum::<f64>());
     let interpolation = Interpolation {
         face,
         origin: fa,
-        planes,
-        z: q.map(|c| c.z),
+        planes: [mix(0), mix(1), mix(2)],
+        depth,
         perspective,
-        weights,
     };
     Some((coverage, interpolation))
 }
