@@ -12,7 +12,7 @@
 //! depths go to the lower face id. Faces are set up in parallel; bands of 16 rows then keep, per
 //! pixel, the nearest of the triangles reaching them (visited in face order), and the depth and
 //! barycentric coordinates are computed for that winner only. The result does not depend on
-//! the thread count.
+//! the thread count. [`rasterize_into`] reuses the buffers of an earlier raster.
 //!
 //! ```
 //! use meshcore::raster::{rasterize, Camera, RasterOptions};
