@@ -118,11 +118,16 @@ impl Image {
             tx * ty,
         ];
         let ch = self.channels;
-        let at = |r: usize, c: usize| (r * self.width + c) * ch;
-        let i = [at(r0, c0), at(r0, c1), at(r1, c0), at(r1, c1)];
-        let d = &self.data;
+        let row = |r: usize| &self.data[r * self.width * ch..(r + 1) * self.width * ch];
+        let (top, bottom) = (row(r0), row(r1));
+        let p = [
+            &top[c0 * ch..c0 * ch + ch],
+            &top[c1 * ch..c1 * ch + ch],
+            &bottom[c0 * ch..c0 * ch + ch],
+            &bottom[c1 * ch..c1 * ch + ch],
+        ];
         for (k, o) in out.iter_mut().enumerate().take(ch) {
-            *o = w[0] * d[i[0] + k] + w[1] * d[i[1] + k] + w[2] * d[i[2] + k] + w[3] * d[i[3] + k];
+            *o = w[0] * p[0][k] + w[1] * p[1][k] + w[2] * p[2][k] + w[3] * p[3][k];
         }
     }
 }
