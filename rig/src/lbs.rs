@@ -63,6 +63,15 @@ pub enum LbsError {
         /// The buffer's length.
         found: usize,
     },
+    /// Finite parameters gave a vertex that is not finite: values beyond the output type's
+    /// range (`f32` overflows past about 3.4e38).
+    #[error("frame {frame}: vertex {vertex} came out non-finite (the parameters are too large)")]
+    NonFiniteResult {
+        /// The frame of the batch (0 for a single frame).
+        frame: usize,
+        /// The first such vertex.
+        vertex: usize,
+    },
     /// A batch was given a different number of output buffers than frames.
     #[error("{found} output buffers given for {expected} frames")]
     BatchLength {
@@ -134,6 +143,8 @@ mod sealed {
 pub trait Real: sealed::Sealed + Copy + Send + Sync + Default + 'static {
     /// Rounds an `f64` to this type.
     fn from_f64(x: f64) -> Self;
+    /// Whether the value is neither infinite nor NaN.
+    fn finite(self) -> bool;
 }
 
 impl Real for f32 {
@@ -141,12 +152,28 @@ impl Real for f32 {
     fn from_f64(x: f64) -> Self {
         x as f32
     }
+    #[inline(always)]
+    fn finite(self) -> bool {
+        self.is_finite()
+    }
 }
 
 impl Real for f64 {
     #[inline(always)]
     fn from_f64(x: f64) -> Self {
         x
+    }
+    #[inline(always)]
+    fn finite(self) -> bool {
+        self.is_finite()
+    }
+}
+
+/// Checks that frame `frame`'s posed vertices are finite.
+fn check_posed<T: Real>(frame: usize, out: &[[T; 3]]) -> Result<(), LbsError> {
+    match out.iter().position(|p| !p.iter().all(|x| x.finite())) {
+        Some(vertex) => Err(LbsError::NonFiniteResult { frame, vertex }),
+        None => Ok(()),
     }
 }
 
@@ -511,7 +538,7 @@ impl<'m> PreparedIdentity<'m> {
             ws,
             out,
         });
-        Ok(())
+        check_posed(0, out)
     }
 
     /// The fused pass over the blocks: expression blend and pose correctives (one read of each
@@ -624,6 +651,9 @@ impl PreparedIdentity<'_> {
                 });
             },
         );
+        for (frame, o) in outs.iter().enumerate() {
+            check_posed(frame, o)?;
+        }
         Ok(wss.into_iter().map(FrameWorkspace::into_joints).collect())
     }
 
@@ -759,7 +789,18 @@ pub fn forward_batch<T: Real>(
     model: &HeadModel,
     params: &[Params],
 ) -> Result<Vec<Posed<T>>, LbsError> {
-    params.par_iter().map(|p| forward(model, p)).collect()
+    params
+        .par_iter()
+        .enumerate()
+        .map(|(i, p)| {
+            forward(model, p).map_err(|e| match e {
+                LbsError::NonFiniteResult { vertex, .. } => {
+                    LbsError::NonFiniteResult { frame: i, vertex }
+                }
+                e => e,
+            })
+        })
+        .collect()
 }
 
 #[cfg(test)]

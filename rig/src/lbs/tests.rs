@@ -171,3 +171,54 @@ fn a_model_without_correctives_or_expressions_is_still_skinned() {
     }
     assert_eq!(posed, id.frames::<f64>(&[f]).unwrap().remove(0));
 }
+
+#[test]
+fn finite_parameters_that_overflow_the_output_are_an_error_naming_the_frame() {
+    let m = &models()[0];
+    let id = PreparedIdentity::new(m, &[]).unwrap();
+    // 1e39 is a finite f64 but past the range of f32.
+    let far = Frame {
+        translation: [1e39, 0.0, 0.0],
+        ..Default::default()
+    };
+    assert!(id.frame::<f64>(&far).is_ok());
+    assert_eq!(
+        id.frame::<f32>(&far),
+        Err(LbsError::NonFiniteResult {
+            frame: 0,
+            vertex: 0
+        })
+    );
+    let frames = vec![Frame::default(), far.clone()];
+    assert_eq!(
+        id.frames::<f32>(&frames),
+        Err(LbsError::NonFiniteResult {
+            frame: 1,
+            vertex: 0
+        })
+    );
+    let batch: Vec<Params> = frames
+        .iter()
+        .map(|f| Params {
+            frame: f.clone(),
+            ..Default::default()
+        })
+        .collect();
+    assert!(matches!(
+        forward_batch::<f32>(m, &batch),
+        Err(LbsError::NonFiniteResult { frame: 1, .. })
+    ));
+    // Huge but finite parameters of every kind either pose finitely or say so.
+    for scale in [1e150, 1e300, 1.7e308] {
+        let f = Frame {
+            pose: vec![scale; 3 * m.n_joints()],
+            expression: vec![scale; 2],
+            translation: [scale; 3],
+            ..Default::default()
+        };
+        match id.frame::<f64>(&f) {
+            Ok(p) => assert!(p.vertices.iter().flatten().all(|x| x.is_finite())),
+            Err(e) => assert!(matches!(e, LbsError::NonFiniteResult { .. }), "{e}"),
+        }
+    }
+}
