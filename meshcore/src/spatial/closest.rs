@@ -250,7 +250,11 @@ impl FaceBvh {
         if !p.iter().all(|c| c.is_finite()) {
             return Err(SpatialError::NonFiniteQuery { query: 0 });
         }
-        Ok(self.closest_unchecked(p, hint, scratch))
+        let c = self.closest_unchecked(p, hint, scratch);
+        if !c.sqr_distance.is_finite() {
+            return Err(SpatialError::DistanceOverflow { query: 0 });
+        }
+        Ok(c)
     }
 
     /// Closest points of a batch of queries, in parallel.
@@ -267,13 +271,17 @@ impl FaceBvh {
         if let Some(q) = points.iter().position(|p| !p.iter().all(|c| c.is_finite())) {
             return Err(SpatialError::NonFiniteQuery { query: q });
         }
-        Ok(points
+        let found: Vec<ClosestPoint> = points
             .par_iter()
             .with_min_len(64)
             .map_init(ClosestScratch::new, |scratch, &p| {
                 self.closest_unchecked(p, None, scratch)
             })
-            .collect())
+            .collect();
+        match found.iter().position(|c| !c.sqr_distance.is_finite()) {
+            Some(query) => Err(SpatialError::DistanceOverflow { query }),
+            None => Ok(found),
+        }
     }
 
     /// The traversal behind every closest-point query. With a hint, the search starts from the

@@ -63,6 +63,13 @@ pub enum SpatialError {
         /// The query's index in its batch (0 for a single query).
         query: usize,
     },
+    /// The squared distance from a query to the mesh is past the `f64` range (the query is
+    /// about 1e154 or more away).
+    #[error("query {query} is too far from the mesh: its squared distance exceeds the f64 range")]
+    DistanceOverflow {
+        /// The query's index in its batch (0 for a single query).
+        query: usize,
+    },
     /// A ray direction is zero.
     #[error("ray {query} has a zero direction")]
     ZeroDirection {

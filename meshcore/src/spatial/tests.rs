@@ -272,3 +272,14 @@ fn closest_points_on_triangles_near_the_f64_range_keep_their_precision() {
         "{q:?}"
     );
 }
+
+#[test]
+fn a_squared_distance_past_the_f64_range_is_an_error_not_infinity() {
+    let (v, f) = icosphere(1);
+    let bvh = FaceBvh::new(&v, &f).unwrap();
+    // 1e200 away: the squared distance, 1e400, has no f64.
+    let res = bvh.closest_points(&[[0.0, 0.0, 0.5], [1e200, 0.0, 0.0]]);
+    assert_eq!(res, Err(SpatialError::DistanceOverflow { query: 1 }));
+    let near = bvh.closest_points(&[[1e150, 0.0, 0.0]]).unwrap();
+    assert!(near[0].sqr_distance.is_finite() && (near[0].face as usize) < f.len());
+}
