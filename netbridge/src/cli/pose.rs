@@ -10,7 +10,7 @@
 //! eyelid blendshapes when the model has them.
 
 use super::CliError;
-use crate::tensor::{read_tensors, write_npy, Array};
+use crate::tensor::read_tensors;
 use rig::lbs::{Frame, Params, PreparedIdentity};
 use rig::model::HeadModel;
 use std::path::{Path, PathBuf};
@@ -227,6 +227,51 @@ pub fn pose_all(model: &HeadModel, params: &[Params]) -> Result<Vec<Vec<[f64; 3]
     }
 }
 
+/// Frames posed and written at a time by [`write_posed_npy`]: the memory a batch takes is
+/// bounded by this many frames whatever its length.
+const FRAMES_PER_WRITE: usize = 256;
+
+/// Poses `params` and streams the vertices (`f64`) into an `.npy` file of `shape`, a bounded
+/// number of frames at a time; on an error the partial file is removed.
+fn write_posed_npy(
+    model: &HeadModel,
+    params: &[Params],
+    shape: &[usize],
+    out: &Path,
+) -> Result<(), CliError> {
+    let written = stream_posed_npy(model, params, shape, out);
+    if written.is_err() {
+        let _ = std::fs::remove_file(out);
+    }
+    written
+}
+
+fn stream_posed_npy(
+    model: &HeadModel,
+    params: &[Params],
+    shape: &[usize],
+    out: &Path,
+) -> Result<(), CliError> {
+    use std::io::Write;
+    let path = out.display().to_string();
+    let io = |e: std::io::Error| CliError::Invalid(format!("{path}: {e}"));
+    let header = crate::tensor::npy_header(crate::tensor::DType::F64, shape, &path)
+        .map_err(|e| CliError::Invalid(e.to_string()))?;
+    let file = std::fs::File::create(out).map_err(io)?;
+    let mut w = std::io::BufWriter::new(file);
+    w.write_all(&header).map_err(io)?;
+    let mut bytes = Vec::new();
+    for chunk in params.chunks(FRAMES_PER_WRITE) {
+        let posed = pose_all(model, chunk)?;
+        bytes.clear();
+        for v in posed.iter().flatten().flatten() {
+            bytes.extend_from_slice(&v.to_le_bytes());
+        }
+        w.write_all(&bytes).map_err(io)?;
+    }
+    w.flush().map_err(io)
+}
+
 /// Writes a posed model as OBJ with its per-corner UVs (through meshcore's OBJ writer).
 pub fn write_posed_obj(
     model: &HeadModel,
@@ -271,29 +316,26 @@ pub fn run(args: PoseArgs) -> Result<(), CliError> {
             apply_named(&model, builtin, spec, p)?;
         }
     }
-    let posed = pose_all(&model, &params)?;
     let out = args.out.display().to_string();
     match args.out.extension().and_then(|e| e.to_str()) {
         Some("obj") => {
-            if posed.len() != 1 {
+            if params.len() != 1 {
                 return Err(CliError::Invalid(format!(
                     "{out}: a batch of {} frames needs a .npy output",
-                    posed.len()
+                    params.len()
                 )));
             }
+            let posed = pose_all(&model, &params)?;
             write_posed_obj(&model, &posed[0], &args.out)
         }
         Some("npy") => {
             let n = model.n_vertices();
-            let flat: Vec<f64> = posed.iter().flatten().flatten().copied().collect();
             let shape: Vec<usize> = if batched {
-                vec![posed.len(), n, 3]
+                vec![params.len(), n, 3]
             } else {
                 vec![n, 3]
             };
-            let a = Array::from_vec(&shape, flat)
-                .map_err(|e| CliError::Invalid(format!("{out}: {e}")))?;
-            write_npy(&args.out, &a).map_err(|e| CliError::Invalid(format!("{out}: {e}")))
+            write_posed_npy(&model, &params, &shape, &args.out)
         }
         _ => Err(CliError::Invalid(format!(
             "{out}: the output must end in .obj or .npy"
@@ -424,7 +466,7 @@ pub fn bench_lbs(args: LbsBenchArgs) -> Result<super::bench::BenchReport, CliErr
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::tensor::{read_npy, write_npz, Compression, Tensors};
+    use crate::tensor::{read_npy, write_npz, Array, Compression, Tensors};
 
     fn temp(name: &str) -> PathBuf {
         std::env::temp_dir().join(format!("meshlam-pose-test-{}-{name}", std::process::id()))
@@ -500,6 +542,60 @@ mod tests {
         }
         std::fs::remove_file(params).ok();
         std::fs::remove_file(out).ok();
+    }
+
+    #[test]
+    fn a_long_batch_is_written_in_pieces_and_an_overflow_leaves_no_file() {
+        let model = rig::procedural::builtin_head();
+        let frames = FRAMES_PER_WRITE + 44;
+        let expr: Vec<f64> = (0..2 * frames)
+            .map(|i| (i % 17) as f64 / 10.0 - 0.8)
+            .collect();
+        let params = temp("long.npz");
+        let mut z = Tensors::new("long.npz");
+        z.insert(
+            "expression",
+            Array::from_vec(&[frames, 2], expr.clone()).unwrap(),
+        );
+        write_npz(&params, &z, Compression::Stored).unwrap();
+        let out = temp("long.npy");
+        let args = |params: &Path, out: &Path| PoseArgs {
+            model: "builtin".into(),
+            params: Some(params.to_path_buf()),
+            expression: vec![],
+            out: out.to_path_buf(),
+        };
+        run(args(&params, &out)).unwrap();
+        let a = read_npy(&out).unwrap();
+        let n = model.n_vertices();
+        assert_eq!(a.shape(), &[frames, n, 3]);
+        let v = a.to_f64_vec().unwrap();
+        for b in [0, FRAMES_PER_WRITE - 1, FRAMES_PER_WRITE, frames - 1] {
+            let p = Params {
+                shape: vec![],
+                frame: Frame {
+                    expression: expr[2 * b..2 * b + 2].to_vec(),
+                    ..Default::default()
+                },
+            };
+            let expect = rig::lbs::forward::<f64>(model, &p).unwrap().vertices;
+            let got = &v[b * n * 3..(b + 1) * n * 3];
+            assert!(got.iter().zip(expect.iter().flatten()).all(|(a, e)| a == e));
+        }
+        // A pose of 1e308 is finite but its rotation is not: an error, and no file.
+        let mut z = Tensors::new("far.npz");
+        let mut pose = vec![0.0; 2 * 3 * model.n_joints()];
+        pose[3 * model.n_joints()] = 1e308;
+        z.insert(
+            "pose",
+            Array::from_vec(&[2, 3 * model.n_joints()], pose).unwrap(),
+        );
+        write_npz(&params, &z, Compression::Stored).unwrap();
+        std::fs::remove_file(&out).ok();
+        let e = run(args(&params, &out)).unwrap_err().to_string();
+        assert!(e.contains("frame 1") || e.contains("not finite"), "{e}");
+        assert!(!out.exists());
+        std::fs::remove_file(params).ok();
     }
 
     #[test]

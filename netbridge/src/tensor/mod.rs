@@ -32,7 +32,9 @@ pub use sprs;
 
 pub use array::{bf16, f16, Array, DType, Element};
 pub use file::{read_tensors, write_tensors, TensorFormat};
-pub use npy::{read_npy, read_npy_bytes, read_npy_from, write_npy, write_npy_bytes, write_npy_to};
+pub use npy::{
+    npy_header, read_npy, read_npy_bytes, read_npy_from, write_npy, write_npy_bytes, write_npy_to,
+};
 pub use npz::{
     read_npz, read_npz_bytes, read_npz_from, write_npz, write_npz_bytes, write_npz_to, Compression,
 };

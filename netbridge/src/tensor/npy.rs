@@ -321,14 +321,20 @@ impl Lexer<'_> {
 /// The header dict numpy writes, padded with spaces so the data starts on a 64-byte boundary.
 /// `bfloat16` has no numpy descriptor and is refused.
 fn header_bytes(a: &Array, name: &str) -> Result<Vec<u8>, TensorError> {
-    if a.dtype() == DType::BF16 {
+    npy_header(a.dtype(), a.shape(), name)
+}
+
+/// The `.npy` header of an array of `dtype` and `shape`, for writers that stream the data after
+/// it (`shape`'s product of values, little-endian, row-major). `name` is used in errors.
+pub fn npy_header(dtype: DType, shape: &[usize], name: &str) -> Result<Vec<u8>, TensorError> {
+    if dtype == DType::BF16 {
         return Err(TensorError::UnsupportedDtype {
             name: name.to_string(),
             descr: "bfloat16 (numpy has no bfloat16 dtype: write safetensors, or widen to f32)"
                 .into(),
         });
     }
-    let shape = match a.shape() {
+    let shape = match shape {
         [] => "()".to_string(),
         [n] => format!("({n},)"),
         s => format!(
@@ -341,7 +347,7 @@ fn header_bytes(a: &Array, name: &str) -> Result<Vec<u8>, TensorError> {
     };
     let dict = format!(
         "{{'descr': '{}', 'fortran_order': False, 'shape': {}, }}",
-        a.dtype().descr(),
+        dtype.descr(),
         shape
     );
     let mut out = Vec::new();
