@@ -149,15 +149,17 @@ impl Raster {
     fn resize(&mut self, width: usize, height: usize) {
         let n = width * height;
         (self.width, self.height) = (width, height);
-        if self.face_id.len() != n {
-            self.face_id = vec![0; n];
+        // New buffers are filled in parallel (a serial zeroing of 9 MiB costs as much as a
+        // third of a 512 x 512 raster); every value is overwritten afterwards.
+        fn fresh<T: Copy + Send + Sync>(v: &mut Vec<T>, n: usize, x: T) {
+            if v.len() != n {
+                *v = Vec::with_capacity(n);
+                v.par_extend(rayon::iter::repeat_n(x, n));
+            }
         }
-        if self.barycentric.len() != n {
-            self.barycentric = vec![[0.0; 3]; n];
-        }
-        if self.depth.len() != n {
-            self.depth = vec![0.0; n];
-        }
+        fresh(&mut self.face_id, n, 0);
+        fresh(&mut self.barycentric, n, [0.0; 3]);
+        fresh(&mut self.depth, n, 0.0);
     }
 
     /// Checks that the buffers have `width * height` entries each (the fields are public).
