@@ -42,16 +42,14 @@ impl Image {
         channels: usize,
         data: Vec<f32>,
     ) -> Result<Self, RasterError> {
-        let expected = width
-            .checked_mul(height)
-            .and_then(|n| n.checked_mul(channels));
-        if expected != Some(data.len()) || width == 0 || height == 0 || channels == 0 {
-            return Err(RasterError::Image(format!(
-                "{width} x {height} x {channels} does not describe {} values",
-                data.len()
-            )));
-        }
-        if let Some(i) = data.iter().position(|x| !x.is_finite()) {
+        let image = Image {
+            width,
+            height,
+            channels,
+            data,
+        };
+        image.check()?;
+        if let Some(i) = image.data.iter().position(|x| !x.is_finite()) {
             let p = i / channels;
             return Err(RasterError::Image(format!(
                 "pixel (row {}, col {}) has a non-finite value",
@@ -59,12 +57,7 @@ impl Image {
                 p % width
             )));
         }
-        Ok(Image {
-            width,
-            height,
-            channels,
-            data,
-        })
+        Ok(image)
     }
 
     /// Checks that the sizes are non-zero and describe the values (the fields are public).

@@ -295,13 +295,8 @@ fn rasterizing_into_stale_buffers_of_any_size_rewrites_every_pixel() {
 
 #[test]
 fn row_spans_equal_testing_every_column() {
-    let mut state = 0x9e3779b97f4a7c15u64;
-    let mut next = move || {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        state
-    };
+    let mut rng = crate::ops::tests_support::Lcg(0x9e3779b97f4a7c15);
+    let mut next = move || rng.next_u64();
     for case in 0..200_000 {
         let len = (next() % [4, 40, 3000][case % 3]) as i64;
         // Steps from tiny to the largest the guard band allows; values near the crossing.

@@ -407,17 +407,15 @@ fn triangle(
         let at_origin = if k == 0 { scale[0] } else { 0.0 };
         [at_origin, grads[k][0] * scale[k], grads[k][1] * scale[k]]
     });
-    // Key: the sum of the planes (1/z), or minus the interpolated z.
+    // The depth as a plane (orthographic only: it is not affine in perspective).
+    let depth = [0, 1, 2].map(|j| (0..3).map(|i| q[i].z * planes[i][j]).sum::<f64>());
+    // Key: the sum of the planes (1/z), or minus the depth.
     let key_of = |j: usize| -> f64 {
-        (0..3)
-            .map(|k| {
-                if perspective {
-                    planes[k][j]
-                } else {
-                    -planes[k][j] * q[k].z
-                }
-            })
-            .sum()
+        if perspective {
+            (0..3).map(|k| planes[k][j]).sum()
+        } else {
+            -depth[j]
+        }
     };
     let key = [fa[0], fa[1], key_of(0), key_of(1), key_of(2)];
     let finite = key
@@ -437,7 +435,6 @@ fn triangle(
     // (a permutation for an unclipped face, so the planes are carried over exactly).
     let mix =
         |k: usize| [0, 1, 2].map(|j| (0..3).map(|i| q[i].weights[k] * planes[i][j]).sum::<f64>());
-    let depth = [0, 1, 2].map(|j| (0..3).map(|i| q[i].z * planes[i][j]).sum::<f64>());
     let interpolation = Interpolation {
         face,
         origin: fa,

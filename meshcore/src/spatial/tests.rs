@@ -1,25 +1,7 @@
 //! BVH queries against brute force.
 
 use super::*;
-use crate::ops::tests_support::icosphere;
-
-struct Lcg(u64);
-impl Lcg {
-    fn next(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn point(&mut self, s: f64) -> [f64; 3] {
-        [
-            s * (2.0 * self.next() - 1.0),
-            s * (2.0 * self.next() - 1.0),
-            s * (2.0 * self.next() - 1.0),
-        ]
-    }
-}
+use crate::ops::tests_support::{icosphere, Lcg};
 
 fn sqr(a: [f64; 3], b: [f64; 3]) -> f64 {
     (0..3).map(|d| (a[d] - b[d]) * (a[d] - b[d])).sum()
