@@ -1,7 +1,8 @@
 //! Strict construction of a half-edge mesh from triangle arrays.
 //!
 //! [`Mesh::from_triangles`] accepts only input that a half-edge mesh represents exactly: every
-//! index in range, no face repeating a vertex, finite coordinates, every edge shared by at most
+//! index in range, no face repeating a vertex, coordinates in the
+//! [supported range](crate::range), every edge shared by at most
 //! two faces traversing it in opposite directions, every vertex a single fan. Anything else is a
 //! [`BuildError`] naming the offending element; `meshcore::import` detects and repairs such
 //! input. Isolated vertices and zero-area faces are accepted.
@@ -20,7 +21,7 @@ use crate::mesh::Mesh;
 use rayon::prelude::*;
 
 /// Why a triangle list cannot be built into a half-edge mesh as it is.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum BuildError {
     /// More elements than `u32` handles can name.
     #[error("too many {what}: {count} (at most {} are supported)", u32::MAX - 1)]
@@ -30,12 +31,9 @@ pub enum BuildError {
         /// How many were given.
         count: usize,
     },
-    /// A vertex coordinate is NaN or infinite.
-    #[error("vertex {vertex} has a non-finite coordinate")]
-    NonFiniteCoordinate {
-        /// The vertex index.
-        vertex: u32,
-    },
+    /// A vertex coordinate is NaN, infinite or outside the [supported range](crate::range).
+    #[error(transparent)]
+    Coordinate(#[from] crate::range::CoordinateError),
     /// A face index does not name a vertex.
     #[error(
         "face {face} corner {corner} refers to vertex {index}, but there are {n_vertices} vertices"
@@ -121,12 +119,7 @@ impl Mesh {
                 count: nf,
             });
         }
-        if let Some(v) = positions
-            .iter()
-            .position(|p| !p.iter().all(|c| c.is_finite()))
-        {
-            return Err(BuildError::NonFiniteCoordinate { vertex: v as u32 });
-        }
+        crate::range::check_coordinates(&positions)?;
         for (f, t) in faces.iter().enumerate() {
             for (k, &i) in t.iter().enumerate() {
                 if i as usize >= n {
@@ -352,6 +345,7 @@ fn conflict_error(d: usize, faces: &[[u32; 3]], out: &[u32], start: &[u32]) -> B
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::range::CoordinateError;
 
     fn pts(n: usize) -> Vec<[f64; 3]> {
         (0..n)
@@ -397,8 +391,17 @@ mod tests {
         let mut p = pts(3);
         p[1][2] = f64::NAN;
         assert_eq!(
+            Mesh::from_triangles(p.clone(), &[[0, 1, 2]]).unwrap_err(),
+            BuildError::Coordinate(CoordinateError::NonFinite { vertex: 1 })
+        );
+        p[1][2] = 0.0;
+        p[2][0] = -1e31;
+        assert_eq!(
             Mesh::from_triangles(p, &[[0, 1, 2]]).unwrap_err(),
-            BuildError::NonFiniteCoordinate { vertex: 1 }
+            BuildError::Coordinate(CoordinateError::OutOfRange {
+                vertex: 2,
+                value: -1e31
+            })
         );
     }
 

@@ -11,6 +11,7 @@
 //! - [`edit`]: `split_edge`, `flip_edge`, `collapse_edge`, `delete_face`, `compact`.
 //! - [`validate`](mod@validate): the complete invariant check.
 //! - [`generate`]: grids, icospheres, tori for tests and benchmarks.
+//! - [`range`](mod@range): the coordinate range every geometric entry point accepts.
 //! - [`queries`]: Euler characteristic, components, boundary loops, normals, areas, lengths.
 //! - [`import`]: defect detection on raw arrays, strict and repair import, OBJ read and write.
 //! - [`remesh`]: the paper's topology correction, continuous and isotropic remeshing, UV seams
@@ -45,6 +46,7 @@ pub mod import;
 pub mod mesh;
 pub mod ops;
 pub mod queries;
+pub mod range;
 pub mod raster;
 pub mod remesh;
 pub mod spatial;

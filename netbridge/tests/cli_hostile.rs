@@ -13,8 +13,11 @@ fn temp(name: &str) -> std::path::PathBuf {
     dir.join(name)
 }
 
+/// A closed tetrahedron, in a file of its own per call (tests run in parallel).
 fn tetrahedron() -> std::path::PathBuf {
-    let p = temp("tet.obj");
+    static CALLS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let k = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let p = temp(&format!("tet{k}.obj"));
     std::fs::write(
         &p,
         "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n",
@@ -98,4 +101,148 @@ fn write_zero_offsets() -> std::path::PathBuf {
     let a = netbridge::tensor::Array::from_vec(&[n, 3], vec![0.0f32; 3 * n]).unwrap();
     netbridge::tensor::write_npy(&p, &a).unwrap();
     p
+}
+
+/// A 2 x 2 grid of 8 faces with spacing `s`, as an OBJ file.
+fn grid_obj(name: &str, s: f64) -> std::path::PathBuf {
+    let mut text = String::new();
+    for j in 0..3 {
+        for i in 0..3 {
+            text += &format!("v {:e} {:e} 0\n", f64::from(i) * s, f64::from(j) * s);
+        }
+    }
+    for j in 0..2 {
+        for i in 0..2 {
+            let a = j * 3 + i + 1;
+            text += &format!("f {a} {} {}\nf {a} {} {}\n", a + 1, a + 4, a + 4, a + 3);
+        }
+    }
+    let p = temp(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+#[test]
+fn coordinates_past_the_supported_range_are_refused_naming_file_and_vertex() {
+    // 1e154 made `closest` and `remesh` panic inside the f32 tree, `correct` return its input
+    // unchanged with exit 0; 1e308 gave `inf` coordinates.
+    let points = temp("q.npy");
+    let q = netbridge::tensor::Array::from_vec(&[1, 3], vec![0.5f64, 0.5, 1.0]).unwrap();
+    netbridge::tensor::write_npy(&points, &q).unwrap();
+    for s in [1e154, 1e39, 2.5e307] {
+        let obj = grid_obj(&format!("far{s:e}.obj"), s);
+        let obj = obj.to_str().unwrap();
+        let out = temp("far-out.obj");
+        let out = out.to_str().unwrap();
+        let target = format!("{:e}", s / 3.0);
+        for args in [
+            vec!["correct", obj, out, "--max-edge", &target],
+            vec!["remesh", obj, out, "--target-edge", &target],
+            vec![
+                "closest",
+                obj,
+                "--points",
+                points.to_str().unwrap(),
+                "--out",
+                temp("c.npz").to_str().unwrap(),
+            ],
+            vec!["repair", obj, out],
+        ] {
+            let (code, err) = run(&args);
+            assert_eq!(code, 1, "{args:?}: {err}");
+            assert!(
+                err.contains(obj) && err.contains("vertex 1") && err.contains("supported range"),
+                "{args:?}: {err}"
+            );
+        }
+        let o = meshlam().args(["inspect", obj]).output().unwrap();
+        assert_eq!(o.status.code(), Some(0));
+        let text = String::from_utf8_lossy(&o.stdout);
+        assert!(
+            text.contains("8 vertices outside the supported coordinate range"),
+            "{text}"
+        );
+    }
+    // Just inside the range the commands run.
+    let obj = grid_obj("edge.obj", 2f64.powi(99));
+    let (code, err) = run(&[
+        "correct",
+        obj.to_str().unwrap(),
+        temp("edge-out.obj").to_str().unwrap(),
+        "--max-edge",
+        "1e30",
+    ]);
+    assert_eq!(code, 0, "{err}");
+}
+
+#[test]
+fn messages_name_the_file_the_line_and_the_flag() {
+    let obj = temp("zero.obj");
+    std::fs::write(&obj, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n").unwrap();
+    let (code, err) = run(&[
+        "operator",
+        obj.to_str().unwrap(),
+        "--kind",
+        "cotan",
+        "--out",
+        temp("l.npz").to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1);
+    assert!(
+        err.contains("zero.obj: line 4") && err.contains("OBJ indices start at 1"),
+        "{err}"
+    );
+    let bad = temp("bad.obj");
+    std::fs::write(&bad, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 x\n").unwrap();
+    let (code, err) = run(&["bench", "build", bad.to_str().unwrap()]);
+    assert_eq!(code, 1);
+    assert!(err.contains("bad.obj: line 4"), "{err}");
+    // A model path that is a directory.
+    let dir = temp("model.npz");
+    std::fs::create_dir_all(&dir).unwrap();
+    let (code, err) = run(&[
+        "pose",
+        dir.to_str().unwrap(),
+        "--out",
+        temp("x.npy").to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1);
+    assert!(
+        err.contains("model.npz: is a directory") && !err.contains("os error 22"),
+        "{err}"
+    );
+    // A float array given to --lock names the flag and the file.
+    let lock = temp("lock.npy");
+    let a = netbridge::tensor::Array::from_vec(&[2], vec![0.0f64, 1.0]).unwrap();
+    netbridge::tensor::write_npy(&lock, &a).unwrap();
+    let (code, err) = run(&[
+        "correct",
+        tetrahedron().to_str().unwrap(),
+        temp("t-out.obj").to_str().unwrap(),
+        "--max-edge",
+        "0.5",
+        "--lock",
+        lock.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1);
+    assert!(err.contains("--lock") && err.contains("lock.npy"), "{err}");
+    // A full disk names the output file and prints nothing else.
+    if std::path::Path::new("/dev/full").exists() {
+        let points = temp("q1.npy");
+        let q = netbridge::tensor::Array::from_vec(&[1, 3], vec![0.1f64, 0.2, 0.3]).unwrap();
+        netbridge::tensor::write_npy(&points, &q).unwrap();
+        let (code, err) = run(&[
+            "closest",
+            tetrahedron().to_str().unwrap(),
+            "--points",
+            points.to_str().unwrap(),
+            "--out",
+            "/dev/full",
+        ]);
+        assert_eq!(code, 1);
+        assert_eq!(
+            err.trim(),
+            "meshlam: error: /dev/full: No space left on device (os error 28)"
+        );
+    }
 }

@@ -198,7 +198,7 @@ pub fn carry_weights(
     for (v, r) in pw.outer_iterator().enumerate() {
         row.clear();
         row.extend(r.iter().filter(|(_, x)| **x != 0.0).map(|(j, &x)| (j, x)));
-        let sum: f64 = row.iter().map(|e| e.1).sum();
+        let sum: f64 = row.iter().map(|e| e.1).sum::<f64>() + 0.0;
         if !(sum > 0.0 && sum.is_finite()) {
             return Err(CarryError::WeightSum { vertex: v, sum });
         }

@@ -18,7 +18,7 @@
 
 use crate::dtype::DType;
 use crate::model::{Basis, BasisData, Eyelids, HeadModel, HeadModelParts, ModelError, UvLayout};
-use crate::pickle::{load_pickle, NdArray, PickleError, Value};
+use crate::pickle::{NdArray, PickleError, Value};
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -58,6 +58,14 @@ pub enum FlameError {
         path: String,
         /// The unpickler's error.
         source: PickleError,
+    },
+    /// The file could not be read.
+    #[error("{path}: {message}")]
+    Io {
+        /// The file.
+        path: String,
+        /// The operating system's error.
+        message: String,
     },
     /// The top-level object is not a dict.
     #[error("the file holds a {found}, not a dict")]
@@ -440,7 +448,15 @@ pub fn flame_parts(d: &Value, opts: &FlameOptions) -> Result<HeadModelParts, Fla
 }
 
 fn pickle_at(path: &Path) -> Result<Value, FlameError> {
-    load_pickle(path).map_err(|source| FlameError::Pickle {
+    let io = |message: String| FlameError::Io {
+        path: path.display().to_string(),
+        message,
+    };
+    if path.is_dir() {
+        return Err(io("is a directory, not a pickle file".into()));
+    }
+    let bytes = std::fs::read(path).map_err(|e| io(e.to_string()))?;
+    crate::pickle::unpickle(&bytes).map_err(|source| FlameError::Pickle {
         path: path.display().to_string(),
         source,
     })

@@ -537,7 +537,8 @@ impl HeadModel {
         }
         let weights_csr = parts.skin_weights.to_csr();
         for (vertex, row) in weights_csr.outer_iterator().enumerate() {
-            let sum: f64 = row.data().iter().sum();
+            // A float sum starts at -0.0: adding 0.0 reports an empty row as 0, not -0.
+            let sum: f64 = row.data().iter().sum::<f64>() + 0.0;
             if (sum - 1.0).abs() > WEIGHT_SUM_TOLERANCE {
                 return Err(ModelError::WeightSum { vertex, sum });
             }

@@ -215,6 +215,15 @@ fn model_checks_name_the_offending_element() {
         HeadModel::new(p).unwrap_err(),
         ModelError::WeightSum { vertex: 2, .. }
     ));
+    // A vertex with no weights at all: its sum reads 0, not the "-0" an empty float sum gives.
+    let mut p = tiny_parts();
+    let mut w = sprs::TriMat::new((3, 2));
+    w.add_triplet(0, 0, 1.0);
+    w.add_triplet(2, 1, 1.0);
+    p.skin_weights = w.to_csr();
+    let e = HeadModel::new(p).unwrap_err();
+    assert!(matches!(e, ModelError::WeightSum { vertex: 1, sum } if sum.to_bits() == 0));
+    assert!(e.to_string().contains("sum to 0,"), "{e}");
     let mut p = tiny_parts();
     p.faces = vec![[0, 1, 3]];
     assert!(matches!(

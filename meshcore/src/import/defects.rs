@@ -135,6 +135,9 @@ pub struct DefectReport {
     pub out_of_range_indices: Vec<OutOfRangeIndex>,
     /// Vertices with a NaN or infinite coordinate.
     pub nonfinite_vertices: Vec<u32>,
+    /// Vertices with a finite coordinate outside the [supported range](crate::range)
+    /// (magnitude above 2^100); both import modes refuse them.
+    pub out_of_range_vertices: Vec<u32>,
     /// In-range faces naming a vertex twice.
     pub repeated_vertex_faces: Vec<RepeatedVertexFace>,
     /// Valid faces with area at most the tolerance.
@@ -167,6 +170,7 @@ impl DefectReport {
     pub fn n_defects(&self) -> usize {
         self.out_of_range_indices.len()
             + self.nonfinite_vertices.len()
+            + self.out_of_range_vertices.len()
             + self.repeated_vertex_faces.len()
             + self.degenerate_faces.len()
             + self.duplicate_faces.len()
@@ -194,6 +198,12 @@ impl fmt::Display for DefectReport {
             parts.push(format!(
                 "{} non-finite vertices (first: {v})",
                 self.nonfinite_vertices.len()
+            ));
+        }
+        if let Some(v) = self.out_of_range_vertices.first() {
+            parts.push(format!(
+                "{} vertices outside the supported coordinate range (first: {v})",
+                self.out_of_range_vertices.len()
             ));
         }
         if let Some(d) = self.repeated_vertex_faces.first() {
@@ -350,6 +360,10 @@ pub(crate) fn analyze(
         .map(|p| p.iter().all(|c| c.is_finite()))
         .collect();
     r.nonfinite_vertices = (0..n).filter(|&v| !finite[v]).map(|v| v as u32).collect();
+    r.out_of_range_vertices = (0..n)
+        .filter(|&v| finite[v] && crate::range::check_point(v, positions[v]).is_err())
+        .map(|v| v as u32)
+        .collect();
 
     // Per-face classification.
     let mut referenced = vec![false; n];

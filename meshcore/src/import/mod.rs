@@ -98,6 +98,10 @@ pub enum ImportError {
         /// How many were given.
         count: usize,
     },
+    /// A vertex has a finite coordinate outside the [supported range](crate::range): the
+    /// mesh is in the wrong unit, which no repair can fix.
+    #[error(transparent)]
+    Coordinate(crate::range::CoordinateError),
     /// The options are not usable.
     #[error("invalid import options: {0}")]
     InvalidOptions(String),

@@ -1,5 +1,8 @@
 //! Repair mode: turns any raw face list into a consistently oriented two-manifold.
 //!
+//! A finite coordinate outside the [supported range](crate::range) is refused
+//! ([`ImportError::Coordinate`]): it means the wrong unit, not a defect a repair can fix.
+//!
 //! The steps, each recorded in the [`RepairReport`] with the input indices involved:
 //! 1. Drop faces with an out-of-range index, a repeated vertex, a non-finite vertex, zero area
 //!    (up to the tolerance), and every duplicate but the first of each duplicate group.
@@ -219,6 +222,12 @@ pub(crate) fn repair_arrays(
     opts: &ImportOptions,
 ) -> Result<RepairedArrays, ImportError> {
     let a = analyze(positions, faces, opts)?;
+    let far = a.report.out_of_range_vertices.first();
+    if let Some(e) =
+        far.and_then(|&v| crate::range::check_point(v as usize, positions[v as usize]).err())
+    {
+        return Err(ImportError::Coordinate(e));
+    }
     let before = a.report;
     let m = faces.len();
 

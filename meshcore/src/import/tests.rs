@@ -145,6 +145,35 @@ fn nonfinite_vertices_are_listed_and_their_faces_not_degenerate() {
 }
 
 #[test]
+fn coordinates_past_the_range_are_reported_and_refused_by_both_modes() {
+    use crate::range::CoordinateError;
+    let p = [
+        [0.0, 0.0, 0.0],
+        [1e154, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [0.0, 0.0, -1e30],
+    ];
+    let f = [[0u32, 1, 2], [0, 2, 3]];
+    let r = inspect(&p, &f, &opts()).unwrap();
+    assert_eq!(r.out_of_range_vertices, vec![1]);
+    assert!(r.nonfinite_vertices.is_empty());
+    assert!(r.to_string().contains("outside the supported coordinate range"), "{r}");
+    assert!(matches!(
+        import_strict(&p, &f, &opts()).unwrap_err(),
+        ImportError::Defects(r) if r.out_of_range_vertices == vec![1]
+    ));
+    assert!(matches!(
+        import_repair(&p, &f, &opts()).unwrap_err(),
+        ImportError::Coordinate(CoordinateError::OutOfRange { vertex: 1, value }) if value == 1e154
+    ));
+    // Just inside the range (and a tiny triangle) both import.
+    let mut q = p;
+    q[1][0] = crate::range::MAX_COORDINATE;
+    assert!(import_strict(&q, &f, &opts()).is_ok());
+    assert!(import_repair(&q, &f, &opts()).is_ok());
+}
+
+#[test]
 fn faces_repeating_a_vertex_are_listed() {
     let p = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
     let r = inspect(&p, &[[0u32, 0, 1], [1, 2, 2], [2, 0, 2]], &opts()).unwrap();

@@ -19,12 +19,9 @@ pub enum OpsError {
         /// The number of vertices.
         n_vertices: usize,
     },
-    /// A vertex coordinate is NaN or infinite.
-    #[error("vertex {vertex} has a non-finite coordinate")]
-    NonFinite {
-        /// The vertex.
-        vertex: usize,
-    },
+    /// A vertex coordinate is NaN, infinite or outside the [supported range](crate::range).
+    #[error(transparent)]
+    Coordinate(#[from] crate::range::CoordinateError),
     /// An array does not have the length the operator needs.
     #[error("{what}: expected length {expected}, got {got}")]
     Shape {
@@ -84,7 +81,8 @@ pub fn check_faces(n_vertices: usize, faces: &[[u32; 3]]) -> Result<(), OpsError
     Ok(())
 }
 
-/// Checks that every coordinate is finite and every face index is in range.
+/// Checks that every coordinate is in the [supported range](crate::range) and every face index
+/// is in range.
 ///
 /// ```
 /// use meshcore::ops::error::check_mesh;
@@ -92,11 +90,6 @@ pub fn check_faces(n_vertices: usize, faces: &[[u32; 3]]) -> Result<(), OpsError
 /// assert!(check_mesh(&[[f64::NAN; 3]], &[]).is_err());
 /// ```
 pub fn check_mesh(positions: &[[f64; 3]], faces: &[[u32; 3]]) -> Result<(), OpsError> {
-    if let Some(v) = positions
-        .iter()
-        .position(|p| !p.iter().all(|c| c.is_finite()))
-    {
-        return Err(OpsError::NonFinite { vertex: v });
-    }
+    crate::range::check_coordinates(positions)?;
     check_faces(positions.len(), faces)
 }

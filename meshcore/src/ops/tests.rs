@@ -195,7 +195,7 @@ fn errors_name_the_offender() {
     let v = [[0.0; 3], [1.0, 0.0, 0.0], [0.0, f64::INFINITY, 0.0]];
     assert_eq!(
         cotan_laplacian(&v, &[[0, 1, 2]]).unwrap_err(),
-        OpsError::NonFinite { vertex: 2 }
+        OpsError::Coordinate(crate::range::CoordinateError::NonFinite { vertex: 2 })
     );
     let v = [[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
     assert_eq!(

@@ -66,9 +66,9 @@ pub enum RasterError {
         /// Vertices given.
         n_vertices: usize,
     },
-    /// A vertex has a non-finite coordinate.
-    #[error("vertex {0} has a non-finite coordinate")]
-    NonFinite(usize),
+    /// A vertex coordinate is NaN, infinite or outside the [supported range](crate::range).
+    #[error(transparent)]
+    Coordinate(#[from] crate::range::CoordinateError),
     /// An image is not usable (sizes, non-finite values).
     #[error("image: {0}")]
     Image(String),
@@ -290,14 +290,9 @@ pub fn rasterize_into(
     Ok(())
 }
 
-/// Finite positions, and faces that refer to them.
+/// Positions in the supported range, and faces that refer to them.
 fn check_mesh(positions: &[[f64; 3]], faces: &[[u32; 3]]) -> Result<(), RasterError> {
-    if let Some(i) = positions
-        .iter()
-        .position(|p| !p.iter().all(|x| x.is_finite()))
-    {
-        return Err(RasterError::NonFinite(i));
-    }
+    crate::range::check_coordinates(positions)?;
     for (face, t) in faces.iter().enumerate() {
         if let Some(&vertex) = t.iter().find(|&&v| v as usize >= positions.len()) {
             return Err(RasterError::FaceIndex {

@@ -151,7 +151,9 @@ fn the_result_does_not_depend_on_the_thread_count_and_bad_input_is_an_error() {
     bad[3][1] = f64::NAN;
     assert_eq!(
         rasterize(&bad, &f, &cam, &RasterOptions::default()),
-        Err(RasterError::NonFinite(3))
+        Err(RasterError::Coordinate(
+            crate::range::CoordinateError::NonFinite { vertex: 3 }
+        ))
     );
     assert!(matches!(
         rasterize(&v, &[[0, 1, 99999]], &cam, &RasterOptions::default()),

@@ -135,6 +135,9 @@ pub enum ContinuousError {
         /// Given flags.
         got: usize,
     },
+    /// A vertex position is NaN, infinite or outside the [supported range](crate::range).
+    #[error(transparent)]
+    Coordinate(#[from] crate::range::CoordinateError),
 }
 
 struct Work {
@@ -430,6 +433,7 @@ pub fn continuous_remesh_step(
             got: params.locked.len(),
         });
     }
+    crate::range::check_mesh_coordinates(mesh)?;
     let mut m = mesh.clone();
     let maps = m.compact();
     let live: Vec<usize> = (0..cap).filter(|&i| maps.vertices[i].is_valid()).collect();

@@ -85,8 +85,9 @@ fn step(f: f32, towards_up: bool) -> f32 {
 }
 
 impl FaceBvh {
-    /// Builds the tree. Errors on an empty face list, an out-of-range index or a non-finite
-    /// coordinate. Degenerate faces are kept (their closest points are on their edges).
+    /// Builds the tree. Errors on an empty face list, an out-of-range index or a coordinate
+    /// outside the [supported range](crate::range). Degenerate faces are kept (their closest
+    /// points are on their edges).
     ///
     /// ```
     /// use meshcore::spatial::{FaceBvh, SpatialError};
@@ -94,12 +95,7 @@ impl FaceBvh {
     /// assert!(matches!(FaceBvh::new(&v, &[[0, 1, 3]]), Err(SpatialError::IndexOutOfRange { face: 0, .. })));
     /// ```
     pub fn new(positions: &[[f64; 3]], faces: &[[u32; 3]]) -> Result<Self, SpatialError> {
-        if let Some(v) = positions
-            .iter()
-            .position(|p| !p.iter().all(|c| c.is_finite()))
-        {
-            return Err(SpatialError::NonFiniteVertex { vertex: v });
-        }
+        crate::range::check_coordinates(positions)?;
         for (fi, f) in faces.iter().enumerate() {
             for &v in f {
                 if v as usize >= positions.len() {

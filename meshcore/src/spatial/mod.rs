@@ -51,12 +51,10 @@ pub enum SpatialError {
         /// The number of vertices.
         n_vertices: usize,
     },
-    /// A vertex coordinate is NaN or infinite.
-    #[error("vertex {vertex} has a non-finite coordinate")]
-    NonFiniteVertex {
-        /// The vertex.
-        vertex: usize,
-    },
+    /// A vertex coordinate is NaN, infinite or outside the [supported range](crate::range)
+    /// (the tree's boxes are `f32`).
+    #[error(transparent)]
+    Coordinate(#[from] crate::range::CoordinateError),
     /// A query point or ray has a NaN or infinite coordinate.
     #[error("query {query} has a non-finite coordinate")]
     NonFiniteQuery {

@@ -195,8 +195,34 @@ fn errors() {
     );
     assert_eq!(
         FaceBvh::new(&[[f64::NAN; 3]], &[[0, 0, 0]]).unwrap_err(),
-        SpatialError::NonFiniteVertex { vertex: 0 }
+        SpatialError::Coordinate(crate::range::CoordinateError::NonFinite { vertex: 0 })
     );
+}
+
+/// A 2 x 2 grid of 8 faces with spacing `s`.
+fn grid_at(s: f64) -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
+    let (v, f) = crate::generate::grid(2, 2);
+    (v.into_iter().map(|p| p.map(|c| c * s)).collect(), f)
+}
+
+#[test]
+fn coordinates_past_the_range_are_refused_and_the_edge_of_the_range_works() {
+    // 1e154 used to reach the f32 boxes of obvhs and panic inside its build.
+    for s in [1e154, 1e39, 1e31, f64::MAX / 4.0] {
+        let (v, f) = grid_at(s);
+        assert!(matches!(
+            FaceBvh::new(&v, &f).unwrap_err(),
+            SpatialError::Coordinate(crate::range::CoordinateError::OutOfRange { .. })
+        ));
+    }
+    // Half the largest coordinate: the tree builds and answers exactly.
+    let s = crate::range::MAX_COORDINATE / 2.0;
+    let (v, f) = grid_at(s);
+    let bvh = FaceBvh::new(&v, &f).unwrap();
+    let hit = bvh.closest_point([0.25 * s, 0.75 * s, 0.5 * s]).unwrap();
+    let want = [0.25 * s, 0.75 * s, 0.0];
+    assert!((0..3).all(|d| (hit.point[d] - want[d]).abs() <= 1e-12 * s));
+    assert!((hit.sqr_distance / (0.25 * s * s) - 1.0).abs() <= 1e-12);
 }
 
 #[test]

@@ -41,10 +41,21 @@ pub fn closest_npz(
     faces: &[[u32; 3]],
     points: &[[f64; 3]],
 ) -> Result<Tensors, CliError> {
-    let bvh = FaceBvh::new(positions, faces).map_err(|e| CliError::Invalid(e.to_string()))?;
+    closest_named(positions, faces, points, ["mesh", "points"])
+}
+
+/// [`closest_npz`] with errors prefixed by the mesh's and the points' names.
+fn closest_named(
+    positions: &[[f64; 3]],
+    faces: &[[u32; 3]],
+    points: &[[f64; 3]],
+    [mesh, queries]: [&str; 2],
+) -> Result<Tensors, CliError> {
+    let bvh = FaceBvh::new(positions, faces)
+        .map_err(|e| CliError::Invalid(format!("{mesh}: {e}")))?;
     let res = bvh
         .closest_points(points)
-        .map_err(|e| CliError::Invalid(e.to_string()))?;
+        .map_err(|e| CliError::Invalid(format!("{queries}: {e}")))?;
     let q = res.len();
     let arr = |shape: &[usize], v: Vec<f64>| Array::from_vec(shape, v).map_err(CliError::other);
     let mut z = Tensors::new("closest.npz");
@@ -91,7 +102,8 @@ fn read_points(path: &std::path::Path) -> Result<Vec<[f64; 3]>, CliError> {
 pub fn run(args: ClosestArgs) -> Result<(), CliError> {
     let (v, f) = load_triangles(&args.mesh)?;
     let points = read_points(&args.points)?;
-    let z = closest_npz(&v, &f, &points)?;
+    let names = [args.mesh.display(), args.points.display()].map(|n| n.to_string());
+    let z = closest_named(&v, &f, &points, [&names[0], &names[1]])?;
     write_npz(&args.out, &z, Compression::Stored).map_err(CliError::other)?;
     crate::cli::out!(
         "{}",

@@ -96,7 +96,9 @@ fn read_indices(path: &Path) -> Result<Vec<usize>, CliError> {
     if crate::tensor::TensorFormat::of_path(path).is_some() {
         let t = crate::tensor::read_tensors(path).map_err(CliError::other)?;
         let (_, a) = t.pick(&["locked", "indices"]).map_err(CliError::other)?;
-        return a.to_index_vec().map_err(CliError::other);
+        return a
+            .to_index_vec()
+            .map_err(|e| CliError::Invalid(format!("--lock {}: {e}", path.display())));
     }
     let text = std::fs::read_to_string(path).map_err(|source| CliError::Io {
         path: path.display().to_string(),

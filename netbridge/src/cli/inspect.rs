@@ -4,7 +4,8 @@
 //! With `--json` it prints one object whose keys `vertices`, `faces`, `edges`, `components`,
 //! `boundary_loops`, `euler_characteristic`, `non_manifold_edges`, `non_manifold_vertices`,
 //! `degenerate_faces`, `duplicate_faces`, `orientation_conflicts`, `unreferenced_vertices`,
-//! `nonfinite_vertices`, `out_of_range_indices` (and `valid_faces`, `boundary_edges`,
+//! `nonfinite_vertices`, `out_of_range_vertices` (coordinates past the supported magnitude
+//! 2^100), `out_of_range_indices` (and `valid_faces`, `boundary_edges`,
 //! `repeated_vertex_faces`, `texcoords`) are counts (`duplicate_faces` counts the faces beyond
 //! the first of each group), `clean` says whether no defect was found, and `details` lists
 //! the offending indices of every class (0-based).
@@ -44,7 +45,8 @@ pub fn run(args: InspectArgs) -> Result<(), CliError> {
         v["texcoords"] = json!(data.texcoords.len());
         crate::cli::out!("{}", serde_json::to_string(&v).map_err(CliError::other)?)?;
     } else {
-        print!("{}", report_text(&args.mesh.display().to_string(), &report));
+        let text = report_text(&args.mesh.display().to_string(), &report, &data.face_lines);
+        crate::cli::out!("{}", text.trim_end_matches('\n'))?;
     }
     Ok(())
 }
@@ -135,6 +137,7 @@ pub fn report_to_json(r: &DefectReport) -> Value {
         "orientation_conflicts": r.orientation_conflicts.len(),
         "unreferenced_vertices": r.unreferenced_vertices.len(),
         "nonfinite_vertices": r.nonfinite_vertices.len(),
+        "out_of_range_vertices": r.out_of_range_vertices.len(),
         "out_of_range_indices": r.out_of_range_indices.len(),
         "repeated_vertex_faces": r.repeated_vertex_faces.len(),
         "clean": r.is_clean(),
@@ -142,6 +145,7 @@ pub fn report_to_json(r: &DefectReport) -> Value {
             "out_of_range_indices": r.out_of_range_indices.iter()
                 .map(|d| json!({"face": d.face, "corner": d.corner, "value": d.value})).collect::<Vec<_>>(),
             "nonfinite_vertices": r.nonfinite_vertices,
+            "out_of_range_vertices": r.out_of_range_vertices,
             "repeated_vertex_faces": r.repeated_vertex_faces.iter()
                 .map(|d| json!({"face": d.face, "vertex": d.vertex})).collect::<Vec<_>>(),
             "degenerate_faces": r.degenerate_faces.iter()
@@ -158,8 +162,9 @@ pub fn report_to_json(r: &DefectReport) -> Value {
     })
 }
 
-/// The text output: the summary counts, then one line per defect class with its first indices.
-pub(crate) fn report_text(name: &str, r: &DefectReport) -> String {
+/// The text output: the summary counts, then one line per defect class with its first indices
+/// (out-of-range indices by the file's line, `face_lines`, and as 1-based OBJ indices).
+pub(crate) fn report_text(name: &str, r: &DefectReport, face_lines: &[u32]) -> String {
     fn head<T: std::fmt::Debug>(items: &[T]) -> String {
         let shown: Vec<String> = items.iter().take(8).map(|x| format!("{x:?}")).collect();
         let more = if items.len() > 8 {
@@ -182,7 +187,10 @@ pub(crate) fn report_text(name: &str, r: &DefectReport) -> String {
     let oor: Vec<(u32, u8, i64)> = r
         .out_of_range_indices
         .iter()
-        .map(|d| (d.face, d.corner, d.value))
+        .map(|d| {
+            let line = face_lines.get(d.face as usize).copied().unwrap_or(0);
+            (line, d.corner, d.value.saturating_add(1))
+        })
         .collect();
     let rep: Vec<(u32, u32)> = r
         .repeated_vertex_faces
@@ -193,9 +201,9 @@ pub(crate) fn report_text(name: &str, r: &DefectReport) -> String {
     let nme: Vec<[u32; 2]> = r.non_manifold_edges.iter().map(|d| d.vertices).collect();
     let nmv: Vec<u32> = r.non_manifold_vertices.iter().map(|d| d.vertex).collect();
     let oc: Vec<[u32; 2]> = r.orientation_conflicts.iter().map(|d| d.faces).collect();
-    let lines: [(&str, usize, String); 9] = [
+    let lines: [(&str, usize, String); 10] = [
         (
-            "out-of-range indices (face, corner, value)",
+            "out-of-range indices (line, corner, 1-based index; OBJ indices start at 1)",
             oor.len(),
             head(&oor),
         ),
@@ -203,6 +211,11 @@ pub(crate) fn report_text(name: &str, r: &DefectReport) -> String {
             "non-finite vertices",
             r.nonfinite_vertices.len(),
             head(&r.nonfinite_vertices),
+        ),
+        (
+            "vertices outside the supported coordinate range (magnitude above 2^100)",
+            r.out_of_range_vertices.len(),
+            head(&r.out_of_range_vertices),
         ),
         (
             "faces repeating a vertex (face, vertex)",
@@ -301,9 +314,9 @@ mod tests {
         let p = write_tmp("d.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 7\n");
         let data = read_mesh(&p).unwrap();
         let r = inspect_data(&p, &data, &ImportOptions::default()).unwrap();
-        let t = report_text("d.obj", &r);
+        let t = report_text("d.obj", &r, &data.face_lines);
         assert!(
-            t.contains("1 out-of-range indices (face, corner, value): (0, 2, 6)"),
+            t.contains("1 out-of-range indices (line, corner, 1-based index; OBJ indices start at 1): (4, 2, 7)"),
             "{t}"
         );
     }

@@ -61,7 +61,7 @@ pub type Triangles = (Vec<[f64; 3]>, Vec<[u32; 3]>);
 /// assert!(f.iter().flatten().all(|&i| (i as usize) < v.len()));
 /// ```
 pub fn load_triangles(path: &Path) -> Result<Triangles, CliError> {
-    let data = meshcore::import::read_obj(path).map_err(CliError::other)?;
+    let data = meshcore::import::read_obj(path).map_err(|e| super::inspect::obj_error(path, e))?;
     let faces = checked_faces(path, &data)?;
     Ok((data.positions, faces))
 }
@@ -77,10 +77,16 @@ pub(crate) fn checked_faces(
         let mut t = [0u32; 3];
         for k in 0..3 {
             if f[k] < 0 || f[k] as usize >= n || f[k] > u32::MAX as i64 {
+                let line = data.face_lines.get(fi).copied().unwrap_or(0);
+                let hint = if f[k] == -1 {
+                    " (OBJ indices start at 1)"
+                } else {
+                    ""
+                };
                 return Err(CliError::Invalid(format!(
-                    "{}: face {fi} refers to vertex {} but there are {n} vertices",
+                    "{}: line {line}: vertex index {} (1-based) is out of range: there are {n} vertices{hint}",
                     path.display(),
-                    f[k]
+                    f[k].saturating_add(1)
                 )));
             }
             t[k] = f[k] as u32;

@@ -362,11 +362,12 @@ pub fn model_from_npz(z: &Tensors) -> Result<HeadModel, ModelIoError> {
         }
         None => Basis::empty(n),
     };
-    let w = c.shaped("weights", &[Some(n), None])?;
-    let k = w.shape()[1];
-    let skin_weights = dense_to_sparse(&c.f64s("weights", w)?, n, k);
-    let jr = c.shaped("J_regressor", &[Some(k), Some(n)])?;
+    // The joint count comes from the regressor; the weights are checked against it.
+    let jr = c.shaped("J_regressor", &[None, Some(n)])?;
+    let k = jr.shape()[0];
     let joint_regressor = dense_to_sparse(&c.f64s("J_regressor", jr)?, k, n);
+    let w = c.shaped("weights", &[Some(n), Some(k)])?;
+    let skin_weights = dense_to_sparse(&c.f64s("weights", w)?, n, k);
     let kt = c.shaped("kintree_table", &[Some(2), Some(k)])?;
     let parents = parents_from_kintree(&c.i64s("kintree_table", kt)?, k)?;
     let f = c.shaped("f", &[None, Some(3)])?;

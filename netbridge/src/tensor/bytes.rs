@@ -87,7 +87,7 @@ pub(crate) fn read_aligned(
 ) -> Result<(Arc<Vec<u64>>, usize), super::TensorError> {
     use super::TensorError;
     use std::io::Read;
-    let mut f = std::fs::File::open(path).map_err(|e| TensorError::io(name, e))?;
+    let mut f = TensorError::open(path, name)?;
     let len = f.metadata().map_err(|e| TensorError::io(name, e))?.len();
     let len = usize::try_from(len)
         .map_err(|_| TensorError::format(name, format!("{len} bytes do not fit in memory")))?;

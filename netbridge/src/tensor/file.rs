@@ -44,8 +44,9 @@ impl TensorFormat {
         }
         let name = path.display().to_string();
         let mut head = Vec::with_capacity(8);
-        std::fs::File::open(path)
-            .and_then(|f| f.take(8).read_to_end(&mut head))
+        TensorError::open(path, &name)?
+            .take(8)
+            .read_to_end(&mut head)
             .map_err(|e| TensorError::io(&name, e))?;
         if head.starts_with(b"\x93NUMPY") {
             Ok(TensorFormat::Npy)

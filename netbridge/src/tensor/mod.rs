@@ -130,6 +130,15 @@ impl TensorError {
         }
     }
 
+    /// Opens `path` for reading (`name` in errors); a directory is refused by name instead of
+    /// failing later with the operating system's "invalid argument".
+    pub(crate) fn open(path: &std::path::Path, name: &str) -> Result<std::fs::File, Self> {
+        if path.is_dir() {
+            return Err(TensorError::format(name, "is a directory, not a tensor file"));
+        }
+        std::fs::File::open(path).map_err(|e| TensorError::io(name, e))
+    }
+
     pub(crate) fn io(name: &str, source: std::io::Error) -> Self {
         TensorError::Io {
             name: name.to_string(),

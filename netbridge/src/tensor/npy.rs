@@ -193,6 +193,13 @@ fn parse_header(s: &str) -> Result<Header, String> {
         p.expect(b':')?;
         p.ws();
         match key.as_str() {
+            "descr" if p.s.get(p.i) == Some(&b'[') => {
+                return Err(
+                    "structured dtypes (records with named fields) are not supported: \
+                     save each field as its own array"
+                        .into(),
+                );
+            }
             "descr" => descr = Some(p.string()?),
             "fortran_order" => fortran = Some(p.boolean()?),
             "shape" => shape = Some(p.tuple()?),
@@ -508,6 +515,17 @@ mod tests {
             read_npy_bytes(&good, "t").unwrap()
         );
         std::fs::remove_file(&path).unwrap();
+    }
+
+    #[test]
+    fn a_structured_dtype_is_named_as_such() {
+        let mut b = MAGIC.to_vec();
+        b.extend_from_slice(&[1, 0]);
+        let dict = "{'descr': [('a', '<f4'), ('b', '<i4')], 'fortran_order': False, 'shape': (3,), }";
+        b.extend_from_slice(&(dict.len() as u16).to_le_bytes());
+        b.extend_from_slice(dict.as_bytes());
+        let e = read_npy_bytes(&b, "s.npy").unwrap_err().to_string();
+        assert!(e.contains("s.npy") && e.contains("structured dtypes"), "{e}");
     }
 
     #[test]

@@ -178,6 +178,9 @@ pub enum CorrectionError {
     /// A reference coordinate is not finite.
     #[error("reference vertex {0} has a non-finite coordinate")]
     NonFiniteReference(usize),
+    /// A vertex position is NaN, infinite or outside the [supported range](crate::range).
+    #[error(transparent)]
+    Coordinate(#[from] crate::range::CoordinateError),
     /// The splits would go past a bound: never more than 1e8 (refused before any work when
     /// the area alone needs twice that many faces of side `max_edge`: more memory than a
     /// machine has), and at most 64 times the sum over edges of `(length / max_edge)^2`, plus
@@ -525,6 +528,7 @@ pub fn correct_topology(
     if !(params.max_edge.is_finite() && params.max_edge > 0.0) {
         return Err(CorrectionError::InvalidMaxEdge(params.max_edge));
     }
+    crate::range::check_mesh_coordinates(mesh)?;
     // A mesh with tombstones is compacted first (a copy); a compact one is copied only once,
     // into arrays with room for the splits (`State::new`).
     let compacted = mesh.has_garbage().then(|| {

@@ -85,7 +85,6 @@ mod transfer;
 #[cfg(test)]
 mod tests;
 
-use crate::handles::VertexId;
 use crate::mesh::Mesh;
 use sprs::CsMat;
 
@@ -314,9 +313,9 @@ pub enum IsotropicError {
         /// The number of flags.
         got: usize,
     },
-    /// A vertex position is NaN or infinite.
-    #[error("vertex {0} has a non-finite position")]
-    NonFinitePosition(VertexId),
+    /// A vertex position is NaN, infinite or outside the [supported range](crate::range).
+    #[error(transparent)]
+    Coordinate(#[from] crate::range::CoordinateError),
     /// The input has no faces.
     #[error("the mesh has no faces")]
     NoFaces,

@@ -48,12 +48,7 @@ fn check(mesh: &Mesh, params: &IsotropicParams) -> Result<(), IsotropicError> {
             got: params.locked.len(),
         });
     }
-    if let Some(v) = mesh
-        .vertices()
-        .find(|&v| !mesh.position(v).iter().all(|x| x.is_finite()))
-    {
-        return Err(IsotropicError::NonFinitePosition(v));
-    }
+    crate::range::check_mesh_coordinates(mesh)?;
     if mesh.n_faces() == 0 {
         return Err(IsotropicError::NoFaces);
     }
@@ -278,9 +273,7 @@ pub(super) fn join_line_ends(work: &Mesh, feature: &mut [bool], max_gap: f64) ->
 
 fn surface_error(e: SpatialError) -> IsotropicError {
     match e {
-        SpatialError::NonFiniteVertex { vertex } => {
-            IsotropicError::NonFinitePosition(VertexId(vertex as u32))
-        }
+        SpatialError::Coordinate(c) => IsotropicError::Coordinate(c),
         _ => IsotropicError::NoFaces,
     }
 }

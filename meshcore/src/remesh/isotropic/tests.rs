@@ -2,6 +2,8 @@
 
 use super::*;
 use crate::generate;
+use crate::handles::VertexId;
+use crate::range::CoordinateError;
 
 fn mesh(t: generate::Triangles) -> Mesh {
     Mesh::from_triangles(t.0, &t.1).unwrap()
@@ -334,7 +336,16 @@ fn errors_name_the_offending_value() {
     nan.set_position(VertexId(3), [f64::NAN, 0.0, 0.0]);
     assert_eq!(
         isotropic_remesh(&nan, &IsotropicParams::new(0.3)).unwrap_err(),
-        IsotropicError::NonFinitePosition(VertexId(3))
+        IsotropicError::Coordinate(CoordinateError::NonFinite { vertex: 3 })
+    );
+    let mut far = m.clone();
+    far.set_position(VertexId(2), [0.0, 1e154, 0.0]);
+    assert_eq!(
+        isotropic_remesh(&far, &IsotropicParams::new(0.3)).unwrap_err(),
+        IsotropicError::Coordinate(CoordinateError::OutOfRange {
+            vertex: 2,
+            value: 1e154
+        })
     );
     assert!(matches!(
         isotropic_remesh(&m, &IsotropicParams::new(1e-9)).unwrap_err(),
