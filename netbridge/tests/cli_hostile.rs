@@ -246,3 +246,37 @@ fn messages_name_the_file_the_line_and_the_flag() {
         );
     }
 }
+
+#[test]
+fn a_repair_that_leaves_no_face_is_an_error_not_an_empty_output() {
+    // Four collinear points as a tetrahedron: every face is degenerate and dropped.
+    let obj = temp("collinear.obj");
+    std::fs::write(
+        &obj,
+        "v 0 0 0\nv 1 0 0\nv 2 0 0\nv 3 0 0\nf 1 2 3\nf 1 3 4\nf 1 4 2\nf 2 4 3\n",
+    )
+    .unwrap();
+    let empty = temp("empty.obj");
+    std::fs::write(&empty, "").unwrap();
+    let out = temp("collinear-out.obj");
+    let _ = std::fs::remove_file(&out);
+    for (input, want) in [
+        (
+            &obj,
+            "no face is left to work on: the import repair dropped all 4",
+        ),
+        (&empty, "the mesh has no faces"),
+    ] {
+        for args in [
+            vec!["correct", "--max-edge", "0.003"],
+            vec!["remesh", "--target-edge", "0.1"],
+        ] {
+            let mut args = args.clone();
+            args.extend([input.to_str().unwrap(), out.to_str().unwrap()]);
+            let (code, err) = run(&args);
+            assert_eq!(code, 1, "{args:?}: {err}");
+            assert!(err.contains(want), "{args:?}: {err}");
+            assert!(!out.exists());
+        }
+    }
+}

@@ -157,7 +157,11 @@ fn coordinates_past_the_range_are_reported_and_refused_by_both_modes() {
     let r = inspect(&p, &f, &opts()).unwrap();
     assert_eq!(r.out_of_range_vertices, vec![1]);
     assert!(r.nonfinite_vertices.is_empty());
-    assert!(r.to_string().contains("outside the supported coordinate range"), "{r}");
+    assert!(
+        r.to_string()
+            .contains("outside the supported coordinate range"),
+        "{r}"
+    );
     assert!(matches!(
         import_strict(&p, &f, &opts()).unwrap_err(),
         ImportError::Defects(r) if r.out_of_range_vertices == vec![1]
@@ -738,7 +742,7 @@ fn corner_uvs(m: &Mesh) -> Vec<[[u64; 2]; 3]> {
 fn obj_round_trip_is_lossless_with_seams_and_awkward_floats() {
     // A quad whose diagonal is a UV seam: 4 vertices, 6 texture coordinates.
     let text =
-        b"v 0.1 -0.0 1e-310\nv 1e300 0.30000000000000004 -2.5\nv 3.141592653589793 1 0\nv 0 1 7\n\
+        b"v 0.1 -0.0 1e-310\nv 1.2345678901234567e29 0.30000000000000004 -2.5\nv 3.141592653589793 1 0\nv 0 1 7\n\
 vt 0 0\nvt 1 0\nvt 1 1\nvt 0.25 0.5\nvt 0.75 0.5\nvt 0.1 0.9\nf 1/1 2/2 3/3\nf 1/4 3/5 4/6\n";
     let d = parse_obj(text).unwrap();
     let m = obj_to_mesh(&d, ImportMode::Strict, &opts()).unwrap().mesh;

@@ -166,10 +166,14 @@ fn the_result_does_not_depend_on_the_thread_count_and_bad_input_is_an_error() {
     (c.width, c.height) = (32768, 32768);
     let e = rasterize(&v, &f, &c, &RasterOptions::default()).unwrap_err();
     assert!(e.to_string().contains("exceeds"), "{e}");
-    // Huge coordinates are clipped at the guard band: finite results, never a panic.
+    // Huge coordinates are clipped at the guard band: finite results, never a panic; past
+    // the supported range they are refused.
     for scale in [1e30, 1e300] {
         let far = [[scale, 0.0, 1.0], [0.0, scale, 1.0], [0.0, 0.0, 1.0]];
-        let r = rasterize(&far, &[[0, 1, 2]], &cam, &RasterOptions::default()).unwrap();
+        let r = match rasterize(&far, &[[0, 1, 2]], &cam, &RasterOptions::default()) {
+            Err(RasterError::Coordinate(_)) if scale > crate::range::MAX_COORDINATE => continue,
+            r => r.unwrap(),
+        };
         for (i, &id) in r.face_id.iter().enumerate() {
             if id >= 0 {
                 assert!(r.depth[i].is_finite() && r.barycentric[i].iter().all(|x| x.is_finite()));

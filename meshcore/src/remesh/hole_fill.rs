@@ -325,6 +325,14 @@ pub(crate) fn plan_hole(
             }
         }
     }
+    // A loop of three edges that all border one outside face: its fill would double that
+    // triangle (the last two faces of a closed component shrunk below a tetrahedron).
+    if m == 3 {
+        let across: Vec<Option<FaceId>> = lp.iter().map(|&h| mesh.face(h.twin())).collect();
+        if across[0].is_some() && across.iter().all(|&g| g == across[0]) {
+            return None;
+        }
+    }
     Some(HolePlan {
         seed,
         removed: faces.into_iter().collect(),

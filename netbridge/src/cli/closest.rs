@@ -51,8 +51,8 @@ fn closest_named(
     points: &[[f64; 3]],
     [mesh, queries]: [&str; 2],
 ) -> Result<Tensors, CliError> {
-    let bvh = FaceBvh::new(positions, faces)
-        .map_err(|e| CliError::Invalid(format!("{mesh}: {e}")))?;
+    let bvh =
+        FaceBvh::new(positions, faces).map_err(|e| CliError::Invalid(format!("{mesh}: {e}")))?;
     let res = bvh
         .closest_points(points)
         .map_err(|e| CliError::Invalid(format!("{queries}: {e}")))?;

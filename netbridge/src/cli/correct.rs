@@ -20,7 +20,7 @@
 
 use super::bench::{time_op, BenchReport};
 use super::inspect::obj_error;
-use super::shared::{import_repaired, print_report, provenance_over_file, repair_arrays};
+use super::shared::{import_repaired, print_report, provenance_over_file};
 use super::CliError;
 use meshcore::import::{self, Repaired};
 use meshcore::remesh::{correct_topology, CorrectionParams};
@@ -222,7 +222,7 @@ pub fn correct_arrays(
     reference: Option<&[[f64; 3]]>,
     locked: Option<&[usize]>,
 ) -> Result<CorrectedArrays, CliError> {
-    let repaired = repair_arrays(positions, &super::shared::wide_faces(faces))?;
+    let repaired = super::shared::repair_surface(positions, &super::shared::wide_faces(faces))?;
     let params = params_for(&repaired, positions.len(), max_edge, reference, locked)?;
     let (c, report) = run_correction(&repaired, &params, positions.len())?;
     let face_provenance = c

@@ -196,7 +196,7 @@ pub fn remesh_arrays(
     faces: &[[u32; 3]],
     options: &RemeshOptions,
 ) -> Result<(meshcore::Mesh, sprs::CsMat<f64>, Value), CliError> {
-    let repaired = super::shared::repair_arrays(positions, &super::shared::wide_faces(faces))?;
+    let repaired = super::shared::repair_surface(positions, &super::shared::wide_faces(faces))?;
     let (out, report) = remesh_repaired(&repaired, positions.len(), options)?;
     let p = provenance_over_file(&out.provenance, &repaired.vertex_map, positions.len());
     Ok((out.mesh, p, report))
@@ -222,7 +222,7 @@ pub fn continuous_step_arrays(
 ) -> Result<ContinuousArrays, CliError> {
     use meshcore::remesh::continuous::{continuous_remesh_step, ContinuousParams, EdgeLength};
     let n = positions.len();
-    let repaired = super::shared::repair_arrays(positions, &super::shared::wide_faces(faces))?;
+    let repaired = super::shared::repair_surface(positions, &super::shared::wide_faces(faces))?;
     let map = &repaired.vertex_map;
     let lengths = match edge_length {
         [l] => EdgeLength::Uniform(*l),

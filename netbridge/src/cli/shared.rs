@@ -9,12 +9,33 @@ use sprs::{CsMat, TriMat};
 use std::path::Path;
 
 /// Reads `input` and imports it in repair mode; returns the mesh and the file's vertex count.
+/// A mesh the repair leaves without faces is an error (there is no surface to work on).
 pub(crate) fn import_repaired(input: &Path) -> Result<(Repaired, usize), CliError> {
     let data = read_mesh(input)?;
     let n_file = data.positions.len();
+    let name = input.display().to_string();
     let repaired = import::obj_to_mesh(&data, ImportMode::Repair, &ImportOptions::default())
-        .map_err(|e| CliError::Invalid(format!("{}: {e}", input.display())))?;
+        .map_err(|e| CliError::Invalid(format!("{name}: {e}")))?;
+    require_faces(&repaired, &name, false)?;
     Ok((repaired, n_file))
+}
+
+/// An error when the repaired mesh has no face, naming the first dropped one and why; with
+/// `empty_ok` an input that had no faces to begin with passes (empty in, empty out).
+pub(crate) fn require_faces(r: &Repaired, name: &str, empty_ok: bool) -> Result<(), CliError> {
+    let dropped = &r.report.dropped_faces;
+    if r.mesh.n_faces() > 0 || (empty_ok && dropped.is_empty()) {
+        return Ok(());
+    }
+    Err(CliError::Invalid(match dropped.first() {
+        None => format!("{name}: the mesh has no faces"),
+        Some(d) => format!(
+            "{name}: no face is left to work on: the import repair dropped all {} (face {}: {:?})",
+            dropped.len(),
+            d.face,
+            d.reason
+        ),
+    }))
 }
 
 /// Mesh arrays as parsed OBJ data (no UVs; face `i` on "line" `i + 1`), so array callers run
@@ -48,6 +69,17 @@ pub(crate) fn repair_arrays(
     .map_err(|e| CliError::Invalid(e.to_string()))
 }
 
+/// [`repair_arrays`] for commands that work on the surface: a repair that dropped every face is
+/// an error (an input without faces gives an empty result).
+pub(crate) fn repair_surface(
+    positions: &[[f64; 3]],
+    faces: &[[i64; 3]],
+) -> Result<Repaired, CliError> {
+    let r = repair_arrays(positions, faces)?;
+    require_faces(&r, "the mesh", true)?;
+    Ok(r)
+}
+
 /// A provenance matrix whose columns are the repaired mesh's vertices, over the file's `n_file`
 /// vertices instead: column `c` becomes column `vertex_map[c]`.
 pub(crate) fn provenance_over_file(
@@ -65,7 +97,8 @@ pub(crate) fn provenance_over_file(
 }
 
 /// Prints the report `v` of a run that wrote `output` from `input`: one JSON line with `json`,
-/// else `INPUT -> OUTPUT: SUMMARY (SECONDS s)`, the seconds taken from the report.
+/// else `INPUT -> OUTPUT: SUMMARY (SECONDS s)`, the seconds taken from the report, plus what the
+/// import repair did when it dropped or re-wound faces.
 pub(crate) fn print_report(
     json: bool,
     v: &Value,
@@ -76,8 +109,15 @@ pub(crate) fn print_report(
     if json {
         crate::cli::out!("{}", serde_json::to_string(v).map_err(CliError::other)?)?;
     } else {
+        let count = |key: &str| v[key].as_u64().unwrap_or(0);
+        let (dropped, rewound) = (count("import_dropped_faces"), count("import_rewound_faces"));
+        let import = if dropped + rewound > 0 {
+            format!("; the import repair dropped {dropped} faces and re-wound {rewound}")
+        } else {
+            String::new()
+        };
         crate::cli::out!(
-            "{} -> {}: {summary} ({:.3} s)",
+            "{} -> {}: {summary}{import} ({:.3} s)",
             input.display(),
             output.display(),
             v["seconds"].as_f64().unwrap_or(f64::NAN),

@@ -134,7 +134,10 @@ impl TensorError {
     /// failing later with the operating system's "invalid argument".
     pub(crate) fn open(path: &std::path::Path, name: &str) -> Result<std::fs::File, Self> {
         if path.is_dir() {
-            return Err(TensorError::format(name, "is a directory, not a tensor file"));
+            return Err(TensorError::format(
+                name,
+                "is a directory, not a tensor file",
+            ));
         }
         std::fs::File::open(path).map_err(|e| TensorError::io(name, e))
     }

@@ -521,11 +521,15 @@ mod tests {
     fn a_structured_dtype_is_named_as_such() {
         let mut b = MAGIC.to_vec();
         b.extend_from_slice(&[1, 0]);
-        let dict = "{'descr': [('a', '<f4'), ('b', '<i4')], 'fortran_order': False, 'shape': (3,), }";
+        let dict =
+            "{'descr': [('a', '<f4'), ('b', '<i4')], 'fortran_order': False, 'shape': (3,), }";
         b.extend_from_slice(&(dict.len() as u16).to_le_bytes());
         b.extend_from_slice(dict.as_bytes());
         let e = read_npy_bytes(&b, "s.npy").unwrap_err().to_string();
-        assert!(e.contains("s.npy") && e.contains("structured dtypes"), "{e}");
+        assert!(
+            e.contains("s.npy") && e.contains("structured dtypes"),
+            "{e}"
+        );
     }
 
     #[test]

@@ -725,6 +725,60 @@ mod tests {
     use super::*;
     use crate::generate;
 
+    /// Two faces on the same three vertices.
+    fn doubled_triangles(m: &Mesh) -> usize {
+        let mut sets: Vec<[u32; 3]> = m
+            .faces()
+            .map(|f| {
+                let mut t = m.face_vertices(f).map(|v| v.0);
+                t.sort_unstable();
+                t
+            })
+            .collect();
+        let n = sets.len();
+        sets.sort_unstable();
+        sets.dedup();
+        n - sets.len()
+    }
+
+    #[test]
+    fn a_closed_surface_never_shrinks_below_a_tetrahedron() {
+        // An inward-wound tetrahedron with one vertex moved to the middle of an edge's span:
+        // `max_edge` 1 used to end with two coincident faces on three vertices.
+        let v = vec![
+            [0.5, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, 0.0, 1.0],
+        ];
+        let f = [[0, 1, 2], [0, 2, 3], [0, 3, 1], [1, 3, 2]];
+        let mesh = Mesh::from_triangles(v.clone(), &f).unwrap();
+        for max_edge in [1.0, 0.8, 0.5, 0.3] {
+            let out = correct_topology(&mesh, &CorrectionParams::new(max_edge)).unwrap();
+            let m = &out.mesh;
+            m.validate().unwrap();
+            assert!(
+                m.n_vertices() >= 4 && m.n_faces() >= 4,
+                "{max_edge}: {:?}",
+                out.report
+            );
+            assert_eq!(doubled_triangles(m), 0, "{max_edge}: {:?}", out.report);
+            assert_eq!(m.euler_characteristic(), 2, "{max_edge}");
+            // Every output position is what the provenance says.
+            for (r, row) in out.provenance.outer_iterator().enumerate() {
+                let mut p = [0.0; 3];
+                for (c, &w) in row.iter() {
+                    (0..3).for_each(|d| p[d] += w * v[c][d]);
+                }
+                let q = m.position(VertexId(r as u32));
+                assert!(
+                    (0..3).all(|d| (p[d] - q[d]).abs() < 1e-12),
+                    "{max_edge}: {r}"
+                );
+            }
+        }
+    }
+
     #[test]
     fn a_fold_no_edit_can_fix_is_removed_and_filled() {
         // A flat 6 x 6 grid whose middle vertex is dragged across its ring: against the flat
