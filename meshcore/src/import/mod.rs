@@ -119,6 +119,17 @@ pub enum ImportError {
         /// The number of texture coordinates.
         n_texcoords: usize,
     },
+    /// Strict mode: a face corner uses a texture coordinate that is NaN or infinite (repair
+    /// mode drops such faces).
+    #[error("face {face} corner {corner} uses texture coordinate {texcoord}, which is not finite")]
+    TexcoordNonFinite {
+        /// The (triangulated) face.
+        face: u32,
+        /// The corner (0, 1, 2).
+        corner: u8,
+        /// The 0-based texture coordinate.
+        texcoord: u32,
+    },
     /// The half-edge build refused the arrays (a bug in the checks if it follows a clean report).
     #[error("half-edge build failed: {0}")]
     Build(#[source] BuildError),

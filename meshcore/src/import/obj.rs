@@ -25,7 +25,9 @@
 //! ```
 
 use super::defects::analyze;
-use super::repair::{repair_arrays, RepairReport, Repaired, RepairedArrays};
+use super::repair::{
+    repair_arrays, DropReason, DroppedFace, RepairReport, Repaired, RepairedArrays,
+};
 use super::{ImportError, ImportMode, ImportOptions};
 use crate::attributes::AttributeRule;
 use crate::handles::FaceId;
@@ -267,8 +269,36 @@ pub fn obj_to_mesh(
             }
         }
     }
+    // Faces using a non-finite texture coordinate (face, corner, texcoord): dropped like faces
+    // on a non-finite vertex.
+    let mut bad_uv: Vec<(u32, u8, u32)> = Vec::new();
+    if let Some(tf) = &data.texcoord_faces {
+        for (f, t) in tf.iter().enumerate() {
+            let finite = |k: usize| data.texcoords[t[k] as usize].iter().all(|x| x.is_finite());
+            if let Some(k) = (0..3).find(|&k| !finite(k)) {
+                bad_uv.push((f as u32, k as u8, t[k] as u32));
+            }
+        }
+    }
     let arrays = match mode {
-        ImportMode::Repair => repair_arrays(&data.positions, &data.faces, opts)?,
+        ImportMode::Repair => {
+            let drops: Vec<DroppedFace> = bad_uv
+                .iter()
+                .map(|&(face, corner, texcoord)| DroppedFace {
+                    face,
+                    reason: DropReason::NonFiniteTexcoord { corner, texcoord },
+                })
+                .collect();
+            repair_arrays(&data.positions, &data.faces, opts, &drops)?
+        }
+        ImportMode::Strict if !bad_uv.is_empty() => {
+            let (face, corner, texcoord) = bad_uv[0];
+            return Err(ImportError::TexcoordNonFinite {
+                face,
+                corner,
+                texcoord,
+            });
+        }
         ImportMode::Strict => {
             let a = analyze(&data.positions, &data.faces, opts)?;
             if !a.report.is_clean() {

@@ -4,7 +4,8 @@
 //! ([`ImportError::Coordinate`]): it means the wrong unit, not a defect a repair can fix.
 //!
 //! The steps, each recorded in the [`RepairReport`] with the input indices involved:
-//! 1. Drop faces with an out-of-range index, a repeated vertex, a non-finite vertex, zero area
+//! 1. Drop faces with an out-of-range index, a repeated vertex, a non-finite vertex or texture
+//!    coordinate ([`obj_to_mesh`](super::obj_to_mesh)), zero area
 //!    (up to the tolerance), and every duplicate but the first of each duplicate group.
 //! 2. Split non-manifold edges and vertices by duplicating vertices: every vertex gets one copy
 //!    per fan, where faces are linked only across edges with exactly two faces. The faces of a
@@ -64,6 +65,13 @@ pub enum DropReason {
     NonFiniteVertex {
         /// The vertex.
         vertex: u32,
+    },
+    /// Corner `corner` uses the texture coordinate `texcoord`, which is not finite.
+    NonFiniteTexcoord {
+        /// The corner.
+        corner: u8,
+        /// The texture coordinate (0-based).
+        texcoord: u32,
     },
     /// The face's area is at most the tolerance.
     Degenerate {
@@ -186,7 +194,7 @@ pub fn import_repair<C: Coordinate, I: FaceIndex>(
 ) -> Result<Repaired, ImportError> {
     let p = widen_positions(positions);
     let f = widen_faces(faces);
-    let core = repair_arrays(&p, &f, opts)?;
+    let core = repair_arrays(&p, &f, opts, &[])?;
     core.into_mesh()
 }
 
@@ -216,10 +224,13 @@ impl RepairedArrays {
 }
 
 /// Steps 1 to 5 on widened arrays.
+/// `also_dropped` lists faces to drop for reasons outside the arrays (their texture
+/// coordinates), each kept unless an earlier step already drops the face.
 pub(crate) fn repair_arrays(
     positions: &[[f64; 3]],
     faces: &[[i64; 3]],
     opts: &ImportOptions,
+    also_dropped: &[DroppedFace],
 ) -> Result<RepairedArrays, ImportError> {
     let a = analyze(positions, faces, opts)?;
     let far = a.report.out_of_range_vertices.first();
@@ -252,6 +263,9 @@ pub(crate) fn repair_arrays(
         {
             reason[f].get_or_insert(DropReason::NonFiniteVertex { vertex: v });
         }
+    }
+    for d in also_dropped {
+        reason[d.face as usize].get_or_insert(d.reason);
     }
     for d in &before.degenerate_faces {
         reason[d.face as usize].get_or_insert(DropReason::Degenerate { area: d.area });

@@ -902,3 +902,48 @@ fn obj_lines_may_end_in_lf_crlf_or_a_lone_cr_and_errors_count_them_alike() {
         assert!(e.contains("line 4"), "{end:?}: {e}");
     }
 }
+
+#[test]
+fn faces_on_a_non_finite_texture_coordinate_are_dropped_or_refused() {
+    let text = b"v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nvt nan 0\nvt 1 0\nvt 0 1\nvt 1 inf\n\
+f 1/3 2/2 3/3\nf 2/2 4/4 3/3\nf 1/1 3/3 2/2\n";
+    let d = parse_obj(text).unwrap();
+    // Face 2 repeats face 0's vertices reversed: a conflict either way; its NaN corner drops it.
+    let r = obj_to_mesh(&d, ImportMode::Repair, &opts()).unwrap();
+    let dropped: Vec<(u32, DropReason)> = r
+        .report
+        .dropped_faces
+        .iter()
+        .map(|d| (d.face, d.reason))
+        .collect();
+    assert_eq!(
+        dropped,
+        vec![
+            (
+                1,
+                DropReason::NonFiniteTexcoord {
+                    corner: 1,
+                    texcoord: 3
+                }
+            ),
+            (
+                2,
+                DropReason::NonFiniteTexcoord {
+                    corner: 0,
+                    texcoord: 0
+                }
+            ),
+        ]
+    );
+    assert_eq!(r.mesh.n_faces(), 1);
+    let uv = r.mesh.corner_attributes().get::<[f64; 2]>("uv").unwrap();
+    assert!(uv.iter().flatten().all(|x| x.is_finite()));
+    assert!(matches!(
+        obj_to_mesh(&d, ImportMode::Strict, &opts()).unwrap_err(),
+        ImportError::TexcoordNonFinite {
+            face: 1,
+            corner: 1,
+            texcoord: 3
+        }
+    ));
+}

@@ -6,7 +6,7 @@
 //! `degenerate_faces`, `duplicate_faces`, `orientation_conflicts`, `unreferenced_vertices`,
 //! `nonfinite_vertices`, `out_of_range_vertices` (coordinates past the supported magnitude
 //! 2^100), `out_of_range_indices` (and `valid_faces`, `boundary_edges`,
-//! `repeated_vertex_faces`, `texcoords`) are counts (`duplicate_faces` counts the faces beyond
+//! `repeated_vertex_faces`, `texcoords`, `nonfinite_texcoords`) are counts (`duplicate_faces` counts the faces beyond
 //! the first of each group), `clean` says whether no defect was found, and `details` lists
 //! the offending indices of every class (0-based).
 //!
@@ -41,14 +41,42 @@ pub fn run(args: InspectArgs) -> Result<(), CliError> {
     let data = read_mesh(&args.mesh)?;
     let report = inspect_data(&args.mesh, &data, &opts)?;
     if args.json {
-        let mut v = report_to_json(&report);
-        v["texcoords"] = json!(data.texcoords.len());
+        let v = with_texcoords(report_to_json(&report), &data);
         crate::cli::out!("{}", serde_json::to_string(&v).map_err(CliError::other)?)?;
     } else {
-        let text = report_text(&args.mesh.display().to_string(), &report, &data.face_lines);
+        let mut text = report_text(&args.mesh.display().to_string(), &report, &data.face_lines);
+        let bad = nonfinite_texcoords(&data);
+        if !bad.is_empty() {
+            let shown: Vec<String> = bad.iter().take(8).map(u32::to_string).collect();
+            text += &format!(
+                "  {} non-finite texture coordinates (the repair drops their faces): {}\n",
+                bad.len(),
+                shown.join(", ")
+            );
+        }
         crate::cli::out!("{}", text.trim_end_matches('\n'))?;
     }
     Ok(())
+}
+
+/// The texture coordinates (0-based) with a NaN or infinite component.
+fn nonfinite_texcoords(data: &ObjData) -> Vec<u32> {
+    (0..data.texcoords.len() as u32)
+        .filter(|&i| !data.texcoords[i as usize].iter().all(|x| x.is_finite()))
+        .collect()
+}
+
+/// Adds the texture coordinate counts of `data` to a report object: `texcoords`,
+/// `nonfinite_texcoords` (also listed in `details`), and `clean` false when some are non-finite.
+fn with_texcoords(mut v: Value, data: &ObjData) -> Value {
+    let bad = nonfinite_texcoords(data);
+    v["texcoords"] = json!(data.texcoords.len());
+    v["nonfinite_texcoords"] = json!(bad.len());
+    if !bad.is_empty() {
+        v["clean"] = json!(false);
+    }
+    v["details"]["nonfinite_texcoords"] = json!(bad);
+    v
 }
 
 /// The `--json` output of `meshlam inspect PATH` with the default options, as a value.
@@ -60,9 +88,7 @@ pub fn run(args: InspectArgs) -> Result<(), CliError> {
 pub fn report_json(path: &Path) -> Result<Value, CliError> {
     let data = read_mesh(path)?;
     let report = inspect_data(path, &data, &ImportOptions::default())?;
-    let mut v = report_to_json(&report);
-    v["texcoords"] = json!(data.texcoords.len());
-    Ok(v)
+    Ok(with_texcoords(report_to_json(&report), &data))
 }
 
 /// The defect report of mesh arrays, as `meshlam inspect --json` prints it for a file (indices

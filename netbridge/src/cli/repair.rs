@@ -113,6 +113,7 @@ fn reason_name(r: &DropReason) -> &'static str {
         DropReason::OutOfRange { .. } => "out_of_range_index",
         DropReason::RepeatedVertex { .. } => "repeated_vertex",
         DropReason::NonFiniteVertex { .. } => "nonfinite_vertex",
+        DropReason::NonFiniteTexcoord { .. } => "nonfinite_texcoord",
         DropReason::Degenerate { .. } => "degenerate",
         DropReason::Duplicate { .. } => "duplicate",
     }
@@ -125,6 +126,7 @@ pub fn repair_report_json(r: &RepairReport) -> Value {
         "out_of_range_index",
         "repeated_vertex",
         "nonfinite_vertex",
+        "nonfinite_texcoord",
         "degenerate",
         "duplicate",
     ] {
@@ -146,6 +148,10 @@ pub fn repair_report_json(r: &RepairReport) -> Value {
                     }
                     DropReason::RepeatedVertex { vertex }
                     | DropReason::NonFiniteVertex { vertex } => v["vertex"] = json!(vertex),
+                    DropReason::NonFiniteTexcoord { corner, texcoord } => {
+                        v["corner"] = json!(corner);
+                        v["texcoord"] = json!(texcoord);
+                    }
                     DropReason::Degenerate { area } => v["area"] = json!(area),
                     DropReason::Duplicate { of } => v["of"] = json!(of),
                 }
