@@ -14,6 +14,8 @@ mod common;
 use arbitrary::Arbitrary;
 use common::{add_spikes, base_mesh, check_provenance_rows, mean_edge, scale_and_stretch, Base};
 use libfuzzer_sys::fuzz_target;
+use meshcore::range::check_mesh_coordinates;
+use meshcore::remesh::budget::resolution_floor;
 use meshcore::remesh::{correct_topology, CorrectionError, CorrectionParams};
 use meshcore::Mesh;
 
@@ -121,6 +123,25 @@ fuzz_target!(|input: Input| {
     let out = match result {
         Err(CorrectionError::InvalidMaxEdge(_)) => {
             assert!(!(eps.is_finite() && eps > 0.0), "eps {eps} refused");
+            return;
+        }
+        Err(CorrectionError::Coordinate(e)) => {
+            assert!(check_mesh_coordinates(&mesh).is_err(), "{e}");
+            return;
+        }
+        Err(CorrectionError::BelowResolution { floor, .. }) => {
+            assert!(
+                eps < floor && floor == resolution_floor(&mesh).1,
+                "eps {eps} refused"
+            );
+            return;
+        }
+        Err(CorrectionError::TooManyFaces {
+            estimated_faces,
+            limit,
+            ..
+        }) => {
+            assert!(estimated_faces > limit as f64, "{estimated_faces} refused");
             return;
         }
         Err(e) => {

@@ -20,6 +20,8 @@ mod common;
 use arbitrary::Arbitrary;
 use common::{add_spikes, base_mesh, check_provenance_rows, mean_edge, scale_and_stretch, Base};
 use libfuzzer_sys::fuzz_target;
+use meshcore::range::check_mesh_coordinates;
+use meshcore::remesh::budget::resolution_floor;
 use meshcore::remesh::continuous::{
     continuous_remesh_step, ContinuousError, ContinuousParams, EdgeLength,
 };
@@ -294,7 +296,20 @@ fuzz_target!(|input: Input| {
                     assert!(!(0.0..=180.0).contains(&a), "feature angle {a} refused")
                 }
                 Err(IsotropicError::NoFaces) => assert_eq!(mesh.n_faces(), 0),
-                Err(e) => panic!("unexpected error: {e}"),
+                Err(IsotropicError::Coordinate(e)) => {
+                    assert!(check_mesh_coordinates(&mesh).is_err(), "{e}")
+                }
+                Err(IsotropicError::BelowResolution { floor, .. }) => {
+                    assert_eq!(floor, resolution_floor(&mesh).1)
+                }
+                Err(IsotropicError::TooManyFaces {
+                    estimated_faces,
+                    limit,
+                    ..
+                }) => assert!(estimated_faces > limit as f64, "{estimated_faces} refused"),
+                // A degenerate input (needles far thinner than the target) is stopped, never
+                // below 4096 faces.
+                Err(IsotropicError::Runaway { faces, .. }) => assert!(faces >= 4096, "{faces}"),
                 Ok(out) => {
                     // With adaptive sizing the target is only a fallback.
                     assert!(valid(l) || params.adaptive.is_some(), "target {l} accepted");
@@ -357,6 +372,9 @@ fuzz_target!(|input: Input| {
                 }
                 Err(ContinuousError::LockedLength { .. }) => {
                     assert!(bad_lock, "lock flags refused")
+                }
+                Err(ContinuousError::Coordinate(e)) => {
+                    assert!(check_mesh_coordinates(&mesh).is_err(), "{e}")
                 }
                 Ok(out) => {
                     assert!(

@@ -280,3 +280,64 @@ fn a_repair_that_leaves_no_face_is_an_error_not_an_empty_output() {
         }
     }
 }
+
+#[test]
+fn outputs_past_the_estimate_or_the_resolution_are_refused_up_front() {
+    let quad = temp("quad.obj");
+    std::fs::write(
+        &quad,
+        "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3\nf 1 3 4\n",
+    )
+    .unwrap();
+    let quad = quad.to_str().unwrap();
+    let out = temp("budget-out.obj");
+    let out = out.to_str().unwrap();
+    // 4.6e8 estimated faces: refused with the estimate, the memory and the flag.
+    let (code, err) = run(&["correct", quad, out, "--max-edge", "1e-4"]);
+    assert_eq!(code, 1, "{err}");
+    assert!(
+        err.contains("4.620e8 faces")
+            && err.contains("GB of memory")
+            && err.contains("--max-faces"),
+        "{err}"
+    );
+    let (code, err) = run(&[
+        "remesh",
+        quad,
+        out,
+        "--target-edge",
+        "0.01",
+        "--max-faces",
+        "100",
+    ]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("more than the limit of 100 faces"), "{err}");
+    // A triangle at 1e15 (coordinates 0.125 apart) cannot be split to 0.01.
+    let far = temp("shifted.obj");
+    std::fs::write(
+        &far,
+        "v 1e15 0 0\nv 1000000000000001 0 0\nv 1e15 1 0\nf 1 2 3\n",
+    )
+    .unwrap();
+    let far = far.to_str().unwrap();
+    for args in [
+        ["correct", far, out, "--max-edge", "0.01"],
+        ["remesh", far, out, "--target-edge", "0.01"],
+    ] {
+        let (code, err) = run(&args);
+        assert_eq!(code, 1, "{args:?}: {err}");
+        assert!(err.contains("below the resolution"), "{args:?}: {err}");
+    }
+    // A needle of aspect ratio 1e8 is stopped as a runaway instead of filling the memory.
+    let needle = temp("needle.obj");
+    std::fs::write(&needle, "v 0 0 0\nv 1 0 0\nv 0.5 1e-8 0\nf 1 2 3\n").unwrap();
+    let (code, err) = run(&[
+        "remesh",
+        needle.to_str().unwrap(),
+        out,
+        "--target-edge",
+        "6.7e-4",
+    ]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("degenerate for this target length"), "{err}");
+}

@@ -265,6 +265,7 @@ fn rerig_step_numbered<T: Copy + Into<f64>>(
         locked: clipped.locked.clone(),
         area_tolerance: params.area_tolerance,
         max_rounds: params.max_rounds,
+        ..CorrectionParams::new(params.max_edge)
     };
     let corr = correct_topology(&mesh, &cparams)?;
     drop(mesh);

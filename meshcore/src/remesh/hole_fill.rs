@@ -35,7 +35,15 @@ fn region(mesh: &Mesh, around: &[FaceId], rings: usize) -> BTreeSet<FaceId> {
         around.iter().flat_map(|&f| mesh.face_vertices(f)).collect();
     let mut faces = BTreeSet::new();
     for round in 0..=rings {
-        faces = verts.iter().flat_map(|&v| mesh.vertex_faces(v)).collect();
+        faces.clear();
+        for &v in &verts {
+            for f in mesh.vertex_faces(v) {
+                faces.insert(f);
+                if faces.len() > MAX_REGION_FACES {
+                    return faces; // too large: the caller refuses it
+                }
+            }
+        }
         if round < rings {
             verts = faces.iter().flat_map(|&f| mesh.face_vertices(f)).collect();
         }
@@ -87,8 +95,15 @@ fn inside(poly: &[[f64; 2]], p: [f64; 2]) -> bool {
     c
 }
 
+/// The most faces a planned region may have, and the longest loop: past them a plan is not
+/// tried (the simple-polygon test and the fill cost the square of the loop, and a region that
+/// large, such as the fan of a vertex dragged far away, is no local repair).
+const MAX_REGION_FACES: usize = 1024;
+const MAX_LOOP: usize = 512;
+
 /// Plans the removal of the faces within `rings` rings of the faces `around` (not empty; the
-/// first is the plan's seed) and the fill of the hole. `None` when the region is not a disk
+/// first is the plan's seed) and the fill of the hole. `None` when the region has more than
+/// [`MAX_REGION_FACES`] faces or its loop more than [`MAX_LOOP`] edges, is not a disk
 /// (after taking in the faces around a vertex where its loop touches itself, up to 3 times),
 /// touches a vertex for which `blocked` holds, its loop does not project to a simple polygon,
 /// or a fill triangle fails `valid`.
@@ -115,6 +130,9 @@ pub(crate) fn plan_hole(
         edges.clear();
         out_of.clear();
         n_loop = 0;
+        if faces.len() > MAX_REGION_FACES {
+            return None;
+        }
         for &f in &faces {
             for h in mesh.face_corners(f) {
                 let v = mesh.to_vertex(h);
@@ -141,7 +159,9 @@ pub(crate) fn plan_hole(
         break;
     }
     // A disk: V - E + F = 1.
-    if verts.len() as i64 - edges.len() as i64 + faces.len() as i64 != 1 || n_loop < 3 {
+    if verts.len() as i64 - edges.len() as i64 + faces.len() as i64 != 1
+        || !(3..=MAX_LOOP).contains(&n_loop)
+    {
         return None;
     }
     let (&start, &h0) = out_of.iter().next()?;

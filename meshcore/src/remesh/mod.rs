@@ -2,6 +2,7 @@
 //! the provenance rows that record where every new vertex came from ([`provenance`]).
 
 // Modules: one line each, in alphabetical order.
+pub mod budget;
 pub mod continuous;
 pub mod correct;
 mod hole_fill;
@@ -12,6 +13,8 @@ mod rebuild;
 pub mod seams;
 
 // Re-exports: one line each.
+pub use budget::DEFAULT_MAX_FACES;
+pub(crate) use budget::{estimated_faces, memory_text};
 pub use correct::{
     correct_topology, Correction, CorrectionError, CorrectionParams, CorrectionReport,
 };

@@ -14,6 +14,7 @@
 //! use std::path::Path;
 //! let report = netbridge::cli::correct::correct_file(
 //!     Path::new("deformed.obj"), Path::new("corrected.obj"), 0.01, None, None, None,
+//!     meshcore::remesh::DEFAULT_MAX_FACES,
 //! ).unwrap();
 //! assert!(report["max_edge_out"].as_f64().unwrap() <= 0.01);
 //! ```
@@ -49,6 +50,10 @@ pub struct CorrectArgs {
     /// Where to write the provenance matrix P (scipy CSR .npz).
     #[arg(long)]
     provenance: Option<PathBuf>,
+    /// The most output faces accepted, checked on an estimate before any work (about 500 bytes
+    /// of memory each).
+    #[arg(long, default_value_t = meshcore::remesh::DEFAULT_MAX_FACES)]
+    max_faces: usize,
     /// Print one JSON report instead of text.
     #[arg(long)]
     json: bool,
@@ -296,8 +301,10 @@ pub fn correct_file(
     reference: Option<&Path>,
     lock: Option<&Path>,
     provenance: Option<&Path>,
+    max_faces: usize,
 ) -> Result<Value, CliError> {
-    let (repaired, params, n_file) = prepare(input, max_edge, reference, lock)?;
+    let (repaired, mut params, n_file) = prepare(input, max_edge, reference, lock)?;
+    params.max_faces = max_faces;
     let (c, report) = run_correction(&repaired, &params, n_file)?;
     import::save_obj(&c.mesh, output).map_err(|e| obj_error(output, e))?;
     if let Some(p) = provenance {
@@ -316,6 +323,7 @@ pub fn run(args: CorrectArgs) -> Result<(), CliError> {
         args.reference.as_deref(),
         args.lock.as_deref(),
         args.provenance.as_deref(),
+        args.max_faces,
     )?;
     let summary = format!(
         "{} -> {} vertices, {} splits, {} folds fixed ({} remaining), {} tiny faces removed, max edge {:.6}",

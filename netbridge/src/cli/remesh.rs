@@ -83,6 +83,10 @@ pub struct RemeshOptionArgs {
     /// every output UV is interpolated inside its own chart).
     #[arg(long)]
     ignore_seams: bool,
+    /// The most output faces accepted, checked on an estimate before any work (about 500 bytes
+    /// of memory each).
+    #[arg(long, default_value_t = meshcore::remesh::DEFAULT_MAX_FACES)]
+    max_faces: usize,
 }
 
 /// Options of [`remesh_file`].
@@ -112,6 +116,7 @@ impl RemeshOptionArgs {
         params.feature_angle_deg = self.feature_angle;
         params.surface_tolerance = Some(self.surface_tolerance);
         params.keep_seams = !self.ignore_seams;
+        params.max_faces = self.max_faces;
         if self.adaptive {
             params.adaptive = Some(
                 AdaptiveSizing::new(

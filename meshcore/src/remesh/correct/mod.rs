@@ -71,6 +71,9 @@ pub struct CorrectionParams {
     pub area_tolerance: f64,
     /// Rounds of split / fold / tiny-face passes before giving up (what is left is reported).
     pub max_rounds: usize,
+    /// The most output faces accepted: the estimate is checked before any work
+    /// ([`CorrectionError::TooManyFaces`]), and the splits stop at this many new faces.
+    pub max_faces: usize,
 }
 
 impl CorrectionParams {
@@ -83,6 +86,7 @@ impl CorrectionParams {
             locked: Vec::new(),
             area_tolerance: 1e-6,
             max_rounds: 8,
+            max_faces: super::DEFAULT_MAX_FACES,
         }
     }
 }
@@ -181,6 +185,35 @@ pub enum CorrectionError {
     /// A vertex position is NaN, infinite or outside the [supported range](crate::range).
     #[error(transparent)]
     Coordinate(#[from] crate::range::CoordinateError),
+    /// The estimated output (see [`super::estimated_faces`]) is over `max_faces`.
+    #[error(
+        "max_edge {max_edge:e} would give about {estimated_faces:.3e} faces (about {} of memory), \
+         more than the limit of {limit} faces (raise `max_faces`, on the command line `--max-faces`)",
+        super::memory_text(*estimated_faces)
+    )]
+    TooManyFaces {
+        /// The requested longest edge.
+        max_edge: f64,
+        /// The estimated output face count.
+        estimated_faces: f64,
+        /// The limit (`max_faces`).
+        limit: usize,
+    },
+    /// `max_edge` is below what the coordinates can resolve: midpoints of edges that short
+    /// round onto the coordinate grid, so splits could not shorten them.
+    #[error(
+        "max_edge {max_edge:e} is below the resolution of coordinates as large as {magnitude:e} \
+         (at least {floor:e} = 2^10 times their spacing): move the mesh nearer the origin or \
+         use a longer max_edge"
+    )]
+    BelowResolution {
+        /// The requested longest edge.
+        max_edge: f64,
+        /// The largest coordinate magnitude of the mesh.
+        magnitude: f64,
+        /// The shortest `max_edge` accepted there.
+        floor: f64,
+    },
     /// The splits would go past a bound: never more than 1e8 (refused before any work when
     /// the area alone needs twice that many faces of side `max_edge`: more memory than a
     /// machine has), and at most 64 times the sum over edges of `(length / max_edge)^2`, plus
@@ -577,30 +610,25 @@ pub fn correct_topology(
         0.0
     };
     let min_area = tolerance * params.max_edge * params.max_edge;
-    let room = Room::for_splits(work, params.max_edge);
-    // Refused up front: a max_edge so small that the faces alone (area / max_edge^2) need more
-    // splits than the bound. The edge lengths bound the area from above, so the faces are only
-    // summed when that bound is over.
-    let limit = 2.0 * state::SPLIT_LIMIT as f64;
-    let needed = || -> f64 {
-        work.faces()
-            .map(|f| {
-                let [a, b, c] = work.face_vertices(f).map(|v| work.position(v));
-                let n = crate::ops::geometry::cross(
-                    crate::ops::geometry::sub(b, a),
-                    crate::ops::geometry::sub(c, a),
-                );
-                0.5 * dot(n, n).sqrt()
-            })
-            .filter(|a| a.is_finite())
-            .sum::<f64>()
-            / (3f64.sqrt() / 4.0 * params.max_edge * params.max_edge)
-    };
-    if room.area_bound > limit && needed() > limit {
-        return Err(CorrectionError::TooManySplits {
-            limit: state::SPLIT_LIMIT,
+    // Refused up front: a max_edge below the coordinates' resolution, or one that would make
+    // more faces than the limit.
+    let (magnitude, floor) = super::budget::resolution_floor(work);
+    if params.max_edge < floor {
+        return Err(CorrectionError::BelowResolution {
+            max_edge: params.max_edge,
+            magnitude,
+            floor,
         });
     }
+    let estimated = super::estimated_faces(work, params.max_edge);
+    if estimated > params.max_faces as f64 {
+        return Err(CorrectionError::TooManyFaces {
+            max_edge: params.max_edge,
+            estimated_faces: estimated,
+            limit: params.max_faces,
+        });
+    }
+    let room = Room::for_splits(work, params.max_edge, params.max_faces);
     // The copy and the search for inward components read the input only: side by side on
     // meshes big enough to pay for waking another thread.
     let new_state = || State::new(work, reference, locked, 3 * f_in, room);
@@ -910,9 +938,9 @@ mod tests {
         let mesh = Mesh::from_triangles(v, &f).unwrap();
         let room = Room {
             split_cap: 7,
-            ..Room::for_splits(&mesh, 1.0)
+            ..Room::for_splits(&mesh, 1.0, usize::MAX)
         };
-        assert!(Room::for_splits(&mesh, 1.0).split_cap > 100_000);
+        assert!(Room::for_splits(&mesh, 1.0, usize::MAX).split_cap > 100_000);
         let mut s = State::new(&mesh, None, Vec::new(), 3 * mesh.n_faces(), room);
         s.mark_pinned(1.0);
         let (splits, _) = s.refine(1.0, 0.0, None);
@@ -926,14 +954,54 @@ mod tests {
         let (v, f) = generate::grid(2, 2);
         let mesh = Mesh::from_triangles(v, &f).unwrap();
         let e = correct_topology(&mesh, &CorrectionParams::new(1e-5)).unwrap_err();
+        let CorrectionError::TooManyFaces {
+            estimated_faces,
+            limit,
+            ..
+        } = e
+        else {
+            panic!("{e}");
+        };
+        // 4 units of area in faces of side 1e-5, twice over: 1.85e11.
+        assert!(
+            (estimated_faces / 1.85e11 - 1.0).abs() < 0.01,
+            "{estimated_faces}"
+        );
+        assert_eq!(limit, crate::remesh::DEFAULT_MAX_FACES);
+        assert!(e.to_string().contains("GB of memory"), "{e}");
+        // A max_edge that needs a few thousand splits runs, and a lower limit refuses it.
+        let out = correct_topology(&mesh, &CorrectionParams::new(0.05)).unwrap();
+        let estimate = crate::remesh::estimated_faces(&mesh, 0.05);
+        let faces = out.report.faces_out as f64;
+        assert!(
+            estimate >= 0.5 * faces && estimate < 3.0 * faces,
+            "{estimate} {faces}"
+        );
+        let mut low = CorrectionParams::new(0.05);
+        low.max_faces = 1000;
+        assert!(matches!(
+            correct_topology(&mesh, &low).unwrap_err(),
+            CorrectionError::TooManyFaces { limit: 1000, .. }
+        ));
+    }
+
+    #[test]
+    fn a_max_edge_below_the_coordinate_resolution_is_refused_up_front() {
+        // A unit triangle shifted to 1e15, where f64 values are 0.125 apart: midpoint splits
+        // cannot shorten an edge below 0.01, and the refinement used to run until killed.
+        let v = vec![[1e15, 0.0, 0.0], [1e15 + 1.0, 0.0, 0.0], [1e15, 1.0, 0.0]];
+        let mesh = Mesh::from_triangles(v, &[[0, 1, 2]]).unwrap();
+        let e = correct_topology(&mesh, &CorrectionParams::new(0.01)).unwrap_err();
         assert_eq!(
             e,
-            CorrectionError::TooManySplits {
-                limit: state::SPLIT_LIMIT
+            CorrectionError::BelowResolution {
+                max_edge: 0.01,
+                magnitude: 1e15 + 1.0,
+                floor: 128.0
             }
         );
-        // A max_edge that needs a few thousand splits runs.
-        assert!(correct_topology(&mesh, &CorrectionParams::new(0.05)).is_ok());
+        // Edges of 128 are fine there (and need no split).
+        assert!(correct_topology(&mesh, &CorrectionParams::new(128.0)).is_ok());
     }
 
     #[test]

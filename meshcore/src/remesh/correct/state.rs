@@ -31,10 +31,6 @@ pub(super) struct Room {
     pub vertices: usize,
     pub edges: usize,
     pub faces: usize,
-    /// Twice the sum over edges of `(length / max_edge)^2`: at least the area of the mesh in
-    /// equilateral faces of side `max_edge` (each face's area is below its longest edge squared
-    /// times sqrt(3) / 4, and an edge has at most two faces).
-    pub area_bound: f64,
     /// The most splits the correction may make (see [`CorrectionError::TooManySplits`]).
     ///
     /// [`CorrectionError::TooManySplits`]: super::CorrectionError::TooManySplits
@@ -48,7 +44,6 @@ impl Default for Room {
             vertices: 0,
             edges: 0,
             faces: 0,
-            area_bound: 0.0,
             split_cap: usize::MAX,
         }
     }
@@ -58,12 +53,11 @@ impl Room {
     /// A guess from the edges longer than `max_edge`: an edge of length `l` takes
     /// `2^ceil(log2(l / max_edge)) - 1` midpoint splits, and as many again go inside its faces.
     /// A wrong guess costs only a reallocation (reserved memory that is never touched is free).
-    pub fn for_splits(mesh: &Mesh, max_edge: f64) -> Self {
+    pub fn for_splits(mesh: &Mesh, max_edge: f64, max_faces: usize) -> Self {
         let mut splits = 0usize;
         // Sum over edges of 4^k >= (length / max_edge)^2: bounds the faces a split-only
         // refinement of the edge's faces can make.
         let mut area = 0usize;
-        let mut ratio2 = 0.0f64;
         let max2 = max_edge * max_edge;
         for e in mesh.edges() {
             let h = e.halfedge(0);
@@ -71,9 +65,6 @@ impl Room {
                 mesh.positions[mesh.to_vertex(h).index()],
                 mesh.positions[mesh.to_vertex(h.twin()).index()],
             );
-            if l2.is_finite() {
-                ratio2 += (l2 / max2).max(1.0);
-            }
             if l2 > max2 && l2.is_finite() {
                 // 2^k >= l / max_edge, from the binary exponent of (l / max_edge)^2 (a guess).
                 let e2 = ((l2 / max2).to_bits() >> 52) as i64 - 1023;
@@ -89,12 +80,12 @@ impl Room {
             vertices: v,
             edges: 3 * v,
             faces: 2 * v,
-            area_bound: 2.0 * ratio2,
             split_cap: area
                 .saturating_add(mesh.n_faces())
                 .saturating_mul(64)
                 .saturating_add(4096)
-                .min(SPLIT_LIMIT),
+                .min(SPLIT_LIMIT)
+                .min(max_faces.saturating_sub(mesh.n_faces()) / 2 + 1),
         }
     }
 }

@@ -191,6 +191,9 @@ pub struct IsotropicParams {
     /// interpolated on its own side of every seam. Off: faces may cross seams, and a corner
     /// across a seam takes the values of the face's own side at the nearest point.
     pub keep_seams: bool,
+    /// The most output faces accepted, checked on the estimate before any work
+    /// ([`IsotropicError::TooManyFaces`]; default [`DEFAULT_MAX_FACES`](crate::remesh::DEFAULT_MAX_FACES)).
+    pub max_faces: usize,
 }
 
 impl IsotropicParams {
@@ -209,6 +212,7 @@ impl IsotropicParams {
             remove_caps: true,
             surface_tolerance: Some(0.1),
             keep_seams: true,
+            max_faces: crate::remesh::DEFAULT_MAX_FACES,
         }
     }
 }
@@ -319,17 +323,48 @@ pub enum IsotropicError {
     /// The input has no faces.
     #[error("the mesh has no faces")]
     NoFaces,
-    /// The target length is so small that the output would exceed the handle range.
+    /// The target length is so small that the estimated output (see
+    /// [`estimated_faces`](crate::remesh::budget::estimated_faces)) is over `max_faces`.
     #[error(
-        "the target edge length {target_edge} would give about {estimated_faces} faces, more than {limit}"
+        "the target edge length {target_edge:e} would give about {estimated_faces:.3e} faces \
+         (about {} of memory), more than the limit of {limit} faces (raise `max_faces`, on the command line `--max-faces`)",
+        crate::remesh::memory_text(*estimated_faces)
     )]
     TooManyFaces {
         /// The smallest target length in use.
         target_edge: f64,
         /// The estimated output face count.
         estimated_faces: f64,
-        /// The largest face count accepted.
-        limit: f64,
+        /// The largest face count accepted (`max_faces`).
+        limit: usize,
+    },
+    /// The remeshing grew to many times its estimate and was stopped: the input is degenerate
+    /// where splits and collapses feed each other (a needle triangle thinner than the target
+    /// length by orders of magnitude).
+    #[error(
+        "the remeshing was stopped at {faces} faces, 8 times the estimated {estimated_faces:.0}: \
+         the input is degenerate for this target length (needle faces far thinner than it); \
+         repair or correct it first"
+    )]
+    Runaway {
+        /// Faces when it was stopped.
+        faces: usize,
+        /// The estimated output face count.
+        estimated_faces: f64,
+    },
+    /// The smallest target length is below what the coordinates can resolve (see
+    /// [`resolution_floor`](crate::remesh::budget::resolution_floor)).
+    #[error(
+        "the target edge length {target_edge:e} is below the resolution of coordinates as large \
+         as {magnitude:e} (at least {floor:e} = 2^10 times their spacing)"
+    )]
+    BelowResolution {
+        /// The smallest target length in use.
+        target_edge: f64,
+        /// The largest coordinate magnitude of the mesh.
+        magnitude: f64,
+        /// The shortest target length accepted there.
+        floor: f64,
     },
 }
 

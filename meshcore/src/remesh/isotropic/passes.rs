@@ -42,6 +42,8 @@ pub(crate) struct Remesher<'s> {
     pub(crate) collapses: usize,
     pub(crate) flips: usize,
     pub(crate) cap_flips: usize,
+    /// The splits stop when the mesh reaches this many faces (the caller reports a runaway).
+    pub(crate) face_cap: usize,
 }
 
 #[inline]
@@ -197,6 +199,9 @@ impl Remesher<'_> {
             let level = |l2: f64| l2.to_bits() >> 50;
             long.sort_unstable_by(|x, y| level(y.0).cmp(&level(x.0)).then(x.1.cmp(&y.1)));
             for &(_, e) in &long {
+                if self.mesh.n_faces() >= self.face_cap {
+                    return;
+                }
                 if let Some(l2) = self.split_candidate(e)
                     && self.split_shortens(e, l2)
                 {

@@ -13,10 +13,8 @@ use crate::union_find::UnionFind;
 use rayon::prelude::*;
 use sprs::TriMat;
 
-/// The largest output face count accepted (estimated from the area and the target length).
-const FACE_LIMIT: f64 = 2.0e8;
-
-fn check(mesh: &Mesh, params: &IsotropicParams) -> Result<(), IsotropicError> {
+/// Checks the parameters and the input; returns the estimated output face count.
+fn check(mesh: &Mesh, params: &IsotropicParams) -> Result<f64, IsotropicError> {
     let l = params.target_edge;
     if !(l.is_finite() && l > 0.0) {
         return Err(IsotropicError::InvalidTargetEdge(l));
@@ -53,17 +51,29 @@ fn check(mesh: &Mesh, params: &IsotropicParams) -> Result<(), IsotropicError> {
         return Err(IsotropicError::NoFaces);
     }
     let smallest = params.adaptive.map_or(l, |s| s.min_edge.min(l));
-    let estimated =
-        (mesh.total_area() / (3f64.sqrt() / 4.0 * smallest * smallest)).max(mesh.n_faces() as f64);
-    if estimated.is_nan() || estimated > FACE_LIMIT {
+    let (magnitude, floor) = crate::remesh::budget::resolution_floor(mesh);
+    if smallest < floor {
+        return Err(IsotropicError::BelowResolution {
+            target_edge: smallest,
+            magnitude,
+            floor,
+        });
+    }
+    let estimated = crate::remesh::estimated_faces(mesh, smallest);
+    if estimated.is_nan() || estimated > params.max_faces as f64 {
         return Err(IsotropicError::TooManyFaces {
             target_edge: smallest,
             estimated_faces: estimated,
-            limit: FACE_LIMIT,
+            limit: params.max_faces,
         });
     }
-    Ok(())
+    Ok(estimated)
 }
+
+/// How many times its estimate the mesh may grow to during the remeshing before it is taken
+/// for a runaway (a degenerate input such as a needle triangle, where splits and collapses
+/// feed each other).
+const RUNAWAY_FACTOR: f64 = 8.0;
 
 /// Feature lines shorter in total than this many (shortest) target lengths are dropped.
 const MIN_FEATURE_LINE: f64 = 2.0;
@@ -284,7 +294,10 @@ pub(crate) fn run(
     params: &IsotropicParams,
     progress: &mut dyn FnMut(super::IsotropicProgress),
 ) -> Result<IsotropicRemesh, IsotropicError> {
-    check(mesh, params)?;
+    let estimated = check(mesh, params)?;
+    let face_cap = (RUNAWAY_FACTOR * estimated)
+        .max(4096.0)
+        .min(params.max_faces as f64) as usize;
     let mut work = mesh.clone();
     let maps = work.compact();
     let n_in = work.n_vertices();
@@ -398,9 +411,16 @@ pub(crate) fn run(
         collapses: 0,
         flips: 0,
         cap_flips: 0,
+        face_cap,
     };
     for iteration in 1..=params.iterations {
         r.split_long();
+        if r.mesh.n_faces() >= face_cap {
+            return Err(IsotropicError::Runaway {
+                faces: r.mesh.n_faces(),
+                estimated_faces: estimated,
+            });
+        }
         r.collapse_short();
         r.flip_valence();
         r.relax(params.relaxation);

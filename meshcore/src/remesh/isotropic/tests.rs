@@ -734,3 +734,44 @@ fn progress_is_reported_after_every_iteration_and_changes_nothing() {
     assert!(bad.is_err());
     assert_eq!(calls, 0);
 }
+
+#[test]
+fn degenerate_or_unresolvable_inputs_are_refused_instead_of_running_away() {
+    // A needle of aspect ratio 1e8: splits and collapses fed each other until memory ran out.
+    let needle = Mesh::from_triangles(
+        vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.5, 1e-8, 0.0]],
+        &[[0, 1, 2]],
+    )
+    .unwrap();
+    let e = isotropic_remesh(&needle, &IsotropicParams::new(6.7e-4)).unwrap_err();
+    let IsotropicError::Runaway {
+        faces,
+        estimated_faces,
+    } = e
+    else {
+        panic!("{e}");
+    };
+    assert!(
+        faces as f64 >= 8.0 * estimated_faces && faces < 100_000,
+        "{faces}"
+    );
+    // A unit triangle at 1e15, where coordinates are 0.125 apart.
+    let far = Mesh::from_triangles(
+        vec![[1e15, 0.0, 0.0], [1e15 + 1.0, 0.0, 0.0], [1e15, 1.0, 0.0]],
+        &[[0, 1, 2]],
+    )
+    .unwrap();
+    assert!(matches!(
+        isotropic_remesh(&far, &IsotropicParams::new(0.01)).unwrap_err(),
+        IsotropicError::BelowResolution { floor: 128.0, .. }
+    ));
+    // The face limit is a parameter.
+    let m = mesh(generate::icosphere(2));
+    let mut p = IsotropicParams::new(0.05);
+    assert!(isotropic_remesh(&m, &p).is_ok());
+    p.max_faces = 1000;
+    assert!(matches!(
+        isotropic_remesh(&m, &p).unwrap_err(),
+        IsotropicError::TooManyFaces { limit: 1000, .. }
+    ));
+}
