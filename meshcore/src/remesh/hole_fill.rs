@@ -106,13 +106,15 @@ const MAX_LOOP: usize = 512;
 /// [`MAX_REGION_FACES`] faces or its loop more than [`MAX_LOOP`] edges, is not a disk
 /// (after taking in the faces around a vertex where its loop touches itself, up to 3 times),
 /// touches a vertex for which `blocked` holds, its loop does not project to a simple polygon,
-/// or a fill triangle fails `valid`.
+/// or a fill triangle fails `valid`. `valid` must refuse triangles of area below `min_area`:
+/// a loop too small for any such triangle is refused before the fill is computed.
 pub(crate) fn plan_hole(
     mesh: &Mesh,
     around: &[FaceId],
     rings: usize,
     blocked: &dyn Fn(VertexId) -> bool,
     valid: TriangleCheck<'_>,
+    min_area: f64,
 ) -> Option<HolePlan> {
     let seed = *around.first()?;
     let mut faces = region(mesh, around, rings);
@@ -180,6 +182,15 @@ pub(crate) fn plan_hole(
     }
     let loop_v: Vec<VertexId> = lp.iter().map(|&h| mesh.from_vertex(h)).collect();
     let pts: Vec<[f64; 3]> = loop_v.iter().map(|&v| mesh.position(v)).collect();
+    // No triangle whose sides are at most the loop's box diagonal d is larger than sqrt(3)/4 d^2
+    // (the equilateral one): below `min_area`, every fill triangle would fail `valid`.
+    let (lo, hi) = pts.iter().fold(([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]), |(lo, hi), p| {
+        ([0, 1, 2].map(|k| lo[k].min(p[k])), [0, 1, 2].map(|k| hi[k].max(p[k])))
+    });
+    let d = sub(hi, lo);
+    if 3f64.sqrt() / 4.0 * dot(d, d) * (1.0 + 1e-9) < min_area {
+        return None;
+    }
     // Best-fit plane: the covariance eigenvector of the smallest eigenvalue, oriented like the
     // removed faces.
     let n = pts.len() as f64;
@@ -438,7 +449,7 @@ mod tests {
         v[24][2] = 0.3;
         let mesh = Mesh::from_triangles(v, &f).unwrap();
         let seed = mesh.vertex_faces(VertexId(24)).next().unwrap();
-        let plan = plan_hole(&mesh, &[seed], 0, &|_| false, &|_| true).expect("fillable");
+        let plan = plan_hole(&mesh, &[seed], 0, &|_| false, &|_| true, 0.0).expect("fillable");
         let loop_len = plan.fill.len() + 2;
         // V - E + F = 1 for the removed disk; the fill has loop - 2 triangles.
         assert!(plan.removed.len() >= 6);
@@ -477,7 +488,7 @@ mod tests {
         // whose edges stay (same perimeter, one boundary loop, same Euler characteristic).
         let (v, f) = generate::grid(3, 3);
         let mesh = Mesh::from_triangles(v, &f).unwrap();
-        let plan = plan_hole(&mesh, &[FaceId(0)], 0, &|_| false, &|_| true).expect("fillable");
+        let plan = plan_hole(&mesh, &[FaceId(0)], 0, &|_| false, &|_| true, 0.0).expect("fillable");
         let mut out = mesh.clone();
         apply_plan(&mut out, &plan);
         out.validate().unwrap();
@@ -498,9 +509,9 @@ mod tests {
         let (v, f) = generate::grid(6, 6);
         let mesh = Mesh::from_triangles(v, &f).unwrap();
         let seed = mesh.vertex_faces(VertexId(24)).next().unwrap();
-        assert!(plan_hole(&mesh, &[seed], 0, &|_| false, &|_| true).is_some());
-        assert!(plan_hole(&mesh, &[seed], 0, &|x| x == VertexId(24), &|_| true).is_none());
-        assert!(plan_hole(&mesh, &[seed], 0, &|_| false, &|_| false).is_none());
+        assert!(plan_hole(&mesh, &[seed], 0, &|_| false, &|_| true, 0.0).is_some());
+        assert!(plan_hole(&mesh, &[seed], 0, &|x| x == VertexId(24), &|_| true, 0.0).is_none());
+        assert!(plan_hole(&mesh, &[seed], 0, &|_| false, &|_| false, 0.0).is_none());
     }
 
     proptest::proptest! {
@@ -525,7 +536,7 @@ mod tests {
             }
             let mesh = Mesh::from_triangles(v, &f).unwrap();
             let seed = FaceId((seed % mesh.n_faces()) as u32);
-            let plan = plan_hole(&mesh, &[seed], rings, &|_| false, &|_| true);
+            let plan = plan_hole(&mesh, &[seed], rings, &|_| false, &|_| true, 0.0);
             let Some(plan) = plan else {
                 // Refused only on a bumped grid (a flat one is always fillable).
                 proptest::prop_assert!(height > 0.0);
@@ -571,7 +582,7 @@ mod tests {
         let mesh = Mesh::from_triangles(v, &f).unwrap();
         for seed in mesh.faces() {
             for rings in 0..3 {
-                let plan = plan_hole(&mesh, &[seed], rings, &|_| false, &|_| true);
+                let plan = plan_hole(&mesh, &[seed], rings, &|_| false, &|_| true, 0.0);
                 assert!(plan.is_some(), "face {seed:?} rings {rings}");
             }
         }
