@@ -20,16 +20,25 @@ use crate::handles::{FaceId, HalfedgeId, VertexId};
 use crate::mesh::Mesh;
 use rayon::prelude::*;
 
+/// The most vertices a mesh holds: handles are `u32`, and `u32::MAX` means "none".
+pub const MAX_VERTICES: usize = u32::MAX as usize - 1;
+
+/// The most faces a mesh holds: their 3 halfedges each plus up to as many boundary halfedges
+/// must have `u32` handles below `u32::MAX`.
+pub const MAX_FACES: usize = (u32::MAX as usize - 1) / 6;
+
 /// Why a triangle list cannot be built into a half-edge mesh as it is.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum BuildError {
     /// More elements than `u32` handles can name.
-    #[error("too many {what}: {count} (at most {} are supported)", u32::MAX - 1)]
+    #[error("too many {what}: {count} (at most {limit} are supported)")]
     TooManyElements {
         /// Which element kind.
         what: &'static str,
         /// How many were given.
         count: usize,
+        /// The most supported ([`MAX_VERTICES`] or [`MAX_FACES`]).
+        limit: usize,
     },
     /// A vertex coordinate is NaN, infinite or outside the [supported range](crate::range).
     #[error(transparent)]
@@ -106,17 +115,18 @@ impl Mesh {
     ) -> Result<Mesh, BuildError> {
         let n = positions.len();
         let nf = faces.len();
-        if n >= u32::MAX as usize {
+        if n > MAX_VERTICES {
             return Err(BuildError::TooManyElements {
                 what: "vertices",
                 count: n,
+                limit: MAX_VERTICES,
             });
         }
-        // 3 halfedges per face plus up to as many boundary ones: all must fit in u32.
-        if nf.saturating_mul(6) >= u32::MAX as usize {
+        if nf > MAX_FACES {
             return Err(BuildError::TooManyElements {
                 what: "faces",
                 count: nf,
+                limit: MAX_FACES,
             });
         }
         crate::range::check_coordinates(&positions)?;

@@ -341,3 +341,232 @@ fn outputs_past_the_estimate_or_the_resolution_are_refused_up_front() {
     assert_eq!(code, 1, "{err}");
     assert!(err.contains("degenerate for this target length"), "{err}");
 }
+
+/// A deterministic generator for the hostile meshes below.
+struct Lcg(u64);
+
+impl Lcg {
+    fn next(&mut self) -> u64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        self.0 >> 33
+    }
+    fn below(&mut self, n: u64) -> u64 {
+        self.next() % n
+    }
+    fn unit(&mut self) -> f64 {
+        self.next() as f64 / (1u64 << 31) as f64
+    }
+}
+
+/// Hostile mesh `k` as OBJ text, and a length of the order of its edges: class `k % 8` is a
+/// soup with bad indices, a non-manifold fan, NaN and infinite coordinates, coordinates far
+/// past the supported range, a grid at 1e-160, CR line endings, duplicated and flipped faces,
+/// or collinear points.
+fn hostile_mesh(k: u64) -> (String, f64) {
+    let mut r = Lcg(k + 1);
+    let grid = |scale: f64, n: usize| {
+        let mut v = Vec::new();
+        let mut f = Vec::new();
+        for j in 0..=n {
+            for i in 0..=n {
+                v.push([i as f64 * scale, j as f64 * scale, 0.0]);
+            }
+        }
+        for j in 0..n {
+            for i in 0..n {
+                let a = (j * (n + 1) + i + 1) as i64;
+                let b = a + 1;
+                let c = a + n as i64 + 1;
+                f.push([a, b, c + 1]);
+                f.push([a, c + 1, c]);
+            }
+        }
+        (v, f)
+    };
+    let (mut v, mut f, len) = match k % 8 {
+        0 => {
+            let n = 3 + r.below(20) as usize;
+            let v: Vec<[f64; 3]> = (0..n).map(|_| [r.unit(), r.unit(), r.unit()]).collect();
+            let f = (0..2 * n)
+                .map(|_| [0; 3].map(|_| r.below(n as u64 + 3) as i64 - 1))
+                .collect();
+            (v, f, 0.3)
+        }
+        1 => {
+            let mut v = vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]];
+            let mut f = Vec::new();
+            for i in 0..3 + r.below(5) {
+                let a = i as f64 * 0.9;
+                v.push([0.5, a.cos(), a.sin()]);
+                f.push([1, 2, v.len() as i64]);
+            }
+            (v, f, 0.4)
+        }
+        2 => {
+            let (mut v, f) = grid(1.0, 3);
+            let i = r.below(v.len() as u64) as usize;
+            v[i][1] = f64::NAN;
+            let n = v.len();
+            v[(i + 5) % n][2] = f64::INFINITY;
+            (v, f, 0.5)
+        }
+        3 => {
+            let (mut v, f) = grid(1.0, 2);
+            v[r.below(9) as usize][0] = 1e40;
+            (v, f, 0.5)
+        }
+        4 => {
+            let (v, f) = grid(1e-160, 2);
+            (v, f, 0.5e-160)
+        }
+        6 => {
+            let (v, mut f) = grid(1.0, 2);
+            f.push(f[0]);
+            let g = f[3];
+            f.push([g[0], g[2], g[1]]);
+            (v, f, 0.5)
+        }
+        7 => {
+            let v = (0..5).map(|i| [i as f64, 2.0 * i as f64, 0.0]).collect();
+            (v, vec![[1, 2, 3], [1, 3, 4], [2, 4, 5], [1, 5, 2]], 0.5)
+        }
+        _ => {
+            let (v, f) = grid(0.5, 3);
+            (v, f, 0.2)
+        }
+    };
+    if k.is_multiple_of(3) && !f.is_empty() {
+        // One more face naming vertex 0 (invalid in OBJ).
+        f.push([0, 1, 2]);
+    }
+    if k.is_multiple_of(5) {
+        v.push([0.25, 0.25, 0.25]); // unreferenced
+    }
+    let end = if k % 8 == 5 { "\r" } else { "\n" };
+    let mut text = String::new();
+    for p in &v {
+        text += &format!("v {} {} {}{end}", p[0], p[1], p[2]);
+    }
+    for t in &f {
+        text += &format!("f {} {} {}{end}", t[0], t[1], t[2]);
+    }
+    (text, len)
+}
+
+/// Runs `args`, killing it after `limit` (a hang is a failure); returns (exit code, stderr).
+fn run_bounded(args: &[String], limit: std::time::Duration) -> (i32, String) {
+    let mut child = meshlam()
+        .args(args)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let start = std::time::Instant::now();
+    loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            let mut err = String::new();
+            std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut err).unwrap();
+            return (status.code().unwrap_or(-1), err);
+        }
+        if start.elapsed() > limit {
+            let _ = child.kill();
+            panic!("{args:?} still running after {limit:?}");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+}
+
+#[test]
+fn every_subcommand_on_hostile_meshes_succeeds_validly_or_fails_with_a_message() {
+    let points = temp("hostile-q.npy");
+    let q = netbridge::tensor::Array::from_vec(&[2, 3], vec![0.1f64, 0.2, 0.3, 5.0, -1.0, 2.0])
+        .unwrap();
+    netbridge::tensor::write_npy(&points, &q).unwrap();
+    let limit = std::time::Duration::from_secs(60);
+    let (mut ok, mut refused) = (0, 0);
+    for k in 0..24u64 {
+        let (text, len) = hostile_mesh(k);
+        let input = temp(&format!("hostile{k}.obj"));
+        std::fs::write(&input, &text).unwrap();
+        let out = temp(&format!("hostile{k}-out.obj"));
+        let s = |x: &std::path::Path| x.to_str().unwrap().to_string();
+        let len = format!("{len:e}");
+        let commands: Vec<(bool, Vec<String>)> = vec![
+            (false, vec!["inspect".into(), s(&input)]),
+            (true, vec!["repair".into(), s(&input), s(&out)]),
+            (
+                true,
+                vec![
+                    "correct".into(),
+                    s(&input),
+                    s(&out),
+                    "--max-edge".into(),
+                    len.clone(),
+                ],
+            ),
+            (
+                true,
+                vec![
+                    "remesh".into(),
+                    s(&input),
+                    s(&out),
+                    "--target-edge".into(),
+                    len.clone(),
+                ],
+            ),
+            (
+                false,
+                vec![
+                    "closest".into(),
+                    s(&input),
+                    "--points".into(),
+                    s(&points),
+                    "--out".into(),
+                    s(&temp("hq.npz")),
+                ],
+            ),
+            (
+                false,
+                vec![
+                    "operator".into(),
+                    s(&input),
+                    "--kind".into(),
+                    "cotan".into(),
+                    "--out".into(),
+                    s(&temp("hl.npz")),
+                ],
+            ),
+        ];
+        for (writes_mesh, args) in commands {
+            let _ = std::fs::remove_file(&out);
+            let (code, err) = run_bounded(&args, limit);
+            assert!(!err.contains("panicked"), "{k} {args:?}: {err}");
+            match code {
+                0 => {
+                    ok += 1;
+                    if writes_mesh {
+                        // The written mesh is valid: a strict import accepts it.
+                        let data = meshcore::import::read_obj(&out).unwrap();
+                        meshcore::import::obj_to_mesh(
+                            &data,
+                            meshcore::import::ImportMode::Strict,
+                            &meshcore::import::ImportOptions::default(),
+                        )
+                        .unwrap_or_else(|e| panic!("{k} {args:?}: output refused: {e}"));
+                    }
+                }
+                1 => {
+                    refused += 1;
+                    assert!(err.starts_with("meshlam: error: "), "{k} {args:?}: {err}");
+                    assert_eq!(err.trim_end().lines().count(), 1, "{k} {args:?}: {err}");
+                }
+                c => panic!("{k} {args:?}: exit {c}: {err}"),
+            }
+        }
+    }
+    // Both outcomes occur: the generator is hostile, not hopeless.
+    assert!(ok > 20 && refused > 20, "{ok} succeeded, {refused} refused");
+}

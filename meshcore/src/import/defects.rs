@@ -313,13 +313,13 @@ pub(crate) fn check_limits(
             opts.area_tolerance
         )));
     }
-    if n_vertices >= (u32::MAX - 1) as usize {
+    if n_vertices > crate::build::MAX_VERTICES {
         return Err(ImportError::TooLarge {
             what: "vertices",
             count: n_vertices,
         });
     }
-    if n_faces.saturating_mul(6) >= u32::MAX as usize {
+    if n_faces > crate::build::MAX_FACES {
         return Err(ImportError::TooLarge {
             what: "faces",
             count: n_faces,

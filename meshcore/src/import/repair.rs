@@ -175,8 +175,9 @@ pub struct Repaired {
 
 /// Repairs raw arrays into a mesh; see the [module doc](self) for what is repaired.
 ///
-/// Fails only on [`ImportError::TooLarge`] or [`ImportError::InvalidOptions`]; any face soup
-/// gives a mesh that passes `validate()` (possibly empty).
+/// Fails only on [`ImportError::TooLarge`], [`ImportError::InvalidOptions`] or a coordinate
+/// outside the supported range ([`ImportError::Coordinate`]); any face soup gives a mesh that
+/// passes `validate()` (possibly empty).
 ///
 /// ```
 /// use meshcore::import::{import_repair, ImportOptions};

@@ -184,9 +184,15 @@ pub(crate) fn plan_hole(
     let pts: Vec<[f64; 3]> = loop_v.iter().map(|&v| mesh.position(v)).collect();
     // No triangle whose sides are at most the loop's box diagonal d is larger than sqrt(3)/4 d^2
     // (the equilateral one): below `min_area`, every fill triangle would fail `valid`.
-    let (lo, hi) = pts.iter().fold(([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]), |(lo, hi), p| {
-        ([0, 1, 2].map(|k| lo[k].min(p[k])), [0, 1, 2].map(|k| hi[k].max(p[k])))
-    });
+    let (lo, hi) = pts.iter().fold(
+        ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]),
+        |(lo, hi), p| {
+            (
+                [0, 1, 2].map(|k| lo[k].min(p[k])),
+                [0, 1, 2].map(|k| hi[k].max(p[k])),
+            )
+        },
+    );
     let d = sub(hi, lo);
     if 3f64.sqrt() / 4.0 * dot(d, d) * (1.0 + 1e-9) < min_area {
         return None;

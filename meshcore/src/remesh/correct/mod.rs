@@ -357,14 +357,15 @@ impl State {
             } else {
                 self.invalid_patch(f, &is_bad, PATCH_CAP)
             };
-            let mut plan =
-                (0..3).find_map(|rings| plan_hole(&self.mesh, &patch, rings, &blocked, &valid, min_area));
+            let mut plan = (0..3)
+                .find_map(|rings| plan_hole(&self.mesh, &patch, rings, &blocked, &valid, min_area));
             if plan.is_none() && patch.len() > 1 {
                 for &g in &patch {
                     in_failed_patch[g.index()] = true;
                 }
-                plan =
-                    (0..3).find_map(|rings| plan_hole(&self.mesh, &[f], rings, &blocked, &valid, min_area));
+                plan = (0..3).find_map(|rings| {
+                    plan_hole(&self.mesh, &[f], rings, &blocked, &valid, min_area)
+                });
             }
             match plan {
                 Some(p) => {
