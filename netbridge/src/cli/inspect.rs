@@ -104,9 +104,7 @@ pub fn inspect_arrays(positions: &[[f64; 3]], faces: &[[i64; 3]]) -> Result<Valu
     let data = super::shared::obj_data(positions, faces);
     let report = import::inspect(&data.positions, &data.faces, &ImportOptions::default())
         .map_err(|e| CliError::Invalid(e.to_string()))?;
-    let mut v = report_to_json(&report);
-    v["texcoords"] = json!(0);
-    Ok(v)
+    Ok(with_texcoords(report_to_json(&report), &data))
 }
 
 /// Reads a mesh file; only OBJ is supported.
