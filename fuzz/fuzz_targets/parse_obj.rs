@@ -1,9 +1,11 @@
 //! OBJ parsing of arbitrary bytes: never panics; whatever parses goes through repair to a mesh
-//! passing `validate()`, and writing that mesh and reading it back gives the same faces.
+//! passing `validate()` (or is refused for a coordinate past the supported range, and only
+//! then), and writing that mesh and reading it back gives the same faces.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
 use meshcore::import::{obj_to_mesh, parse_obj, write_obj, ImportError, ImportMode, ImportOptions};
+use meshcore::range::check_coordinates;
 
 fuzz_target!(|bytes: &[u8]| {
     let Ok(data) = parse_obj(bytes) else { return };
@@ -22,6 +24,9 @@ fuzz_target!(|bytes: &[u8]| {
             assert_eq!(back.faces, faces);
         }
         Err(ImportError::TexcoordOutOfRange { .. } | ImportError::TooLarge { .. }) => {}
+        Err(ImportError::Coordinate(e)) => {
+            assert!(check_coordinates(&data.positions).is_err(), "{e}")
+        }
         Err(e) => panic!("unexpected error: {e}"),
     }
 });

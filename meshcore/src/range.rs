@@ -9,7 +9,7 @@
 //! is in the wrong unit: scale it before use.
 //!
 //! Small coordinates need no bound: zero and subnormal values are exact. Only edges shorter
-//! than about 1e-150 lose precision, because their squared lengths are subnormal.
+//! than about 1.5e-154 lose precision, because their squared lengths are subnormal.
 //!
 //! ```
 //! use meshcore::range::{check_coordinates, CoordinateError, MAX_COORDINATE};
