@@ -13,17 +13,21 @@ fn temp(name: &str) -> std::path::PathBuf {
     dir.join(name)
 }
 
+/// Writes `text` to the temporary file `name` and returns its path.
+fn write_temp(name: &str, text: &str) -> std::path::PathBuf {
+    let p = temp(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
 /// A closed tetrahedron, in a file of its own per call (tests run in parallel).
 fn tetrahedron() -> std::path::PathBuf {
     static CALLS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
     let k = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    let p = temp(&format!("tet{k}.obj"));
-    std::fs::write(
-        &p,
+    write_temp(
+        &format!("tet{k}.obj"),
         "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n",
     )
-    .unwrap();
-    p
 }
 
 /// Runs `args` and returns (exit code, stderr).
@@ -117,9 +121,7 @@ fn grid_obj(name: &str, s: f64) -> std::path::PathBuf {
             text += &format!("f {a} {} {}\nf {a} {} {}\n", a + 1, a + 4, a + 4, a + 3);
         }
     }
-    let p = temp(name);
-    std::fs::write(&p, text).unwrap();
-    p
+    write_temp(name, &text)
 }
 
 #[test]
@@ -177,8 +179,7 @@ fn coordinates_past_the_supported_range_are_refused_naming_file_and_vertex() {
 
 #[test]
 fn messages_name_the_file_the_line_and_the_flag() {
-    let obj = temp("zero.obj");
-    std::fs::write(&obj, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n").unwrap();
+    let obj = write_temp("zero.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n");
     let (code, err) = run(&[
         "operator",
         obj.to_str().unwrap(),
@@ -192,8 +193,7 @@ fn messages_name_the_file_the_line_and_the_flag() {
         err.contains("zero.obj: line 4") && err.contains("OBJ indices start at 1"),
         "{err}"
     );
-    let bad = temp("bad.obj");
-    std::fs::write(&bad, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 x\n").unwrap();
+    let bad = write_temp("bad.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 x\n");
     let (code, err) = run(&["bench", "build", bad.to_str().unwrap()]);
     assert_eq!(code, 1);
     assert!(err.contains("bad.obj: line 4"), "{err}");
@@ -250,14 +250,11 @@ fn messages_name_the_file_the_line_and_the_flag() {
 #[test]
 fn a_repair_that_leaves_no_face_is_an_error_not_an_empty_output() {
     // Four collinear points as a tetrahedron: every face is degenerate and dropped.
-    let obj = temp("collinear.obj");
-    std::fs::write(
-        &obj,
+    let obj = write_temp(
+        "collinear.obj",
         "v 0 0 0\nv 1 0 0\nv 2 0 0\nv 3 0 0\nf 1 2 3\nf 1 3 4\nf 1 4 2\nf 2 4 3\n",
-    )
-    .unwrap();
-    let empty = temp("empty.obj");
-    std::fs::write(&empty, "").unwrap();
+    );
+    let empty = write_temp("empty.obj", "");
     let out = temp("collinear-out.obj");
     let _ = std::fs::remove_file(&out);
     for (input, want) in [
@@ -283,12 +280,10 @@ fn a_repair_that_leaves_no_face_is_an_error_not_an_empty_output() {
 
 #[test]
 fn outputs_past_the_estimate_or_the_resolution_are_refused_up_front() {
-    let quad = temp("quad.obj");
-    std::fs::write(
-        &quad,
+    let quad = write_temp(
+        "quad.obj",
         "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3\nf 1 3 4\n",
-    )
-    .unwrap();
+    );
     let quad = quad.to_str().unwrap();
     let out = temp("budget-out.obj");
     let out = out.to_str().unwrap();
@@ -313,12 +308,10 @@ fn outputs_past_the_estimate_or_the_resolution_are_refused_up_front() {
     assert_eq!(code, 1, "{err}");
     assert!(err.contains("more than the limit of 100 faces"), "{err}");
     // A triangle at 1e15 (coordinates 0.125 apart) cannot be split to 0.01.
-    let far = temp("shifted.obj");
-    std::fs::write(
-        &far,
+    let far = write_temp(
+        "shifted.obj",
         "v 1e15 0 0\nv 1000000000000001 0 0\nv 1e15 1 0\nf 1 2 3\n",
-    )
-    .unwrap();
+    );
     let far = far.to_str().unwrap();
     for args in [
         ["correct", far, out, "--max-edge", "0.01"],
@@ -329,8 +322,7 @@ fn outputs_past_the_estimate_or_the_resolution_are_refused_up_front() {
         assert!(err.contains("below the resolution"), "{args:?}: {err}");
     }
     // A needle of aspect ratio 1e8 is stopped as a runaway instead of filling the memory.
-    let needle = temp("needle.obj");
-    std::fs::write(&needle, "v 0 0 0\nv 1 0 0\nv 0.5 1e-8 0\nf 1 2 3\n").unwrap();
+    let needle = write_temp("needle.obj", "v 0 0 0\nv 1 0 0\nv 0.5 1e-8 0\nf 1 2 3\n");
     let (code, err) = run(&[
         "remesh",
         needle.to_str().unwrap(),
@@ -489,8 +481,7 @@ fn every_subcommand_on_hostile_meshes_succeeds_validly_or_fails_with_a_message()
     let (mut ok, mut refused) = (0, 0);
     for k in 0..24u64 {
         let (text, len) = hostile_mesh(k);
-        let input = temp(&format!("hostile{k}.obj"));
-        std::fs::write(&input, &text).unwrap();
+        let input = write_temp(&format!("hostile{k}.obj"), &text);
         let out = temp(&format!("hostile{k}-out.obj"));
         let s = |x: &std::path::Path| x.to_str().unwrap().to_string();
         let len = format!("{len:e}");

@@ -10,6 +10,11 @@ fn opts() -> ImportOptions {
     ImportOptions::default()
 }
 
+/// The dropped faces of a repair, with why.
+fn drop_reasons(r: &RepairReport) -> Vec<(u32, DropReason)> {
+    r.dropped_faces.iter().map(|d| (d.face, d.reason)).collect()
+}
+
 /// A regular-ish tetrahedron wound outward.
 fn tetrahedron() -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
     let p = vec![
@@ -461,14 +466,8 @@ fn repair_drops_bad_faces_with_reasons() {
         [2, 1, 0],
     ];
     let r = import_repair(&p, &f, &opts()).unwrap();
-    let reasons: Vec<(u32, DropReason)> = r
-        .report
-        .dropped_faces
-        .iter()
-        .map(|d| (d.face, d.reason))
-        .collect();
     assert_eq!(
-        reasons,
+        drop_reasons(&r.report),
         vec![
             (
                 1,
@@ -910,14 +909,8 @@ f 1/3 2/2 3/3\nf 2/2 4/4 3/3\nf 1/1 3/3 2/2\n";
     let d = parse_obj(text).unwrap();
     // Face 2 repeats face 0's vertices reversed: a conflict either way; its NaN corner drops it.
     let r = obj_to_mesh(&d, ImportMode::Repair, &opts()).unwrap();
-    let dropped: Vec<(u32, DropReason)> = r
-        .report
-        .dropped_faces
-        .iter()
-        .map(|d| (d.face, d.reason))
-        .collect();
     assert_eq!(
-        dropped,
+        drop_reasons(&r.report),
         vec![
             (
                 1,
