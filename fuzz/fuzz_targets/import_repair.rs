@@ -4,6 +4,7 @@
 
 use arbitrary::Arbitrary;
 use libfuzzer_sys::fuzz_target;
+use meshcore::degeneracy::AreaTolerance;
 use meshcore::import::{import_repair, ImportOptions};
 
 #[derive(Debug, Arbitrary)]
@@ -16,8 +17,14 @@ struct Input {
 }
 
 fuzz_target!(|input: Input| {
+    // Even bytes: an absolute tolerance (0 is exactly zero area); 1 the default relative
+    // one; other odd bytes a relative one up to 0.25.
     let opts = ImportOptions {
-        area_tolerance: f64::from(input.tolerance) / 64.0,
+        area_tolerance: match input.tolerance {
+            t if t % 2 == 0 => AreaTolerance::Absolute(f64::from(t) / 128.0),
+            1 => AreaTolerance::default(),
+            t => AreaTolerance::Relative(f64::from(t) / 1024.0),
+        },
     };
     let mut p: Vec<[f64; 3]> = input
         .positions

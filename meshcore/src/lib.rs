@@ -12,6 +12,8 @@
 //! - [`validate`](mod@validate): the complete invariant check.
 //! - [`generate`]: grids, icospheres, tori for tests and benchmarks.
 //! - [`range`](mod@range): the coordinate range every geometric entry point accepts.
+//! - [`degeneracy`]: when a triangle is degenerate (flat), the one test import, repair and the
+//!   remeshers share.
 //! - [`queries`]: Euler characteristic, components, boundary loops, normals, areas, lengths.
 //! - [`import`]: defect detection on raw arrays, strict and repair import, OBJ read and write.
 //! - [`remesh`]: the paper's topology correction, continuous and isotropic remeshing, UV seams
@@ -39,6 +41,7 @@
 
 pub mod attributes;
 pub mod build;
+pub mod degeneracy;
 pub mod edit;
 pub mod generate;
 pub mod handles;

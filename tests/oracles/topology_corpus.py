@@ -192,6 +192,17 @@ def corpus() -> list[Case]:
     add("defect_zero_area", "3 x 2 grid plus a collinear face on a boundary edge",
         (v, np.vstack([f, [[1, 0, 12]]])), ["zero_area"])
 
+    # A face 2e6 long and 1e-7 high (area 0.1, 2.5e-14 of its longest edge squared) next to a
+    # plain one: flat for the scale-free default, not for the absolute tolerance.
+    v = _f32([[-1e6, 0, 0], [1e6, 0, 0], [0, 1e-7, 0], [0, -1e6, 0]])
+    add("defect_flat_long", "a long flat face (relative area 2.5e-14) beside a plain one",
+        (v, np.array([[0, 1, 2], [1, 0, 3]])), ["zero_area_relative"])
+
+    # A clean icosphere at 1e-7: every face is below the absolute tolerance, none is flat.
+    v, f = icosphere(1)
+    add("tiny_icosphere", "icosphere level 1 scaled by 1e-7 (faces of area about 1e-15)",
+        (_f32(v * 1e-7), f), ["zero_area_absolute"])
+
     v, f = grid(3, 2)
     add("defect_duplicate_same", "3 x 2 grid plus an exact copy of a corner face",
         (v, np.vstack([f, [f[0]]])), ["duplicate_face"])

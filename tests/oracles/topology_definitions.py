@@ -31,7 +31,10 @@ Conventions (documented here because the issue leaves them open):
   traverse the edge in the same direction.
 - `unreferenced_vertices`: vertices named by no in-range index of any face.
 - `nonfinite_vertices`: vertices with a NaN or infinite coordinate.
-- `zero_area_faces`: topological faces with finite coordinates and area <= tolerance.
+- `zero_area_faces`: topological faces with finite coordinates and area <= tolerance (absolute).
+- `flat_faces`: topological faces with finite coordinates and area <= 1e-12 times their longest
+  edge squared: the scale-free default degeneracy test of `meshcore::degeneracy`, which
+  `inspect` (and so `inspect --json`'s `degenerate_faces`) uses without options.
 - `degenerate_faces` = sorted union of repeated_vertex_faces and zero_area_faces.
 """
 
@@ -61,6 +64,16 @@ class UnionFind:
 def face_area(p: np.ndarray, face) -> float:
     a, b, c = (p[i] for i in face)
     return float(0.5 * np.linalg.norm(np.cross(b - a, c - a)))
+
+
+RELATIVE_AREA_TOLERANCE = 1e-12
+
+
+def face_area_ratio(p: np.ndarray, face) -> float:
+    """Area over the longest edge squared (0 when the corners coincide)."""
+    a, b, c = (p[i] for i in face)
+    longest = max(float(np.dot(e, e)) for e in (b - a, c - a, c - b))
+    return face_area(p, face) / longest if longest > 0 else 0.0
 
 
 def topological_faces(n_vertices: int, faces: np.ndarray) -> list[int]:
@@ -152,6 +165,11 @@ def definitions(positions: np.ndarray, faces: np.ndarray, zero_area_tolerance: f
     zero_area = [
         i for i in topo if all(finite[int(x)] for x in faces[i]) and face_area(positions, faces[i]) <= zero_area_tolerance
     ]
+    flat = [
+        i
+        for i in topo
+        if all(finite[int(x)] for x in faces[i]) and face_area_ratio(positions, faces[i]) <= RELATIVE_AREA_TOLERANCE
+    ]
     ef = edge_faces(faces, topo)
     seen_sets: dict[frozenset, int] = {}
     duplicates = []
@@ -179,6 +197,7 @@ def definitions(positions: np.ndarray, faces: np.ndarray, zero_area_tolerance: f
         "non_manifold_vertices": non_manifold_vertices(nv, faces, topo),
         "repeated_vertex_faces": repeated,
         "zero_area_faces": zero_area,
+        "flat_faces": flat,
         "degenerate_faces": sorted(set(repeated) | set(zero_area)),
         "duplicate_faces": duplicates,
         "orientation_conflicts": conflicts,

@@ -183,7 +183,7 @@ def oracle_trimesh(positions, faces, topo):
 # where a library defines the quantity differently; anything else is printed as a warning.
 
 
-def agreement(expected, libigl, openmesh, pymeshlab, trimesh, igl_unseen: int) -> dict:
+def agreement(expected, libigl, openmesh, pymeshlab, trimesh, igl_unseen: int, exact_zero: list) -> dict:
     """`igl_unseen`: vertices past the largest index of the topological faces, which
     igl.euler_characteristic does not count."""
     out: dict[str, dict] = {}
@@ -233,7 +233,9 @@ def agreement(expected, libigl, openmesh, pymeshlab, trimesh, igl_unseen: int) -
         check("non_manifold_vertices", "pymeshlab", pm["non_two_manifold_vertices"], len(e["non_manifold_vertices"]),
               "unexpected")
         check("duplicate_faces", "pymeshlab", pm["duplicate_faces"], e["duplicate_faces"], "unexpected")
-        check("zero_area_faces", "pymeshlab", pm["null_faces"], e["zero_area_faces"], "unexpected")
+        check("zero_area_faces", "pymeshlab", pm["null_faces"], e["zero_area_faces"],
+              "pymeshlab removes faces of exactly zero area; the absolute tolerance also takes faces of "
+              "smaller areas (a clean mesh at 1e-7)" if pm["null_faces"] == exact_zero else "unexpected")
         if pm["number_holes"] >= 0 and e["boundary_loops_simple"]:
             check("boundary_loops", "pymeshlab", pm["number_holes"], e["boundary_loops"], "unexpected")
     if trimesh and not e["non_manifold_edges"]:
@@ -363,7 +365,8 @@ def build_case(case) -> dict:
     trimesh = oracle_trimesh(p, f, topo)
     # igl sees max_index + 1 vertices (also the unreferenced ones below max_index).
     igl_unseen = nv - (max(referenced) + 1 if referenced else 0)
-    agree = agreement(expected, libigl, openmesh, pymeshlab, trimesh, igl_unseen)
+    exact_zero = definitions(p, f, 0.0)["zero_area_faces"]
+    agree = agreement(expected, libigl, openmesh, pymeshlab, trimesh, igl_unseen, exact_zero)
     orientation, repair = reference_repair(p, f, expected)
     return {
         "schema": SCHEMA,
@@ -461,7 +464,10 @@ def check_repair(meshlam: str, fixtures: Path) -> int:
         name = data["name"]
         with tempfile.TemporaryDirectory() as tmp:
             out = Path(tmp) / "repaired.obj"
-            r = subprocess.run([meshlam, "repair", str(fixtures / f"{name}.obj"), str(out)], capture_output=True, text=True)
+            # The reference repair drops the faces of the fixture's absolute tolerance.
+            tolerance = fmt_float(data["zero_area_tolerance"])
+            r = subprocess.run([meshlam, "repair", str(fixtures / f"{name}.obj"), str(out), "--area-tolerance", tolerance],
+                               capture_output=True, text=True)
             if r.returncode != 0:
                 # Index and coordinate defects may be refused as errors; that must not be a panic.
                 ok = "panicked" not in r.stderr and any(d in data["defects"] for d in
@@ -473,7 +479,8 @@ def check_repair(meshlam: str, fixtures: Path) -> int:
             meas = pymeshlab_measures(V, F) if len(F) else None
             problems = []
             if meas is None:
-                problems.append("no faces")
+                if data["repair"].get("faces") != 0:
+                    problems.append("no faces")
             else:
                 if not meas["is_mesh_two_manifold"]:
                     problems.append(f"not two-manifold: {meas}")

@@ -34,9 +34,11 @@ impl Fixture {
 
     fn options(&self) -> ImportOptions {
         ImportOptions {
-            area_tolerance: self.json["zero_area_tolerance"]
-                .as_f64()
-                .expect("zero_area_tolerance"),
+            area_tolerance: meshcore::degeneracy::AreaTolerance::Absolute(
+                self.json["zero_area_tolerance"]
+                    .as_f64()
+                    .expect("zero_area_tolerance"),
+            ),
         }
     }
 }
@@ -138,6 +140,8 @@ fn corpus_covers_every_defect_class() {
         "nonfinite_coordinate",
         "repeated_vertex",
         "zero_area",
+        "zero_area_relative",
+        "zero_area_absolute",
         "duplicate_face",
         "non_manifold_edge",
         "non_manifold_vertex",
@@ -274,6 +278,20 @@ fn inspect_matches_the_oracles() {
             zero,
             u32_list(fx.expected("zero_area_faces")),
         );
+        // The default, scale-free test against the oracle's relative definition.
+        let flat: Vec<u32> = inspect(&fx.positions, &fx.faces, &ImportOptions::default())
+            .unwrap_or_else(|e| panic!("{}: inspect failed: {e}", fx.name))
+            .degenerate_faces
+            .iter()
+            .map(|d| d.face)
+            .collect();
+        same(
+            p,
+            &fx,
+            "flat_faces",
+            flat,
+            u32_list(fx.expected("flat_faces")),
+        );
         // The oracle lists the later members of each duplicate group (pymeshlab keeps the first).
         let mut later: Vec<u32> = r
             .duplicate_faces
@@ -341,20 +359,27 @@ fn inspect_matches_the_oracles() {
             r.unreferenced_vertices.clone(),
             u32_list(fx.expected("unreferenced_vertices")),
         );
-        // An inward-facing closed surface is consistently oriented: not an inspect defect.
-        let clean = fx.json["defects"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .all(|d| d == "orientation_inward");
+        // An inward-facing closed surface is consistently oriented: not an inspect defect; nor
+        // is a face only the default, relative test calls flat (this test is absolute).
+        let clean = clean_for(&fx, "zero_area_relative");
         same(p, &fx, "is_clean", r.is_clean(), clean);
     }
     fail_if_any("inspect against the oracles", problems);
 }
 
+/// Whether the fixture is meant to be clean for an inspect that does not see `unseen` (the kind
+/// of zero-area face the other tolerance finds): inward closed surfaces are no inspect defect.
+fn clean_for(fx: &Fixture, unseen: &str) -> bool {
+    fx.json["defects"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .all(|d| d == "orientation_inward" || d == unseen)
+}
+
 /// `meshlam inspect --json` on the fixture's OBJ file: the counts of the keys and the
-/// indices under `details`. (The CLI uses area tolerance 0; the corpus's zero-area faces have
-/// area exactly 0, so the oracle's list at its tolerance is the same.)
+/// indices under `details`. (The CLI uses the default, relative degeneracy test: its
+/// `degenerate_faces` are the oracle's `flat_faces`.)
 #[test]
 fn inspect_json_matches_the_oracles() {
     let mut problems = Vec::new();
@@ -404,13 +429,14 @@ fn inspect_json_matches_the_oracles() {
         ] {
             same(p, &fx, key, count(key), listed(key));
         }
-        // Faces repeating a vertex have their own key, so `degenerate_faces` counts zero area.
+        // Faces repeating a vertex have their own key, so `degenerate_faces` counts the flat
+        // faces of the default test.
         same(
             p,
             &fx,
             "degenerate_faces",
             count("degenerate_faces"),
-            listed("zero_area_faces"),
+            listed("flat_faces"),
         );
         let d = &v["details"];
         for key in ["nonfinite_vertices", "unreferenced_vertices"] {
@@ -449,11 +475,7 @@ fn inspect_json_matches_the_oracles() {
             edges_of("orientation_conflicts", "edge"),
             Some(pair_list(fx.expected("orientation_conflicts"))),
         );
-        let clean = fx.json["defects"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .all(|d| d == "orientation_inward");
+        let clean = clean_for(&fx, "zero_area_absolute");
         same(p, &fx, "clean", v["clean"].as_bool(), Some(clean));
     }
     fail_if_any("inspect --json against the oracles", problems);

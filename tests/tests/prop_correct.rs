@@ -84,6 +84,15 @@ fn check_output_invariants(
         tiny,
         out.report
     );
+    // The import's default test finds no flat face either.
+    let flat = m
+        .faces()
+        .filter(|&f| {
+            let [a, b, c] = m.face_vertices(f).map(|v| m.position(v));
+            meshcore::degeneracy::AreaTolerance::default().is_degenerate(a, b, c)
+        })
+        .count();
+    prop_assert_eq!(flat, 0, "{} flat faces: {:?}", flat, out.report);
     prop_assert!(
         out.report.max_unlocked_edge_out <= params.max_edge,
         "edge {} > eps {}",

@@ -6,8 +6,9 @@
 //!   included, since they are topologically well formed); so one bad face can appear in more
 //!   than one class, e.g. two copies of a triangle with the same winding are a duplicate group
 //!   and three orientation conflicts.
-//! - *Degenerate*: a valid face whose vertices are finite and whose area
-//!   `0.5 |(b - a) x (c - a)|`, computed in `f64`, is at most [`ImportOptions::area_tolerance`].
+//! - *Degenerate*: a valid face whose vertices are finite and that
+//!   [`ImportOptions::area_tolerance`] calls flat (by default, an area of at most `1e-12` times
+//!   its longest edge squared: the shared test of [`degeneracy`](crate::degeneracy)).
 //! - *Duplicate*: valid faces with the same vertex set, in either winding; reported as groups.
 //! - *Non-manifold edge*: a vertex pair used by more than two valid faces.
 //! - *Non-manifold vertex*: the valid faces around the vertex form more than one fan, two faces
@@ -72,6 +73,8 @@ pub struct DegenerateFace {
     pub face: u32,
     /// Its area.
     pub area: f64,
+    /// Its area over its longest edge squared (what the default, relative test compares).
+    pub ratio: f64,
 }
 
 /// A vertex pair shared by more than two faces.
@@ -216,10 +219,11 @@ impl fmt::Display for DefectReport {
         }
         if let Some(d) = self.degenerate_faces.first() {
             parts.push(format!(
-                "{} degenerate faces (first: face {}, area {:e})",
+                "{} degenerate faces (first: face {}, area {:e}, {:e} of its longest edge squared)",
                 self.degenerate_faces.len(),
                 d.face,
-                d.area
+                d.area,
+                d.ratio
             ));
         }
         if let Some(g) = self.duplicate_faces.first() {
@@ -307,11 +311,8 @@ pub(crate) fn check_limits(
     n_faces: usize,
     opts: &ImportOptions,
 ) -> Result<(), ImportError> {
-    if !(opts.area_tolerance >= 0.0 && opts.area_tolerance.is_finite()) {
-        return Err(ImportError::InvalidOptions(format!(
-            "area_tolerance must be finite and >= 0, got {}",
-            opts.area_tolerance
-        )));
+    if let Err(e) = opts.area_tolerance.check() {
+        return Err(ImportError::InvalidOptions(e.to_string()));
     }
     if n_vertices > crate::build::MAX_VERTICES {
         return Err(ImportError::TooLarge {
@@ -326,18 +327,6 @@ pub(crate) fn check_limits(
         });
     }
     Ok(())
-}
-
-/// Area of a triangle given by its three corners.
-pub(crate) fn triangle_area(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> f64 {
-    let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
-    let v = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
-    let n = [
-        u[1] * v[2] - u[2] * v[1],
-        u[2] * v[0] - u[0] * v[2],
-        u[0] * v[1] - u[1] * v[0],
-    ];
-    0.5 * (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt()
 }
 
 /// The full analysis on widened arrays.
@@ -398,15 +387,16 @@ pub(crate) fn analyze(
         }
         valid[fi] = true;
         if finite[a as usize] && finite[b as usize] && finite[c as usize] {
-            let area = triangle_area(
+            let m = crate::degeneracy::measure(
                 positions[a as usize],
                 positions[b as usize],
                 positions[c as usize],
             );
-            if area <= opts.area_tolerance {
+            if opts.area_tolerance.is_degenerate_measure(m) {
                 r.degenerate_faces.push(DegenerateFace {
                     face: fi as u32,
-                    area,
+                    area: m.area,
+                    ratio: m.ratio,
                 });
             }
         }

@@ -58,16 +58,20 @@ use crate::validate::ValidationError;
 /// Options shared by every import entry point.
 ///
 /// ```
+/// use meshcore::degeneracy::{AreaTolerance, DEFAULT_RELATIVE_AREA};
 /// use meshcore::import::ImportOptions;
-/// let opts = ImportOptions { area_tolerance: 1e-12 };
-/// assert_eq!(ImportOptions::default().area_tolerance, 0.0);
-/// # let _ = opts;
+/// assert_eq!(
+///     ImportOptions::default().area_tolerance,
+///     AreaTolerance::Relative(DEFAULT_RELATIVE_AREA)
+/// );
+/// let exact_zero = ImportOptions { area_tolerance: AreaTolerance::Absolute(0.0) };
+/// # let _ = exact_zero;
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ImportOptions {
-    /// A face with area `<=` this is degenerate. The default 0.0 means exactly zero area.
-    /// Must be finite and non-negative.
-    pub area_tolerance: f64,
+    /// Which faces are degenerate (see [`degeneracy`](crate::degeneracy)); the default is
+    /// scale-free, relative to each face's longest edge. Must be finite and non-negative.
+    pub area_tolerance: crate::degeneracy::AreaTolerance,
 }
 
 /// Which import mode [`obj_to_mesh`] uses.

@@ -175,11 +175,16 @@ fn coordinates_past_the_range_are_reported_and_refused_by_both_modes() {
         import_repair(&p, &f, &opts()).unwrap_err(),
         ImportError::Coordinate(CoordinateError::OutOfRange { vertex: 1, value }) if value == 1e154
     ));
-    // Just inside the range (and a tiny triangle) both import.
+    // Just inside the range both import (with an absolute tolerance: by the default, relative
+    // one, a triangle 2^100 long and 1 wide is flat).
     let mut q = p;
     q[1][0] = crate::range::MAX_COORDINATE;
-    assert!(import_strict(&q, &f, &opts()).is_ok());
-    assert!(import_repair(&q, &f, &opts()).is_ok());
+    let exact = ImportOptions {
+        area_tolerance: crate::degeneracy::AreaTolerance::Absolute(0.0),
+    };
+    assert!(import_strict(&q, &f, &exact).is_ok());
+    assert!(import_repair(&q, &f, &exact).is_ok());
+    assert!(import_strict(&q, &f, &opts()).is_err());
 }
 
 #[test]
@@ -199,6 +204,7 @@ fn faces_repeating_a_vertex_are_listed() {
 
 #[test]
 fn zero_area_faces_are_degenerate_and_tolerance_is_inclusive() {
+    use crate::degeneracy::AreaTolerance;
     // Collinear points and two coincident points: both exactly zero area.
     let p = [
         [0.0, 0.0, 0.0],
@@ -211,39 +217,74 @@ fn zero_area_faces_are_degenerate_and_tolerance_is_inclusive() {
     let faces: Vec<u32> = r.degenerate_faces.iter().map(|d| d.face).collect();
     assert_eq!(faces, vec![0, 1]);
     assert!(r.degenerate_faces.iter().all(|d| d.area == 0.0));
-    // Face 2 has area exactly 0.5: degenerate at tolerance 0.5, not below it.
-    let at = inspect(
-        &p,
-        &[[0u32, 1, 3]],
-        &ImportOptions {
-            area_tolerance: 0.5,
-        },
-    )
-    .unwrap();
+    // Face 2 has area exactly 0.5 and longest edge squared 2: degenerate at an absolute 0.5
+    // and at a relative 0.25, not below either.
+    let face2 = |t| inspect(&p, &[[0u32, 1, 3]], &ImportOptions { area_tolerance: t }).unwrap();
     assert_eq!(
-        at.degenerate_faces,
-        vec![DegenerateFace { face: 0, area: 0.5 }]
+        face2(AreaTolerance::Absolute(0.5)).degenerate_faces,
+        vec![DegenerateFace {
+            face: 0,
+            area: 0.5,
+            ratio: 0.25
+        }]
     );
-    let below = inspect(
-        &p,
-        &[[0u32, 1, 3]],
-        &ImportOptions {
-            area_tolerance: 0.4999,
-        },
-    )
-    .unwrap();
-    assert!(below.degenerate_faces.is_empty());
+    assert_eq!(
+        face2(AreaTolerance::Relative(0.25)).degenerate_faces.len(),
+        1
+    );
+    assert!(face2(AreaTolerance::Absolute(0.4999))
+        .degenerate_faces
+        .is_empty());
+    assert!(face2(AreaTolerance::Relative(0.2499))
+        .degenerate_faces
+        .is_empty());
+}
+
+#[test]
+fn the_default_test_is_scale_aware() {
+    use crate::degeneracy::AreaTolerance;
+    // A vertex at the midpoint of edge 0-1 as written with 9 decimals: area about 1e-17 at unit
+    // edge length, degenerate by default, not with an absolute 0.
+    let flat = [[0.1, 0.2, 0.3], [0.3, 0.5, 0.7], [0.2, 0.35, 0.5]];
+    let r = inspect(&flat, &[[0u32, 1, 2]], &opts()).unwrap();
+    assert_eq!(r.degenerate_faces.len(), 1);
+    assert!(r.degenerate_faces[0].area < 1e-15 && r.degenerate_faces[0].area > 0.0);
+    let exact = ImportOptions {
+        area_tolerance: AreaTolerance::Absolute(0.0),
+    };
+    assert!(inspect(&flat, &[[0u32, 1, 2]], &exact)
+        .unwrap()
+        .degenerate_faces
+        .is_empty());
+    // A valid triangle at 1e-160 (area 5e-321) is not degenerate, and repair keeps it.
+    let tiny = [[0.0, 0.0, 0.0], [1e-160, 0.0, 0.0], [0.0, 1e-160, 0.0]];
+    assert!(inspect(&tiny, &[[0u32, 1, 2]], &opts())
+        .unwrap()
+        .degenerate_faces
+        .is_empty());
+    let fixed = import_repair(&tiny, &[[0u32, 1, 2]], &opts()).unwrap();
+    assert_eq!(fixed.mesh.n_faces(), 1);
+    assert!(fixed.report.dropped_faces.is_empty());
 }
 
 #[test]
 fn invalid_tolerance_is_an_error() {
+    use crate::degeneracy::AreaTolerance;
     let p = [[0.0, 0.0, 0.0]];
     let f: [[u32; 3]; 0] = [];
     for t in [-1.0, f64::NAN, f64::INFINITY] {
-        assert!(matches!(
-            inspect(&p, &f, &ImportOptions { area_tolerance: t }),
-            Err(ImportError::InvalidOptions(_))
-        ));
+        for tol in [AreaTolerance::Absolute(t), AreaTolerance::Relative(t)] {
+            assert!(matches!(
+                inspect(
+                    &p,
+                    &f,
+                    &ImportOptions {
+                        area_tolerance: tol
+                    }
+                ),
+                Err(ImportError::InvalidOptions(_))
+            ));
+        }
     }
 }
 
@@ -744,7 +785,11 @@ fn obj_round_trip_is_lossless_with_seams_and_awkward_floats() {
         b"v 0.1 -0.0 1e-310\nv 1.2345678901234567e29 0.30000000000000004 -2.5\nv 3.141592653589793 1 0\nv 0 1 7\n\
 vt 0 0\nvt 1 0\nvt 1 1\nvt 0.25 0.5\nvt 0.75 0.5\nvt 0.1 0.9\nf 1/1 2/2 3/3\nf 1/4 3/5 4/6\n";
     let d = parse_obj(text).unwrap();
-    let m = obj_to_mesh(&d, ImportMode::Strict, &opts()).unwrap().mesh;
+    // Face 0 is 1e29 long and about 3 wide: flat by the default test, kept by an absolute one.
+    let exact = ImportOptions {
+        area_tolerance: crate::degeneracy::AreaTolerance::Absolute(0.0),
+    };
+    let m = obj_to_mesh(&d, ImportMode::Strict, &exact).unwrap().mesh;
     let mut out = Vec::new();
     write_obj(&m, &mut out).unwrap();
     let d2 = parse_obj(&out).unwrap();
@@ -760,7 +805,7 @@ vt 0 0\nvt 1 0\nvt 1 1\nvt 0.25 0.5\nvt 0.75 0.5\nvt 0.1 0.9\nf 1/1 2/2 3/3\nf 1
     );
     assert_eq!(d2.faces, d.faces);
     assert_eq!(d2.texcoords.len(), 6);
-    let m2 = obj_to_mesh(&d2, ImportMode::Strict, &opts()).unwrap().mesh;
+    let m2 = obj_to_mesh(&d2, ImportMode::Strict, &exact).unwrap().mesh;
     assert_eq!(corner_uvs(&m2), corner_uvs(&m));
     // Writing again gives the same bytes.
     let mut out2 = Vec::new();

@@ -28,16 +28,47 @@ pub struct InspectArgs {
     /// Print one JSON object instead of text.
     #[arg(long)]
     json: bool,
-    /// A face with area at most this is degenerate.
-    #[arg(long, default_value_t = 0.0)]
-    area_tolerance: f64,
+    #[command(flatten)]
+    degeneracy: DegeneracyArgs,
+}
+
+/// When a face is degenerate: the flags `inspect` and `repair` share.
+#[derive(Debug, Clone, Copy, clap::Args)]
+pub struct DegeneracyArgs {
+    /// A face is degenerate when its area is at most this times its longest edge squared
+    /// (scale-free; the default flags faces flat up to rounding).
+    #[arg(
+        long,
+        default_value = "1e-12",
+        conflicts_with = "area_tolerance",
+        value_name = "RATIO"
+    )]
+    relative_area_tolerance: f64,
+    /// A face is degenerate when its area is at most this, in squared units of the file
+    /// (0 means exactly zero area); replaces the relative test.
+    #[arg(long, value_name = "AREA")]
+    area_tolerance: Option<f64>,
+}
+
+// The flag's default is the library's.
+const _: () = assert!(meshcore::degeneracy::DEFAULT_RELATIVE_AREA == 1e-12);
+
+impl DegeneracyArgs {
+    /// The import options these flags select.
+    pub fn options(self) -> ImportOptions {
+        use meshcore::degeneracy::AreaTolerance;
+        ImportOptions {
+            area_tolerance: match self.area_tolerance {
+                Some(a) => AreaTolerance::Absolute(a),
+                None => AreaTolerance::Relative(self.relative_area_tolerance),
+            },
+        }
+    }
 }
 
 /// Runs `meshlam inspect`.
 pub fn run(args: InspectArgs) -> Result<(), CliError> {
-    let opts = ImportOptions {
-        area_tolerance: args.area_tolerance,
-    };
+    let opts = args.degeneracy.options();
     let data = read_mesh(&args.mesh)?;
     let report = inspect_data(&args.mesh, &data, &opts)?;
     if args.json {

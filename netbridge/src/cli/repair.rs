@@ -29,16 +29,14 @@ pub struct RepairArgs {
     /// Print one JSON report instead of text.
     #[arg(long)]
     json: bool,
-    /// A face with area at most this is degenerate and dropped.
-    #[arg(long, default_value_t = 0.0)]
-    area_tolerance: f64,
+    /// Degenerate faces are dropped.
+    #[command(flatten)]
+    degeneracy: super::inspect::DegeneracyArgs,
 }
 
 /// Runs `meshlam repair`.
 pub fn run(args: RepairArgs) -> Result<(), CliError> {
-    let opts = ImportOptions {
-        area_tolerance: args.area_tolerance,
-    };
+    let opts = args.degeneracy.options();
     let v = repair_with(&args.input, &args.output, &opts)?;
     if args.json {
         crate::cli::out!("{}", serde_json::to_string(&v).map_err(CliError::other)?)?;

@@ -67,7 +67,10 @@ pub struct CorrectionParams {
     /// Per-vertex lock flags (empty: nothing locked). Locked vertices are never moved, flipped
     /// around or collapsed.
     pub locked: Vec<bool>,
-    /// A face is tiny when its area is below `area_tolerance * max_edge^2`.
+    /// A face is tiny when its area is below `area_tolerance * max_edge^2`. Values below
+    /// [`DEFAULT_RELATIVE_AREA`](crate::degeneracy::DEFAULT_RELATIVE_AREA) count as that, so
+    /// every face the import's default [degeneracy](crate::degeneracy) test calls flat is tiny
+    /// once its edges are at most `max_edge`.
     pub area_tolerance: f64,
     /// Rounds of split / fold / tiny-face passes before giving up (what is left is reported).
     pub max_rounds: usize,
@@ -605,10 +608,14 @@ pub fn correct_topology(
         }
         live.iter().map(|&i| params.locked[i]).collect()
     };
+    // Never below the shared degeneracy test: with every edge at most max_edge, a face that
+    // test calls flat is then tiny.
     let tolerance = if params.area_tolerance.is_finite() {
-        params.area_tolerance.max(0.0)
+        params
+            .area_tolerance
+            .max(crate::degeneracy::DEFAULT_RELATIVE_AREA)
     } else {
-        0.0
+        crate::degeneracy::DEFAULT_RELATIVE_AREA
     };
     let min_area = tolerance * params.max_edge * params.max_edge;
     // Refused up front: a max_edge below the coordinates' resolution, or one that would make
