@@ -29,26 +29,105 @@ pub(crate) struct HolePlan {
 pub(crate) type TriangleCheck<'a> = &'a dyn Fn([VertexId; 3]) -> bool;
 
 /// The faces within `rings` vertex rings of the faces `around` (`rings = 0`: the faces sharing
-/// a vertex with one of them).
-fn region(mesh: &Mesh, around: &[FaceId], rings: usize) -> BTreeSet<FaceId> {
-    let mut verts: BTreeSet<VertexId> =
-        around.iter().flat_map(|&f| mesh.face_vertices(f)).collect();
-    let mut faces = BTreeSet::new();
+/// a vertex with one of them), sorted; `None` when they are more than [`MAX_REGION_FACES`] or
+/// an inner vertex is `crowded`.
+fn region(
+    mesh: &Mesh,
+    around: &[FaceId],
+    rings: usize,
+    crowded: &dyn Fn(VertexId) -> bool,
+) -> Option<Vec<FaceId>> {
+    let mut verts: Vec<VertexId> = around.iter().flat_map(|&f| mesh.face_vertices(f)).collect();
+    sort_unique(&mut verts);
+    let mut faces = Vec::new();
     for round in 0..=rings {
+        if verts.iter().any(|&v| crowded(v)) {
+            return None;
+        }
         faces.clear();
         for &v in &verts {
             for f in mesh.vertex_faces(v) {
-                faces.insert(f);
-                if faces.len() > MAX_REGION_FACES {
-                    return faces; // too large: the caller refuses it
+                faces.push(f);
+                // Each face is seen at most three times: past this many, too many distinct.
+                if faces.len() > 3 * MAX_REGION_FACES {
+                    return None;
                 }
             }
         }
+        sort_unique(&mut faces);
+        if faces.len() > MAX_REGION_FACES {
+            return None;
+        }
         if round < rings {
             verts = faces.iter().flat_map(|&f| mesh.face_vertices(f)).collect();
+            sort_unique(&mut verts);
         }
     }
-    faces
+    Some(faces)
+}
+
+/// Sorts `v` and drops repeats.
+fn sort_unique<T: Ord>(v: &mut Vec<T>) {
+    v.sort_unstable();
+    v.dedup();
+}
+
+/// An upper bound (with a relative margin of 1e-9 for rounding) of the area of any triangle with
+/// corners among `points`, from their extents `(a, b, c)` along the orthonormal `frame`: every
+/// edge vector has components of at most `(a, b, c)` there, so a cross product has components
+/// of at most `(2bc, 2ac, 2ab)`.
+fn largest_triangle_bound(points: &[[f64; 3]], frame: [[f64; 3]; 3]) -> f64 {
+    let [a, b, c] = frame.map(|axis| {
+        let (lo, hi) = points
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+                let x = dot(*p, axis);
+                (lo.min(x), hi.max(x))
+            });
+        hi - lo
+    });
+    ((b * c).powi(2) + (a * c).powi(2) + (a * b).powi(2)).sqrt() * (1.0 + 1e-9)
+}
+
+/// Per vertex slot, whether no triangle on the vertices of its connected component reaches
+/// `min_area` (so no hole inside it can be filled): the bound of [`largest_triangle_bound`]
+/// in the principal frame of the component's vertices. A mesh far smaller than the target
+/// (or a fan dragged out into needles) is refused once instead of once per face.
+pub(crate) fn hopeless_components(mesh: &Mesh, min_area: f64) -> Vec<bool> {
+    let comps = mesh.connected_components();
+    let mut points: Vec<Vec<[f64; 3]>> = vec![Vec::new(); comps.count];
+    for v in mesh.vertices() {
+        points[comps.vertex_labels[v.index()] as usize].push(mesh.position(v));
+    }
+    let hopeless: Vec<bool> = points
+        .iter()
+        .map(|pts| {
+            let n = pts.len() as f64;
+            let sum = pts
+                .iter()
+                .fold([0.0; 3], |s, p| [s[0] + p[0], s[1] + p[1], s[2] + p[2]]);
+            let c = sum.map(|x| x / n);
+            let mut cov = nalgebra::Matrix3::<f64>::zeros();
+            for p in pts {
+                let d = nalgebra::Vector3::new(p[0] - c[0], p[1] - c[1], p[2] - c[2]);
+                cov += d * d.transpose();
+            }
+            let eig = cov.symmetric_eigen();
+            let axis = |k: usize| {
+                let col = eig.eigenvectors.column(k);
+                [col[0], col[1], col[2]]
+            };
+            // Orthonormal to rounding: the eigenvectors of a symmetric matrix.
+            let frame = [axis(0), axis(1), axis(2)];
+            frame.iter().flatten().all(|x| x.is_finite())
+                && largest_triangle_bound(pts, frame) < min_area
+        })
+        .collect();
+    let mut out = vec![false; mesh.vertex_capacity()];
+    for v in mesh.vertices() {
+        out[v.index()] = hopeless[comps.vertex_labels[v.index()] as usize];
+    }
+    out
 }
 
 /// Twice the signed area of the 2D triangle (p, q, r): positive when counter-clockwise.
@@ -98,7 +177,7 @@ fn inside(poly: &[[f64; 2]], p: [f64; 2]) -> bool {
 /// The most faces a planned region may have, and the longest loop: past them a plan is not
 /// tried (the simple-polygon test and the fill cost the square of the loop, and a region that
 /// large, such as the fan of a vertex dragged far away, is no local repair).
-const MAX_REGION_FACES: usize = 1024;
+pub(crate) const MAX_REGION_FACES: usize = 1024;
 const MAX_LOOP: usize = 512;
 
 /// Plans the removal of the faces within `rings` rings of the faces `around` (not empty; the
@@ -107,70 +186,80 @@ const MAX_LOOP: usize = 512;
 /// (after taking in the faces around a vertex where its loop touches itself, up to 3 times),
 /// touches a vertex for which `blocked` holds, its loop does not project to a simple polygon,
 /// or a fill triangle fails `valid`. `valid` must refuse triangles of area below `min_area`:
-/// a loop too small for any such triangle is refused before the fill is computed.
+/// a loop too small or too thin for any such triangle is refused before the fill is computed.
+/// `crowded(v)` may say that more than [`MAX_REGION_FACES`] faces surround `v`, so that a
+/// region around it is refused without collecting it (it must never hold for other vertices).
 pub(crate) fn plan_hole(
     mesh: &Mesh,
     around: &[FaceId],
     rings: usize,
     blocked: &dyn Fn(VertexId) -> bool,
+    crowded: &dyn Fn(VertexId) -> bool,
     valid: TriangleCheck<'_>,
     min_area: f64,
 ) -> Option<HolePlan> {
     let seed = *around.first()?;
-    let mut faces = region(mesh, around, rings);
-    let mut verts = BTreeSet::new();
-    let mut edges = BTreeSet::new();
-    // Loop halfedges: halfedges of region faces whose twin is outside the region (or a
-    // boundary halfedge: a region at the border keeps the border edges in its loop).
-    let mut out_of: BTreeMap<VertexId, HalfedgeId> = BTreeMap::new();
-    let mut n_loop;
+    let mut faces = region(mesh, around, rings, crowded)?;
+    let mut verts = Vec::new();
+    let mut edges = Vec::new();
+    // Loop halfedges, by their first vertex: halfedges of region faces whose twin is outside
+    // the region (or a boundary halfedge: a region at the border keeps the border edges in its
+    // loop). The third field is the order of discovery.
+    let mut out_of: Vec<(VertexId, HalfedgeId, usize)> = Vec::new();
     // A loop that touches itself at a vertex (the region pinched there) takes in the faces
-    // around that vertex, a few times at most.
+    // around that vertex, a few times at most: the vertex whose second loop halfedge comes
+    // first in face order.
     let mut closings = 0;
-    'collect: loop {
-        verts.clear();
-        edges.clear();
-        out_of.clear();
-        n_loop = 0;
+    loop {
         if faces.len() > MAX_REGION_FACES {
             return None;
         }
+        verts.clear();
+        edges.clear();
+        out_of.clear();
         for &f in &faces {
             for h in mesh.face_corners(f) {
                 let v = mesh.to_vertex(h);
                 if blocked(v) {
                     return None;
                 }
-                verts.insert(v);
-                edges.insert(h.edge());
+                verts.push(v);
+                edges.push(h.edge());
                 let across = mesh.face(h.twin());
-                if across.is_none_or(|g| !faces.contains(&g)) {
-                    let from = mesh.from_vertex(h);
-                    if out_of.insert(from, h).is_some() {
-                        if closings == 3 {
-                            return None; // the loop touches itself
-                        }
-                        closings += 1;
-                        faces.extend(mesh.vertex_faces(from));
-                        continue 'collect;
-                    }
-                    n_loop += 1;
+                if across.is_none_or(|g| faces.binary_search(&g).is_err()) {
+                    out_of.push((mesh.from_vertex(h), h, out_of.len()));
                 }
             }
         }
-        break;
+        out_of.sort_unstable_by_key(|&(v, _, at)| (v, at));
+        let pinch = out_of
+            .windows(2)
+            .filter(|w| w[0].0 == w[1].0)
+            .min_by_key(|w| w[1].2)
+            .map(|w| w[1].0);
+        let Some(at) = pinch else { break };
+        if closings == 3 {
+            return None; // the loop touches itself
+        }
+        closings += 1;
+        faces.extend(mesh.vertex_faces(at));
+        sort_unique(&mut faces);
     }
+    sort_unique(&mut verts);
+    sort_unique(&mut edges);
+    let n_loop = out_of.len();
     // A disk: V - E + F = 1.
     if verts.len() as i64 - edges.len() as i64 + faces.len() as i64 != 1
         || !(3..=MAX_LOOP).contains(&n_loop)
     {
         return None;
     }
-    let (&start, &h0) = out_of.iter().next()?;
+    let (start, h0, _) = *out_of.first()?;
     let mut lp = vec![h0];
     let mut v = mesh.to_vertex(h0);
     while v != start {
-        let h = *out_of.get(&v)?;
+        let at = out_of.binary_search_by_key(&v, |&(u, _, _)| u).ok()?;
+        let h = out_of[at].1;
         lp.push(h);
         v = mesh.to_vertex(h);
         if lp.len() > n_loop {
@@ -241,6 +330,10 @@ pub(crate) fn plan_hole(
             [dot(d, e1), dot(d, e2)]
         })
         .collect();
+    // A thin loop (a needle region) has no valid fill: found before any triangulation.
+    if largest_triangle_bound(&pts, [e1, e2, normal]) < min_area {
+        return None;
+    }
     let m = poly.len();
     let signed: f64 = (0..m)
         .map(|i| {
@@ -356,7 +449,7 @@ pub(crate) fn plan_hole(
     for t in &fill {
         for k in 0..3 {
             if let Some(h) = mesh.find_halfedge(t[k], t[(k + 1) % 3])
-                && !edges.contains(&h.edge())
+                && edges.binary_search(&h.edge()).is_err()
             {
                 return None;
             }
@@ -372,7 +465,7 @@ pub(crate) fn plan_hole(
     }
     Some(HolePlan {
         seed,
-        removed: faces.into_iter().collect(),
+        removed: faces,
         fill,
         fill_corners,
     })
@@ -455,7 +548,8 @@ mod tests {
         v[24][2] = 0.3;
         let mesh = Mesh::from_triangles(v, &f).unwrap();
         let seed = mesh.vertex_faces(VertexId(24)).next().unwrap();
-        let plan = plan_hole(&mesh, &[seed], 0, &|_| false, &|_| true, 0.0).expect("fillable");
+        let plan =
+            plan_hole(&mesh, &[seed], 0, &|_| false, &|_| false, &|_| true, 0.0).expect("fillable");
         let loop_len = plan.fill.len() + 2;
         // V - E + F = 1 for the removed disk; the fill has loop - 2 triangles.
         assert!(plan.removed.len() >= 6);
@@ -494,7 +588,16 @@ mod tests {
         // whose edges stay (same perimeter, one boundary loop, same Euler characteristic).
         let (v, f) = generate::grid(3, 3);
         let mesh = Mesh::from_triangles(v, &f).unwrap();
-        let plan = plan_hole(&mesh, &[FaceId(0)], 0, &|_| false, &|_| true, 0.0).expect("fillable");
+        let plan = plan_hole(
+            &mesh,
+            &[FaceId(0)],
+            0,
+            &|_| false,
+            &|_| false,
+            &|_| true,
+            0.0,
+        )
+        .expect("fillable");
         let mut out = mesh.clone();
         apply_plan(&mut out, &plan);
         out.validate().unwrap();
@@ -515,9 +618,73 @@ mod tests {
         let (v, f) = generate::grid(6, 6);
         let mesh = Mesh::from_triangles(v, &f).unwrap();
         let seed = mesh.vertex_faces(VertexId(24)).next().unwrap();
-        assert!(plan_hole(&mesh, &[seed], 0, &|_| false, &|_| true, 0.0).is_some());
-        assert!(plan_hole(&mesh, &[seed], 0, &|x| x == VertexId(24), &|_| true, 0.0).is_none());
-        assert!(plan_hole(&mesh, &[seed], 0, &|_| false, &|_| false, 0.0).is_none());
+        assert!(plan_hole(&mesh, &[seed], 0, &|_| false, &|_| false, &|_| true, 0.0).is_some());
+        assert!(plan_hole(
+            &mesh,
+            &[seed],
+            0,
+            &|x| x == VertexId(24),
+            &|_| false,
+            &|_| true,
+            0.0
+        )
+        .is_none());
+        assert!(plan_hole(&mesh, &[seed], 0, &|_| false, &|_| false, &|_| false, 0.0).is_none());
+    }
+
+    #[test]
+    fn no_triangle_on_the_points_exceeds_the_bound_in_any_orthonormal_frame() {
+        let mut rng = crate::ops::tests_support::Lcg(7);
+        for case in 0..200 {
+            // Points stretched along a random direction (needles when the stretch is large).
+            let stretch = 10f64.powi(case % 7);
+            let dir = rng.point(1.0);
+            let pts: Vec<[f64; 3]> = (0..12)
+                .map(|_| {
+                    let (p, t) = (rng.point(1.0), stretch * rng.point(1.0)[0]);
+                    [0, 1, 2].map(|k| p[k] + t * dir[k])
+                })
+                .collect();
+            // A random orthonormal frame.
+            let a = rng.point(1.0);
+            let e1 = a.map(|x| x / dot(a, a).sqrt());
+            let b = cross(e1, rng.point(1.0));
+            let e2 = b.map(|x| x / dot(b, b).sqrt());
+            let bound = largest_triangle_bound(&pts, [e1, e2, cross(e1, e2)]);
+            for i in 0..12 {
+                for j in i + 1..12 {
+                    for k in j + 1..12 {
+                        let n = cross(sub(pts[j], pts[i]), sub(pts[k], pts[i]));
+                        assert!(0.5 * dot(n, n).sqrt() <= bound, "case {case}");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_component_too_small_or_too_thin_for_any_valid_triangle_is_hopeless() {
+        // A unit icosphere spans 2 along every axis: the bound is 4 sqrt(3) = 6.93.
+        let (v, f) = generate::icosphere(1);
+        let sphere = Mesh::from_triangles(v.clone(), &f).unwrap();
+        assert!(hopeless_components(&sphere, 7.0).iter().all(|&h| h));
+        assert!(hopeless_components(&sphere, 0.1).iter().all(|&h| !h));
+        // One vertex dragged to 1e30 off the axes: triangles 1e30 long and about 1 wide. The
+        // principal frame is exact only to rounding (1e-16 of 1e30 across), so the bound is
+        // near 1e44, far below the 1e50 of the correction at max_edge 1e28.
+        let mut far = v.clone();
+        far[0] = far[0].map(|x| x * 1e30);
+        let needles = Mesh::from_triangles(far, &f).unwrap();
+        assert!(hopeless_components(&needles, 1e50).iter().all(|&h| h));
+        assert!(hopeless_components(&needles, 1e20).iter().all(|&h| !h));
+        // Two components: only the small one is hopeless.
+        let mut both = v.clone();
+        both.extend(v.iter().map(|p| p.map(|x| 100.0 * x)));
+        let mut faces = f.clone();
+        faces.extend(f.iter().map(|t| t.map(|i| i + v.len() as u32)));
+        let two = Mesh::from_triangles(both, &faces).unwrap();
+        let h = hopeless_components(&two, 7.0);
+        assert!(h[..v.len()].iter().all(|&x| x) && h[v.len()..].iter().all(|&x| !x));
     }
 
     proptest::proptest! {
@@ -542,7 +709,7 @@ mod tests {
             }
             let mesh = Mesh::from_triangles(v, &f).unwrap();
             let seed = FaceId((seed % mesh.n_faces()) as u32);
-            let plan = plan_hole(&mesh, &[seed], rings, &|_| false, &|_| true, 0.0);
+            let plan = plan_hole(&mesh, &[seed], rings, &|_| false, &|_| false, &|_| true, 0.0);
             let Some(plan) = plan else {
                 // Refused only on a bumped grid (a flat one is always fillable).
                 proptest::prop_assert!(height > 0.0);
@@ -588,7 +755,15 @@ mod tests {
         let mesh = Mesh::from_triangles(v, &f).unwrap();
         for seed in mesh.faces() {
             for rings in 0..3 {
-                let plan = plan_hole(&mesh, &[seed], rings, &|_| false, &|_| true, 0.0);
+                let plan = plan_hole(
+                    &mesh,
+                    &[seed],
+                    rings,
+                    &|_| false,
+                    &|_| false,
+                    &|_| true,
+                    0.0,
+                );
                 assert!(plan.is_some(), "face {seed:?} rings {rings}");
             }
         }

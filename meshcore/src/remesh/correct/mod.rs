@@ -45,7 +45,7 @@ mod refine;
 mod repair;
 mod state;
 
-use super::hole_fill::{apply_plan, plan_hole};
+use super::hole_fill::{apply_plan, hopeless_components, plan_hole, MAX_REGION_FACES};
 use super::orient::inward_faces;
 use super::provenance::RowArena;
 use super::rebuild::{rebuild, NewFace};
@@ -333,6 +333,16 @@ impl State {
         }
         let mut in_failed_patch = vec![false; self.mesh.face_capacity()];
         let mut used = vec![false; self.mesh.vertex_capacity()];
+        // Vertices with too many faces for any hole region (the fan of a vertex dragged far
+        // away, split many times): every region around them is refused without collecting it.
+        let mut fan = vec![0usize; self.mesh.vertex_capacity()];
+        for f in self.mesh.faces() {
+            for v in self.mesh.face_vertices(f) {
+                fan[v.index()] += 1;
+            }
+        }
+        let crowded = |v: VertexId| fan[v.index()] > MAX_REGION_FACES;
+        let hopeless = hopeless_components(&self.mesh, min_area);
         let mut plans = Vec::new();
         let mut unfilled = 0;
         for &f in bad {
@@ -341,6 +351,10 @@ impl State {
             }
             if self.mesh.face_vertices(f).iter().any(|v| used[v.index()]) {
                 continue; // inside or next to a region planned already
+            }
+            if hopeless[self.mesh.face_vertices(f)[0].index()] {
+                unfilled += 1; // every plan would fail
+                continue;
             }
             let blocked = |v: VertexId| self.is_locked(v) || used[v.index()];
             let valid = |t: [VertexId; 3]| {
@@ -360,14 +374,25 @@ impl State {
             } else {
                 self.invalid_patch(f, &is_bad, PATCH_CAP)
             };
-            let mut plan = (0..3)
-                .find_map(|rings| plan_hole(&self.mesh, &patch, rings, &blocked, &valid, min_area));
+            let mut plan = (0..3).find_map(|rings| {
+                plan_hole(
+                    &self.mesh, &patch, rings, &blocked, &crowded, &valid, min_area,
+                )
+            });
             if plan.is_none() && patch.len() > 1 {
                 for &g in &patch {
                     in_failed_patch[g.index()] = true;
                 }
                 plan = (0..3).find_map(|rings| {
-                    plan_hole(&self.mesh, &[f], rings, &blocked, &valid, min_area)
+                    plan_hole(
+                        &self.mesh,
+                        &[f],
+                        rings,
+                        &blocked,
+                        &crowded,
+                        &valid,
+                        min_area,
+                    )
                 });
             }
             match plan {
@@ -1010,6 +1035,25 @@ mod tests {
         );
         // Edges of 128 are fine there (and need no split).
         assert!(correct_topology(&mesh, &CorrectionParams::new(128.0)).is_ok());
+    }
+
+    #[test]
+    fn a_vertex_dragged_to_1e30_leaves_needles_reported_without_hole_plans() {
+        // An icosphere with one vertex at 1e30: the splits (at 3.75e27, a few per needle fan
+        // edge) make about 1e5 needles about 1 wide, all below the tiny-face area 1.4e49. No
+        // hole in that component can be filled (its triangles are bounded far below), so every
+        // invalid face is reported unfilled at once (this took 20 s in hole plans before).
+        let (mut v, f) = generate::icosphere(2);
+        v[0] = v[0].map(|x| x * 1e30);
+        let mesh = Mesh::from_triangles(v, &f).unwrap();
+        let out = correct_topology(&mesh, &CorrectionParams::new(3.75e27)).unwrap();
+        out.mesh.validate().unwrap();
+        let r = &out.report;
+        assert!(r.splits > 10_000, "{r:?}");
+        assert_eq!(r.tiny_faces_remaining, out.mesh.n_faces(), "{r:?}");
+        assert_eq!(r.holes_unfilled, out.mesh.n_faces(), "{r:?}");
+        assert_eq!((r.holes_filled, r.removed_faces), (0, 0));
+        assert!(r.max_unlocked_edge_out <= 3.75e27);
     }
 
     #[test]
