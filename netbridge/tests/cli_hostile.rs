@@ -561,3 +561,64 @@ fn every_subcommand_on_hostile_meshes_succeeds_validly_or_fails_with_a_message()
     // Both outcomes occur: the generator is hostile, not hopeless.
     assert!(ok > 20 && refused > 20, "{ok} succeeded, {refused} refused");
 }
+
+#[test]
+fn inspect_text_lists_nan_texture_coordinates_and_does_not_call_the_mesh_clean() {
+    let obj = write_temp(
+        "nan-uv.obj",
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt nan 0\nvt 0 1\nf 1/1 2/2 3/3\n",
+    );
+    let out = meshlam().arg("inspect").arg(&obj).output().unwrap();
+    assert_eq!(out.status.code(), Some(0));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("1 non-finite texture coordinates") && !text.contains("defects: none"),
+        "{text}"
+    );
+}
+
+#[test]
+fn inspect_and_repair_take_a_relative_or_an_absolute_area_tolerance() {
+    // Face 0 is flat up to rounding (a vertex on edge 0-1), face 1 a plain one.
+    let obj = write_temp(
+        "flat.obj",
+        "v 0.1 0.2 0.3\nv 0.3 0.5 0.7\nv 0.2 0.35 0.5\nv 0 0 1\nf 1 2 3\nf 2 1 4\n",
+    );
+    let inspect = |extra: &[&str]| {
+        let out = meshlam()
+            .arg("inspect")
+            .arg(&obj)
+            .arg("--json")
+            .args(extra)
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(0));
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        v["degenerate_faces"].as_u64().unwrap()
+    };
+    assert_eq!(inspect(&[]), 1);
+    assert_eq!(inspect(&["--area-tolerance", "0"]), 0);
+    assert_eq!(inspect(&["--relative-area-tolerance", "0"]), 0);
+    // No triangle has a ratio above sqrt(3) / 4 (the equilateral one).
+    assert_eq!(inspect(&["--relative-area-tolerance", "0.44"]), 2);
+    let (code, err) = run(&[
+        "inspect",
+        obj.to_str().unwrap(),
+        "--area-tolerance",
+        "0",
+        "--relative-area-tolerance",
+        "1e-3",
+    ]);
+    assert_eq!(code, 2, "{err}");
+    // The default repair drops the flat face and says so.
+    let out = meshlam()
+        .arg("repair")
+        .arg(&obj)
+        .arg(temp("flat-out.obj"))
+        .arg("--json")
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["after"]["faces"], 1, "{v}");
+}

@@ -1,5 +1,11 @@
-//! Remeshing with exact provenance: the paper's topology correction ([`correct_topology`]) and
-//! the provenance rows that record where every new vertex came from ([`provenance`]).
+//! Remeshing with exact provenance. Every remesher takes a `&Mesh` and returns a new mesh with
+//! the sparse matrix `P` (`V_out = P V_in`) and a face provenance:
+//! - [`correct`]: the paper's topology correction ([`correct_topology`]): split edges longer
+//!   than eps, fix orientation, repair or remove folded and tiny faces.
+//! - [`isotropic`]: isotropic remeshing to a target edge length, uniform or adaptive.
+//! - [`continuous`]: one step of continuous remeshing, for use inside an optimisation loop.
+//! - [`seams`]: UV seams and charts, kept by every remesher through corner provenance.
+//! - [`budget`]: the output estimate and the resolution floor checked before any work.
 
 // Modules: one line each, in alphabetical order.
 pub mod budget;
@@ -8,7 +14,7 @@ pub mod correct;
 mod hole_fill;
 pub mod isotropic;
 mod orient;
-pub mod provenance;
+pub(crate) mod provenance;
 mod rebuild;
 pub mod seams;
 

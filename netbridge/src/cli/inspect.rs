@@ -78,6 +78,8 @@ pub fn run(args: InspectArgs) -> Result<(), CliError> {
         let mut text = report_text(&args.mesh.display().to_string(), &report, &data.face_lines);
         let bad = nonfinite_texcoords(&data);
         if !bad.is_empty() {
+            // The texture coordinates are a defect too: the mesh is not free of them.
+            text = text.replace("defects: none\n", "");
             let shown: Vec<String> = bad.iter().take(8).map(u32::to_string).collect();
             text += &format!(
                 "  {} non-finite texture coordinates (the repair drops their faces): {}\n",

@@ -805,7 +805,7 @@ mod tests {
     #[test]
     fn a_closed_surface_never_shrinks_below_a_tetrahedron() {
         // An inward-wound tetrahedron with one vertex moved to the middle of an edge's span:
-        // `max_edge` 1 used to end with two coincident faces on three vertices.
+        // at `max_edge` 1 a repair could leave two coincident faces on three vertices.
         let v = vec![
             [0.5, 0.0, 0.0],
             [1.0, 0.0, 0.0],
@@ -1021,7 +1021,7 @@ mod tests {
     #[test]
     fn a_max_edge_below_the_coordinate_resolution_is_refused_up_front() {
         // A unit triangle shifted to 1e15, where f64 values are 0.125 apart: midpoint splits
-        // cannot shorten an edge below 0.01, and the refinement used to run until killed.
+        // cannot shorten an edge below 0.01, so a refinement would never end.
         let v = vec![[1e15, 0.0, 0.0], [1e15 + 1.0, 0.0, 0.0], [1e15, 1.0, 0.0]];
         let mesh = Mesh::from_triangles(v, &[[0, 1, 2]]).unwrap();
         let e = correct_topology(&mesh, &CorrectionParams::new(0.01)).unwrap_err();
@@ -1042,7 +1042,7 @@ mod tests {
         // An icosphere with one vertex at 1e30: the splits (at 3.75e27, a few per needle fan
         // edge) make about 1e5 needles about 1 wide, all below the tiny-face area 1.4e49. No
         // hole in that component can be filled (its triangles are bounded far below), so every
-        // invalid face is reported unfilled at once (this took 20 s in hole plans before).
+        // invalid face is reported unfilled at once, without a hole plan per face.
         let (mut v, f) = generate::icosphere(2);
         v[0] = v[0].map(|x| x * 1e30);
         let mesh = Mesh::from_triangles(v, &f).unwrap();
@@ -1061,9 +1061,9 @@ mod tests {
         // Found by the fuzzer: a 4 x 3 grid, scaled by 2^18.5 and stretched, one vertex
         // pushed 6.5 mean edges away. A repair before the splits made a face over three
         // collinear reference points (the grid's diagonal), whose reference normal is rounding
-        // noise, and so is that of every face cut from it. The first round used to skip the fold
-        // check on those sub-faces (a sub-face of a face that is not folded was taken for not
-        // folded), and 16 of them then tested folded where no later check looked.
+        // noise, and so is that of every face cut from it: the first round must check those
+        // sub-faces too (taking a sub-face of a face that is not folded for not folded left 16
+        // of them folded where no later check looked).
         let (v, f) = generate::grid(4, 3);
         let scale = 2f64.powf(74.0 / 4.0);
         let stretch = [3.0, 2.0, 1.0 + 241.0 / 32.0];
