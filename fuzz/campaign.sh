@@ -16,6 +16,7 @@ shift || true
 jobs="${JOBS:-1}"
 if [[ $# -gt 0 ]]; then
     targets=("$@")
+    named=1
 else
     mapfile -t targets < <(awk '
         /^\[\[bin\]\]/ { inbin = 1; next }
@@ -26,7 +27,11 @@ fi
 log_dir="$(mktemp -d)"
 trap 'rm -rf "$log_dir"' EXIT
 
-cargo +nightly fuzz build --fuzz-dir fuzz
+if [[ -n "${named:-}" ]]; then
+    for t in "${targets[@]}"; do cargo +nightly fuzz build --fuzz-dir fuzz "$t"; done
+else
+    cargo +nightly fuzz build --fuzz-dir fuzz
+fi
 
 # Runs one target and merges its corpora into fresh seeds; prints "TARGET EXECUTIONS SEEDS".
 campaign() {

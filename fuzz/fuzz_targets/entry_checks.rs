@@ -91,10 +91,11 @@ fuzz_target!(|input: Input| {
     }
     let finite = p.iter().flatten().all(|c| c.is_finite());
     let in_range = check_coordinates(&p).is_ok();
+    // A vertex with finite coordinates, one past the range (a vertex with a non-finite one is
+    // a non-finite vertex, which the repair drops).
     let finite_out = p
         .iter()
-        .flatten()
-        .any(|c| c.is_finite() && c.abs() > MAX_COORDINATE);
+        .any(|q| q.iter().all(|c| c.is_finite()) && q.iter().any(|c| c.abs() > MAX_COORDINATE));
 
     // The array entry points.
     match Mesh::from_triangles(p.clone(), &faces) {

@@ -30,12 +30,16 @@ const RESOLUTION_FACTOR: f64 = 1024.0;
 /// An estimate of the faces of `mesh` refined until no edge is longer than `edge`: the input
 /// faces, plus twice the area in equilateral faces of side `edge` (a split-only refinement
 /// makes faces about half that size), plus two per split of every edge longer than `edge`
-/// (what long thin faces need beyond their area). Non-finite terms are left out.
+/// (what long thin faces need beyond their area). Areas are computed in units of `edge`, so
+/// neither a mesh at 1e-154 (whose squared lengths underflow) nor one at 1e30 loses its
+/// estimate. Non-finite terms are left out.
 pub fn estimated_faces(mesh: &Mesh, edge: f64) -> f64 {
+    // The area in units of edge^2.
     let mut area = 0.0;
+    let unit = |p: [f64; 3]| p.map(|x| x / edge);
     for f in mesh.faces() {
         let [a, b, c] = mesh.face_vertices(f).map(|v| mesh.position(v));
-        let n = cross(sub(b, a), sub(c, a));
+        let n = cross(unit(sub(b, a)), unit(sub(c, a)));
         let x = 0.5 * dot(n, n).sqrt();
         if x.is_finite() {
             area += x;
@@ -48,7 +52,7 @@ pub fn estimated_faces(mesh: &Mesh, edge: f64) -> f64 {
             splits += l - 1.0;
         }
     }
-    mesh.n_faces() as f64 + 2.0 * area / (3f64.sqrt() / 4.0 * edge * edge) + 2.0 * splits
+    mesh.n_faces() as f64 + 2.0 * area / (3f64.sqrt() / 4.0) + 2.0 * splits
 }
 
 /// The largest coordinate magnitude of the live vertices and the shortest edge length the
@@ -78,5 +82,28 @@ pub(crate) fn memory_text(faces: f64) -> String {
         format!("{:.1} GB", bytes / 1e9)
     } else {
         format!("{:.0} MB", (bytes / 1e6).max(1.0))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::generate;
+
+    #[test]
+    fn the_estimate_does_not_depend_on_the_scale() {
+        let (v, f) = generate::icosphere(1);
+        let at = |k: i32| {
+            let s = 2f64.powi(k);
+            let m = Mesh::from_triangles(v.iter().map(|p| p.map(|x| x * s)).collect(), &f).unwrap();
+            estimated_faces(&m, 0.01 * s)
+        };
+        let unit = at(0);
+        assert!(unit.is_finite() && unit > 80.0);
+        // Squared lengths underflow at 2^-513 and would be near the top of f64 at 2^100: the
+        // estimate is the same number (scaling by powers of two is exact).
+        for k in [-513, -300, 60, 100] {
+            assert_eq!(at(k), unit, "scale 2^{k}");
+        }
     }
 }
