@@ -16,6 +16,7 @@
 //! ```
 
 use crate::attributes::Attributes;
+use crate::buckets::{BucketSizes, Buckets};
 use crate::handles::{FaceId, HalfedgeId, VertexId};
 use crate::mesh::Mesh;
 use rayon::prelude::*;
@@ -161,23 +162,14 @@ impl Mesh {
         let to_of = |d: usize| fv[d];
         let from_of = |d: usize| fv[d - d % 3 + (d % 3 + 2) % 3];
 
-        // Outgoing directed halfedges per vertex, in CSR form (ascending d within a vertex).
-        let mut start = vec![0u32; n + 1];
+        // Outgoing directed halfedges per vertex (ascending d within a vertex). Every vertex
+        // starts as many directed halfedges as end at it, so the sizes come straight from `fv`.
+        let mut sizes = BucketSizes::new(n);
         for &v in fv {
-            start[v as usize + 1] += 1;
+            sizes.count(v);
         }
-        for i in 0..n {
-            start[i + 1] += start[i];
-        }
-        let mut fill = start.clone();
-        let mut out = vec![0u32; nd];
-        for d in 0..nd {
-            let a = from_of(d) as usize;
-            out[fill[a] as usize] = d as u32;
-            fill[a] += 1;
-        }
-        drop(fill);
-        let outgoing = |v: usize| &out[start[v] as usize..start[v + 1] as usize];
+        let out = sizes.into_buckets((0..nd).map(|d| (from_of(d), d as u32)));
+        let outgoing = |v: usize| out.get(v);
 
         // The twin of every directed halfedge (UNSET: none, on the boundary), vertex by vertex:
         // the twin of `a -> b` enters `a`, so it is the halfedge entering `a` in one of the faces
@@ -203,13 +195,13 @@ impl Mesh {
             }
             for (i, &(b, d)) in targets.iter().enumerate() {
                 if targets[i + 1..].iter().any(|&(c, _)| c == b) {
-                    return Err(conflict_error(d as usize, faces, &out, &start));
+                    return Err(conflict_error(d as usize, faces, &out));
                 }
                 let mut matches = sources.iter().filter(|&&(c, _)| c == b);
                 let twin = match matches.next() {
                     Some(&(_, p)) => {
                         if matches.next().is_some() {
-                            return Err(conflict_error(p as usize, faces, &out, &start));
+                            return Err(conflict_error(p as usize, faces, &out));
                         }
                         p
                     }
@@ -300,7 +292,7 @@ impl Mesh {
 
         // Single-fan check: circulating from the outgoing halfedge must meet every incident face.
         let bowtie = (0..n).into_par_iter().with_min_len(4096).find_first(|&v| {
-            let degree = (start[v + 1] - start[v]) as usize;
+            let degree = outgoing(v).len();
             degree != 0
                 && mesh
                     .outgoing_halfedges(VertexId(v as u32))
@@ -317,11 +309,11 @@ impl Mesh {
 
 /// The error for the first directed halfedge `d` whose edge is used twice in one direction or
 /// by more than two faces (the slow path, taken only on invalid input).
-fn conflict_error(d: usize, faces: &[[u32; 3]], out: &[u32], start: &[u32]) -> BuildError {
+fn conflict_error(d: usize, faces: &[[u32; 3]], out: &Buckets<u32>) -> BuildError {
     let fv = faces.as_flattened();
     let to_of = |d: usize| fv[d];
     let from_of = |d: usize| fv[d - d % 3 + (d % 3 + 2) % 3];
-    let outgoing = |v: usize| &out[start[v] as usize..start[v + 1] as usize];
+    let outgoing = |v: usize| out.get(v);
     let (a, b) = (from_of(d), to_of(d));
     let same: Vec<u32> = outgoing(a as usize)
         .iter()

@@ -40,6 +40,7 @@
 #![forbid(unsafe_code)]
 
 pub mod attributes;
+mod buckets;
 pub mod build;
 pub mod degeneracy;
 pub mod edit;

@@ -43,6 +43,7 @@
 use super::edge_table::{corner_at, runs_forward, EdgeTable};
 use super::input::{widen_faces, widen_positions, Coordinate, FaceIndex};
 use super::{ImportError, ImportOptions};
+use crate::buckets::BucketSizes;
 use crate::union_find::UnionFind;
 use std::fmt;
 
@@ -499,26 +500,25 @@ fn duplicate_groups(tris: &[[u32; 3]], valid: &[bool]) -> Vec<Vec<u32>> {
         .map(|(t, _)| t[0].max(t[1]).max(t[2]) as usize + 1)
         .max()
         .unwrap_or(0);
-    let mut offset = vec![0u32; n_v + 1];
+    // Counted by the smallest vertex directly: cheaper than sorting every triple twice.
+    let mut sizes = BucketSizes::new(n_v);
     for (t, _) in tris.iter().zip(valid).filter(|x| *x.1) {
-        offset[t[0].min(t[1]).min(t[2]) as usize + 1] += 1;
+        sizes.count(t[0].min(t[1]).min(t[2]));
     }
-    for v in 0..n_v {
-        offset[v + 1] += offset[v];
-    }
-    let mut fill = offset.clone();
-    let mut keyed = vec![([0u32; 3], 0u32); offset[n_v] as usize];
-    for (f, t) in tris.iter().enumerate() {
-        if valid[f] {
-            let mut s = *t;
-            s.sort_unstable();
-            keyed[fill[s[0] as usize] as usize] = (s, f as u32);
-            fill[s[0] as usize] += 1;
-        }
-    }
+    let mut keyed = sizes.into_buckets(
+        tris.iter()
+            .zip(valid)
+            .enumerate()
+            .filter(|&(_, (_, &ok))| ok)
+            .map(|(f, (t, _))| {
+                let mut s = *t;
+                s.sort_unstable();
+                (s[0], (s, f as u32))
+            }),
+    );
     let mut groups = Vec::new();
     for v in 0..n_v {
-        let bucket = &mut keyed[offset[v] as usize..offset[v + 1] as usize];
+        let bucket = keyed.get_mut(v);
         if bucket.len() < 2 {
             continue;
         }
@@ -547,34 +547,29 @@ pub(crate) fn count_fans(
     valid: &[bool],
     fans: &mut UnionFind,
 ) -> Vec<u32> {
-    let mut offset = vec![0u32; n + 1];
+    // Counted first, then placed: `find` needs `fans` mutably, so the roots are made once.
+    let mut sizes = BucketSizes::new(n);
     for (t, _) in tris.iter().zip(valid).filter(|x| *x.1) {
         for &v in t {
-            offset[v as usize + 1] += 1;
+            sizes.count(v);
         }
     }
-    for v in 0..n {
-        offset[v + 1] += offset[v];
-    }
-    let mut fill = offset.clone();
-    let mut roots = vec![0u32; offset[n] as usize];
-    for (fi, t) in tris.iter().enumerate() {
-        if valid[fi] {
-            for (k, &v) in t.iter().enumerate() {
-                roots[fill[v as usize] as usize] = fans.find((3 * fi + k) as u32);
-                fill[v as usize] += 1;
-            }
-        }
-    }
-    let mut count = vec![0u32; n];
-    for v in 0..n {
-        let bucket = &mut roots[offset[v] as usize..offset[v + 1] as usize];
-        bucket.sort_unstable();
-        count[v] = bucket
-            .iter()
+    let mut roots = sizes.into_buckets(
+        tris.iter()
+            .zip(valid)
             .enumerate()
-            .filter(|&(i, r)| i == 0 || bucket[i - 1] != *r)
-            .count() as u32;
-    }
-    count
+            .filter(|&(_, (_, &ok))| ok)
+            .flat_map(|(fi, (t, _))| [0, 1, 2].map(|k| (t[k], fans.find((3 * fi + k) as u32)))),
+    );
+    (0..n)
+        .map(|v| {
+            let bucket = roots.get_mut(v);
+            bucket.sort_unstable();
+            bucket
+                .iter()
+                .enumerate()
+                .filter(|&(i, r)| i == 0 || bucket[i - 1] != *r)
+                .count() as u32
+        })
+        .collect()
 }

@@ -4,8 +4,10 @@
 //! the sides by (smaller vertex, larger vertex, side id) groups every undirected edge into one
 //! contiguous run, in near-linear time and deterministically.
 
+use crate::buckets::Buckets;
+
 /// One face side: its undirected vertex pair packed as `min << 32 | max`, and its id `3 f + k`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, PartialOrd, Ord)]
 pub(crate) struct Side {
     /// `min << 32 | max` of the two vertices.
     pub(crate) key: u64,
@@ -54,43 +56,30 @@ impl EdgeTable {
             .flat_map(|(_, t)| t.iter().copied())
             .max()
             .map_or(0, |v| v as usize + 1);
-        let mut offset = vec![0u32; n_v + 1];
-        let mut n_sides = 0usize;
-        for (f, t) in tris.iter().enumerate() {
-            if active(f) {
-                for k in 0..3 {
-                    offset[t[k].min(t[(k + 1) % 3]) as usize + 1] += 1;
-                }
-                n_sides += 3;
-            }
-        }
-        for v in 0..n_v {
-            offset[v + 1] += offset[v];
-        }
-        let mut fill = offset.clone();
-        let mut sides = vec![Side { key: 0, id: 0 }; n_sides];
-        for (f, t) in tris.iter().enumerate() {
-            if !active(f) {
-                continue;
-            }
-            for k in 0..3 {
-                let (a, b) = (t[k], t[(k + 1) % 3]);
-                let (lo, hi) = if a < b { (a, b) } else { (b, a) };
-                let slot = &mut fill[lo as usize];
-                sides[*slot as usize] = Side {
-                    key: (u64::from(lo) << 32) | u64::from(hi),
-                    id: (3 * f + k) as u32,
-                };
-                *slot += 1;
-            }
-        }
+        let sides_by_lo = tris
+            .iter()
+            .enumerate()
+            .filter(|&(f, _)| active(f))
+            .flat_map(|(f, t)| {
+                [0, 1, 2].map(|k| {
+                    let (a, b) = (t[k], t[(k + 1) % 3]);
+                    let (lo, hi) = if a < b { (a, b) } else { (b, a) };
+                    let side = Side {
+                        key: (u64::from(lo) << 32) | u64::from(hi),
+                        id: (3 * f + k) as u32,
+                    };
+                    (lo, side)
+                })
+            });
+        let mut by_lo = Buckets::from_pairs(n_v, sides_by_lo);
         // Ids were placed in increasing order, so a stable sort by key gives (key, id) order.
         for v in 0..n_v {
-            let bucket = &mut sides[offset[v] as usize..offset[v + 1] as usize];
+            let bucket = by_lo.get_mut(v);
             if bucket.len() > 1 {
                 bucket.sort_by_key(|s| s.key);
             }
         }
+        let (_, sides) = by_lo.into_parts();
         let mut starts = Vec::with_capacity(sides.len() / 2 + 2);
         for (i, s) in sides.iter().enumerate() {
             if i == 0 || sides[i - 1].key != s.key {
@@ -112,7 +101,7 @@ impl EdgeTable {
     }
 
     /// Iterates over the edges' side runs.
-    pub(crate) fn iter(&self) -> impl Iterator<Item = &[Side]> + '_ {
+    pub(crate) fn iter(&self) -> impl Iterator<Item = &[Side]> + Clone + '_ {
         (0..self.n_edges()).map(move |e| self.edge(e))
     }
 }

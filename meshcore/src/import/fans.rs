@@ -7,6 +7,7 @@
 //! is deterministic and a mesh without anything to split keeps its numbering.
 
 use super::edge_table::{corner_at, EdgeTable, Side};
+use crate::buckets::Buckets;
 use crate::union_find::UnionFind;
 
 /// The result of a split: triangles over the new vertices and the new -> old vertex map.
@@ -31,7 +32,7 @@ pub(crate) fn split_fans(tris: &[[u32; 3]], join: impl Fn(&[Side]) -> bool) -> S
         }
     }
     // One entry per fan, met at its smallest corner; numbered by (old vertex, smallest corner)
-    // with a counting sort by old vertex (stable, so corner order is kept within a vertex).
+    // by grouping the fans by old vertex (stable, so corner order is kept within a vertex).
     let n_corners = 3 * tris.len();
     let mut id_of_root = vec![u32::MAX; n_corners];
     let mut fans: Vec<(u32, u32)> = Vec::new();
@@ -45,19 +46,13 @@ pub(crate) fn split_fans(tris: &[[u32; 3]], join: impl Fn(&[Side]) -> bool) -> S
         }
     }
     let n_old = fans.iter().map(|&(v, _)| v as usize + 1).max().unwrap_or(0);
-    let mut offset = vec![0u32; n_old + 1];
-    for &(v, _) in &fans {
-        offset[v as usize + 1] += 1;
-    }
-    for v in 0..n_old {
-        offset[v + 1] += offset[v];
-    }
-    let mut old_of_new = vec![0u32; fans.len()];
-    for &(v, r) in &fans {
-        let id = offset[v as usize];
-        offset[v as usize] += 1;
-        id_of_root[r as usize] = id;
-        old_of_new[id as usize] = v;
+    let by_old = Buckets::from_pairs(n_old, fans.iter().copied());
+    let mut old_of_new = Vec::with_capacity(fans.len());
+    for (v, roots_of_v) in by_old.iter().enumerate() {
+        for &r in roots_of_v {
+            id_of_root[r as usize] = old_of_new.len() as u32;
+            old_of_new.push(v as u32);
+        }
     }
     let new_tris = (0..tris.len())
         .map(|f| [0, 1, 2].map(|k| id_of_root[roots[3 * f + k] as usize]))

@@ -43,6 +43,7 @@ use super::edge_table::{runs_forward, EdgeTable};
 use super::fans::split_fans;
 use super::input::{widen_faces, widen_positions, Coordinate, FaceIndex};
 use super::{ImportError, ImportOptions};
+use crate::buckets::Buckets;
 use crate::mesh::Mesh;
 use crate::union_find::UnionFind;
 
@@ -447,29 +448,20 @@ type Conflict = (u32, u32, u32, u32);
 fn orient_bfs(tris: &[[u32; 3]]) -> (Vec<bool>, Vec<Conflict>) {
     let n = tris.len();
     let table = EdgeTable::new(tris, |_| true);
-    // Adjacency in CSR form: (neighbour, same raw direction, edge index).
-    let mut degree = vec![0u32; n + 1];
-    for e in table.iter().filter(|e| e.len() == 2) {
-        degree[e[0].face() as usize] += 1;
-        degree[e[1].face() as usize] += 1;
-    }
-    let mut start = vec![0u32; n + 1];
-    for f in 0..n {
-        start[f + 1] = start[f] + degree[f];
-    }
-    let mut fill = start.clone();
-    let mut adj = vec![(0u32, false, 0u32); start[n] as usize];
-    for (ei, e) in table.iter().enumerate() {
-        if e.len() != 2 {
-            continue;
-        }
-        let (f, g) = (e[0].face(), e[1].face());
-        let same = runs_forward(&tris[f as usize], e[0]) == runs_forward(&tris[g as usize], e[1]);
-        adj[fill[f as usize] as usize] = (g, same, ei as u32);
-        fill[f as usize] += 1;
-        adj[fill[g as usize] as usize] = (f, same, ei as u32);
-        fill[g as usize] += 1;
-    }
+    // Per face, (neighbour, same raw direction, edge index) across its two-face edges.
+    let adj = Buckets::from_pairs(
+        n,
+        table
+            .iter()
+            .enumerate()
+            .filter(|(_, e)| e.len() == 2)
+            .flat_map(|(ei, e)| {
+                let (f, g) = (e[0].face(), e[1].face());
+                let same =
+                    runs_forward(&tris[f as usize], e[0]) == runs_forward(&tris[g as usize], e[1]);
+                [(f, (g, same, ei as u32)), (g, (f, same, ei as u32))]
+            }),
+    );
     let mut flip = vec![false; n];
     let mut seen = vec![false; n];
     let mut cut = vec![false; table.n_edges()];
@@ -482,7 +474,7 @@ fn orient_bfs(tris: &[[u32; 3]]) -> (Vec<bool>, Vec<Conflict>) {
         seen[seed] = true;
         queue.push_back(seed as u32);
         while let Some(f) = queue.pop_front() {
-            for &(g, same, ei) in &adj[start[f as usize] as usize..start[f as usize + 1] as usize] {
+            for &(g, same, ei) in adj.get(f as usize) {
                 let want = flip[f as usize] ^ same;
                 if !seen[g as usize] {
                     seen[g as usize] = true;

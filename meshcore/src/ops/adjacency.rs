@@ -2,6 +2,7 @@
 //! sorted CSR sparsity pattern (neighbours plus the diagonal) of a vertex-by-vertex operator.
 
 use super::error::{check_faces, OpsError};
+use crate::buckets::Buckets;
 use rayon::prelude::*;
 
 /// Vertex adjacency of a triangle list.
@@ -24,9 +25,8 @@ pub struct Adjacency {
     cols: Vec<u32>,
     /// Position of the diagonal inside `cols`, per row.
     diag: Vec<usize>,
-    /// Incident faces of vertex `i`: `vf[vf_ptr[i]..vf_ptr[i + 1]]`, ascending.
-    vf_ptr: Vec<usize>,
-    vf: Vec<u32>,
+    /// The non-degenerate faces incident to each vertex, ascending.
+    vertex_faces: Buckets<u32>,
     degenerate: Vec<u32>,
 }
 
@@ -44,41 +44,25 @@ impl Adjacency {
     /// ```
     pub fn new(n_vertices: usize, faces: &[[u32; 3]]) -> Result<Self, OpsError> {
         check_faces(n_vertices, faces)?;
-        let mut degenerate = Vec::new();
-        let mut count = vec![0usize; n_vertices + 1];
-        for (fi, &f) in faces.iter().enumerate() {
-            if has_repeat(f) {
-                degenerate.push(fi as u32);
-                continue;
-            }
-            for v in f {
-                count[v as usize + 1] += 1;
-            }
-        }
-        for i in 0..n_vertices {
-            count[i + 1] += count[i];
-        }
-        let vf_ptr = count;
-        let mut fill = vf_ptr.clone();
-        let mut vf = vec![0u32; vf_ptr[n_vertices]];
-        for (fi, &f) in faces.iter().enumerate() {
-            if has_repeat(f) {
-                continue;
-            }
-            for v in f {
-                vf[fill[v as usize]] = fi as u32;
-                fill[v as usize] += 1;
-            }
-        }
-        drop(fill);
+        let degenerate: Vec<u32> = (0..faces.len() as u32)
+            .filter(|&fi| has_repeat(faces[fi as usize]))
+            .collect();
+        // The faces around each vertex (degenerate faces left out), in face order.
+        let vertex_faces = Buckets::from_pairs(
+            n_vertices,
+            (0..faces.len() as u32)
+                .filter(|&fi| !has_repeat(faces[fi as usize]))
+                .flat_map(|fi| faces[fi as usize].map(|v| (v, fi))),
+        );
         // Rows in parallel, in fixed chunks; concatenation keeps the order.
         let rows: Vec<Vec<u32>> = (0..n_vertices)
             .into_par_iter()
             .with_min_len(1024)
             .map(|i| {
-                let mut row = Vec::with_capacity(2 * (vf_ptr[i + 1] - vf_ptr[i]) + 1);
+                let around = vertex_faces.get(i);
+                let mut row = Vec::with_capacity(2 * around.len() + 1);
                 row.push(i as u32);
-                for &fi in &vf[vf_ptr[i]..vf_ptr[i + 1]] {
+                for &fi in around {
                     for v in faces[fi as usize] {
                         if v as usize != i {
                             row.push(v);
@@ -107,8 +91,7 @@ impl Adjacency {
             row_ptr,
             cols,
             diag,
-            vf_ptr,
-            vf,
+            vertex_faces,
             degenerate,
         })
     }
@@ -168,7 +151,7 @@ impl Adjacency {
     /// assert_eq!(meshcore::ops::Adjacency::new(3, &[[0, 1, 2]]).unwrap().vertex_faces(0), &[0]);
     /// ```
     pub fn vertex_faces(&self, i: usize) -> &[u32] {
-        &self.vf[self.vf_ptr[i]..self.vf_ptr[i + 1]]
+        self.vertex_faces.get(i)
     }
 
     /// Faces with a repeated vertex index, ignored by every operator.

@@ -14,6 +14,7 @@
 use super::adjacency::Adjacency;
 use super::error::{check_faces, OpsError};
 use super::laplacian::{assemble_cotan, cotan_entries, CotanOptions};
+use crate::buckets::Buckets;
 use rayon::prelude::*;
 
 const CHUNK: usize = 4096;
@@ -84,9 +85,8 @@ pub struct LaplacianLoss {
     k_ptr: Vec<usize>,
     k_idx: Vec<u32>,
     k_val: Vec<f64>,
-    kt_ptr: Vec<usize>,
-    kt_idx: Vec<u32>,
-    kt_val: Vec<f64>,
+    /// The transpose of K: per column `j`, its `(row, weight)` entries by ascending row.
+    kt: Buckets<(u32, f64)>,
     fallback_rows: usize,
 }
 
@@ -166,37 +166,25 @@ impl LaplacianLoss {
         k_ptr.push(0);
         let mut k_idx = Vec::new();
         let mut k_val = Vec::new();
-        let mut count = vec![0usize; n + 1];
         for r in &rows {
             for &(j, x) in r {
                 k_idx.push(j);
                 k_val.push(x);
-                count[j as usize + 1] += 1;
             }
             k_ptr.push(k_idx.len());
         }
-        for j in 0..n {
-            count[j + 1] += count[j];
-        }
-        let kt_ptr = count.clone();
-        let mut kt_idx = vec![0u32; k_idx.len()];
-        let mut kt_val = vec![0.0; k_idx.len()];
-        for i in 0..n {
-            for k in k_ptr[i]..k_ptr[i + 1] {
-                let j = k_idx[k] as usize;
-                kt_idx[count[j]] = i as u32;
-                kt_val[count[j]] = k_val[k];
-                count[j] += 1;
-            }
-        }
+        let kt = Buckets::from_pairs(
+            n,
+            (0u32..)
+                .zip(&rows)
+                .flat_map(|(i, r)| r.iter().map(move |&(j, x)| (j, (i, x)))),
+        );
         LaplacianLoss {
             n,
             k_ptr,
             k_idx,
             k_val,
-            kt_ptr,
-            kt_idx,
-            kt_val,
+            kt,
             fallback_rows,
         }
     }
@@ -235,9 +223,9 @@ impl LaplacianLoss {
     #[inline]
     fn grad_row(&self, r: &[[f64; 3]], j: usize) -> [f64; 3] {
         let mut s = [0.0f64; 3];
-        for k in self.kt_ptr[j]..self.kt_ptr[j + 1] {
-            let w = 2.0 * self.kt_val[k];
-            let p = r[self.kt_idx[k] as usize];
+        for &(i, x) in self.kt.get(j) {
+            let w = 2.0 * x;
+            let p = r[i as usize];
             s[0] += w * p[0];
             s[1] += w * p[1];
             s[2] += w * p[2];

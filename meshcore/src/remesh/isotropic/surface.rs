@@ -1,6 +1,7 @@
 //! The input surface the remesher projects onto: the face BVH for interior vertices and the
 //! constraint polylines (boundary loops and feature lines) for vertices that slide along them.
 
+use crate::buckets::Buckets;
 use crate::ops::geometry::{dot, sub};
 use crate::spatial::{ClosestScratch, FaceBvh};
 
@@ -26,38 +27,21 @@ pub(crate) struct Chains {
     pub(crate) seg: Vec<[u32; 2]>,
     /// The neighbouring segment at each endpoint (`NONE` at a corner or an open end).
     pub(crate) nb: Vec<[u32; 2]>,
-    /// CSR offsets of the segments incident to each input vertex.
-    pub(crate) first: Vec<u32>,
-    /// CSR list of incident segments.
-    pub(crate) incident: Vec<u32>,
+    /// The segments incident to each input vertex, ascending.
+    pub(crate) incident: Buckets<u32>,
 }
 
 impl Chains {
     /// Builds the chains from the constraint segments over `n` input vertices.
     pub(crate) fn new(n: usize, seg: Vec<[u32; 2]>) -> Self {
-        let mut count = vec![0u32; n + 1];
-        for s in &seg {
-            count[s[0] as usize + 1] += 1;
-            count[s[1] as usize + 1] += 1;
-        }
-        for i in 0..n {
-            count[i + 1] += count[i];
-        }
-        let first = count.clone();
-        let mut fill = count;
-        let mut incident = vec![0u32; first[n] as usize];
-        for (i, s) in seg.iter().enumerate() {
-            for &v in s {
-                incident[fill[v as usize] as usize] = i as u32;
-                fill[v as usize] += 1;
-            }
-        }
+        let incident =
+            Buckets::from_pairs(n, (0u32..).zip(&seg).flat_map(|(i, s)| s.map(|v| (v, i))));
         let nb = seg
             .iter()
             .enumerate()
             .map(|(i, s)| {
                 s.map(|v| {
-                    let inc = &incident[first[v as usize] as usize..first[v as usize + 1] as usize];
+                    let inc = incident.get(v as usize);
                     if inc.len() == 2 {
                         if inc[0] as usize == i {
                             inc[1]
@@ -70,20 +54,15 @@ impl Chains {
                 })
             })
             .collect();
-        Chains {
-            seg,
-            nb,
-            first,
-            incident,
-        }
+        Chains { seg, nb, incident }
     }
 
     /// The constraint segments incident to input vertex `v`.
     pub(crate) fn incident(&self, v: u32) -> &[u32] {
-        if self.first.is_empty() {
+        if self.incident.n_keys() == 0 {
             return &[];
         }
-        &self.incident[self.first[v as usize] as usize..self.first[v as usize + 1] as usize]
+        self.incident.get(v as usize)
     }
 
     /// Number of constraint segments at input vertex `v`.
@@ -251,10 +230,8 @@ impl Surface {
 pub(crate) struct Adjacency {
     /// Per face, the face across the edge opposite each corner (`NONE` on the boundary).
     pub(crate) across: Vec<[u32; 3]>,
-    /// CSR offsets of the faces around each vertex.
-    pub(crate) first: Vec<u32>,
-    /// CSR list of faces around the vertices.
-    pub(crate) faces: Vec<u32>,
+    /// The faces around each vertex, ascending.
+    pub(crate) faces_around: Buckets<u32>,
 }
 
 impl Adjacency {
@@ -266,28 +243,13 @@ impl Adjacency {
                 [0, 1, 2].map(|k| mesh.face(c[(k + 2) % 3].twin()).map_or(NONE, |g| g.0))
             })
             .collect();
-        let n = mesh.vertex_capacity();
-        let mut first = vec![0u32; n + 1];
-        for f in faces {
-            for &v in f {
-                first[v as usize + 1] += 1;
-            }
-        }
-        for i in 0..n {
-            first[i + 1] += first[i];
-        }
-        let mut fill = first.clone();
-        let mut list = vec![0u32; first[n] as usize];
-        for (i, f) in faces.iter().enumerate() {
-            for &v in f {
-                list[fill[v as usize] as usize] = i as u32;
-                fill[v as usize] += 1;
-            }
-        }
+        let faces_around = Buckets::from_pairs(
+            mesh.vertex_capacity(),
+            (0u32..).zip(faces).flat_map(|(i, f)| f.map(|v| (v, i))),
+        );
         Adjacency {
             across,
-            first,
-            faces: list,
+            faces_around,
         }
     }
 }
@@ -329,7 +291,7 @@ impl Surface {
                 _ => {
                     let k = (0..3).find(|&k| b[k] != 0.0).unwrap_or(0);
                     let v = self.faces[cur as usize][k] as usize;
-                    for &g in &adj.faces[adj.first[v] as usize..adj.first[v + 1] as usize] {
+                    for &g in adj.faces_around.get(v) {
                         consider(g, &mut best);
                     }
                 }
