@@ -89,6 +89,28 @@ fn largest_triangle_bound(points: &[[f64; 3]], frame: [[f64; 3]; 3]) -> f64 {
     ((b * c).powi(2) + (a * c).powi(2) + (a * b).powi(2)).sqrt() * (1.0 + 1e-9)
 }
 
+/// The centroid of `points`, and the eigenvalues and unit eigenvectors (in the same order) of
+/// their covariance about it.
+fn principal_axes(points: &[[f64; 3]]) -> ([f64; 3], [f64; 3], [[f64; 3]; 3]) {
+    let n = points.len() as f64;
+    let sum = points
+        .iter()
+        .fold([0.0; 3], |s, p| [s[0] + p[0], s[1] + p[1], s[2] + p[2]]);
+    let c = sum.map(|x| x / n);
+    let mut cov = nalgebra::Matrix3::<f64>::zeros();
+    for p in points {
+        let d = nalgebra::Vector3::new(p[0] - c[0], p[1] - c[1], p[2] - c[2]);
+        cov += d * d.transpose();
+    }
+    let eig = cov.symmetric_eigen();
+    let axis = |k: usize| {
+        let col = eig.eigenvectors.column(k);
+        [col[0], col[1], col[2]]
+    };
+    let values = [eig.eigenvalues[0], eig.eigenvalues[1], eig.eigenvalues[2]];
+    (c, values, [axis(0), axis(1), axis(2)])
+}
+
 /// Per vertex slot, whether no triangle on the vertices of its connected component reaches
 /// `min_area` (so no hole inside it can be filled): the bound of [`largest_triangle_bound`]
 /// in the principal frame of the component's vertices. A mesh far smaller than the target
@@ -102,23 +124,8 @@ pub(crate) fn hopeless_components(mesh: &Mesh, min_area: f64) -> Vec<bool> {
     let hopeless: Vec<bool> = points
         .iter()
         .map(|pts| {
-            let n = pts.len() as f64;
-            let sum = pts
-                .iter()
-                .fold([0.0; 3], |s, p| [s[0] + p[0], s[1] + p[1], s[2] + p[2]]);
-            let c = sum.map(|x| x / n);
-            let mut cov = nalgebra::Matrix3::<f64>::zeros();
-            for p in pts {
-                let d = nalgebra::Vector3::new(p[0] - c[0], p[1] - c[1], p[2] - c[2]);
-                cov += d * d.transpose();
-            }
-            let eig = cov.symmetric_eigen();
-            let axis = |k: usize| {
-                let col = eig.eigenvectors.column(k);
-                [col[0], col[1], col[2]]
-            };
             // Orthonormal to rounding: the eigenvectors of a symmetric matrix.
-            let frame = [axis(0), axis(1), axis(2)];
+            let (_, _, frame) = principal_axes(pts);
             frame.iter().flatten().all(|x| x.is_finite())
                 && largest_triangle_bound(pts, frame) < min_area
         })
@@ -288,24 +295,12 @@ pub(crate) fn plan_hole(
     }
     // Best-fit plane: the covariance eigenvector of the smallest eigenvalue, oriented like the
     // removed faces.
-    let n = pts.len() as f64;
-    let c = pts
-        .iter()
-        .fold([0.0; 3], |s, p| [s[0] + p[0], s[1] + p[1], s[2] + p[2]]);
-    let c = [c[0] / n, c[1] / n, c[2] / n];
-    let mut cov = nalgebra::Matrix3::<f64>::zeros();
-    for p in &pts {
-        let d = nalgebra::Vector3::new(p[0] - c[0], p[1] - c[1], p[2] - c[2]);
-        cov += d * d.transpose();
-    }
-    let eig = cov.symmetric_eigen();
-    let (imin, _) = eig
-        .eigenvalues
+    let (c, eigenvalues, axes) = principal_axes(&pts);
+    let (imin, _) = eigenvalues
         .iter()
         .enumerate()
         .min_by(|a, b| a.1.total_cmp(b.1))?;
-    let col = eig.eigenvectors.column(imin);
-    let mut normal = [col[0], col[1], col[2]];
+    let mut normal = axes[imin];
     let mut sum = [0.0; 3];
     for &f in &faces {
         let a = mesh.face_area_vector(f);

@@ -75,18 +75,12 @@ pub fn run(args: InspectArgs) -> Result<(), CliError> {
         let v = with_texcoords(report_to_json(&report), &data);
         crate::cli::out!("{}", serde_json::to_string(&v).map_err(CliError::other)?)?;
     } else {
-        let mut text = report_text(&args.mesh.display().to_string(), &report, &data.face_lines);
-        let bad = nonfinite_texcoords(&data);
-        if !bad.is_empty() {
-            // The texture coordinates are a defect too: the mesh is not free of them.
-            text = text.replace("defects: none\n", "");
-            let shown: Vec<String> = bad.iter().take(8).map(u32::to_string).collect();
-            text += &format!(
-                "  {} non-finite texture coordinates (the repair drops their faces): {}\n",
-                bad.len(),
-                shown.join(", ")
-            );
-        }
+        let text = report_text(
+            &args.mesh.display().to_string(),
+            &report,
+            &data.face_lines,
+            &nonfinite_texcoords(&data),
+        );
         crate::cli::out!("{}", text.trim_end_matches('\n'))?;
     }
     Ok(())
@@ -221,7 +215,12 @@ pub fn report_to_json(r: &DefectReport) -> Value {
 
 /// The text output: the summary counts, then one line per defect class with its first indices
 /// (out-of-range indices by the file's line, `face_lines`, and as 1-based OBJ indices).
-pub(crate) fn report_text(name: &str, r: &DefectReport, face_lines: &[u32]) -> String {
+pub(crate) fn report_text(
+    name: &str,
+    r: &DefectReport,
+    face_lines: &[u32],
+    nonfinite_texcoords: &[u32],
+) -> String {
     fn head<T: std::fmt::Debug>(items: &[T]) -> String {
         let shown: Vec<String> = items.iter().take(8).map(|x| format!("{x:?}")).collect();
         let more = if items.len() > 8 {
@@ -258,7 +257,7 @@ pub(crate) fn report_text(name: &str, r: &DefectReport, face_lines: &[u32]) -> S
     let nme: Vec<[u32; 2]> = r.non_manifold_edges.iter().map(|d| d.vertices).collect();
     let nmv: Vec<u32> = r.non_manifold_vertices.iter().map(|d| d.vertex).collect();
     let oc: Vec<[u32; 2]> = r.orientation_conflicts.iter().map(|d| d.faces).collect();
-    let lines: [(&str, usize, String); 10] = [
+    let lines: [(&str, usize, String); 11] = [
         (
             "out-of-range indices (line, corner, 1-based index; OBJ indices start at 1)",
             oor.len(),
@@ -293,8 +292,13 @@ pub(crate) fn report_text(name: &str, r: &DefectReport, face_lines: &[u32]) -> S
             r.unreferenced_vertices.len(),
             head(&r.unreferenced_vertices),
         ),
+        (
+            "non-finite texture coordinates (the repair drops their faces)",
+            nonfinite_texcoords.len(),
+            head(nonfinite_texcoords),
+        ),
     ];
-    if r.is_clean() {
+    if r.is_clean() && nonfinite_texcoords.is_empty() {
         s.push_str("defects: none\n");
     }
     for (what, n, list) in lines {
@@ -371,7 +375,7 @@ mod tests {
         let p = write_tmp("d.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 7\n");
         let data = read_mesh(&p).unwrap();
         let r = inspect_data(&p, &data, &ImportOptions::default()).unwrap();
-        let t = report_text("d.obj", &r, &data.face_lines);
+        let t = report_text("d.obj", &r, &data.face_lines, &[]);
         assert!(
             t.contains("1 out-of-range indices (line, corner, 1-based index; OBJ indices start at 1): (4, 2, 7)"),
             "{t}"
