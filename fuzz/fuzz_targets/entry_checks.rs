@@ -99,14 +99,16 @@ fuzz_target!(|input: Input| {
 
     // The array entry points.
     match Mesh::from_triangles(p.clone(), &faces) {
-        Err(BuildError::Coordinate(err)) => {
+        Err(BuildError::Array(meshcore::arrays::ArrayError::Coordinate(err))) => {
             assert!(!in_range && names_a_bad_vertex(&err, &p), "{err}")
         }
         Err(err) => panic!("build refused a generated mesh: {err}"),
         Ok(_) => assert!(in_range, "build accepted coordinates outside the range"),
     }
     match FaceBvh::new(&p, &faces) {
-        Err(SpatialError::Coordinate(err)) => assert!(!in_range && names_a_bad_vertex(&err, &p)),
+        Err(SpatialError::Array(meshcore::arrays::ArrayError::Coordinate(err))) => {
+            assert!(!in_range && names_a_bad_vertex(&err, &p))
+        }
         Err(err) => panic!("bvh: {err}"),
         Ok(_) => assert!(in_range, "the BVH accepted coordinates outside the range"),
     }
@@ -120,7 +122,9 @@ fuzz_target!(|input: Input| {
     }
     match import_repair(&p, &faces, &opts) {
         Ok(_) => assert!(!finite_out, "repair accepted a coordinate past the range"),
-        Err(ImportError::Coordinate(err)) => assert!(finite_out && names_a_bad_vertex(&err, &p)),
+        Err(ImportError::Array(meshcore::arrays::ArrayError::Coordinate(err))) => {
+            assert!(finite_out && names_a_bad_vertex(&err, &p))
+        }
         Err(err) => panic!("repair import: {err}"),
     }
 
@@ -131,7 +135,7 @@ fuzz_target!(|input: Input| {
     let edge = 10f64.powf(f64::from(input.edge % 2561) / 32.0 - 40.0) * mean;
     let max_faces = usize::from(input.max_faces % 4096);
     match cotan_laplacian(&p, &faces) {
-        Err(meshcore::ops::OpsError::Coordinate(err)) => {
+        Err(meshcore::ops::OpsError::Array(meshcore::arrays::ArrayError::Coordinate(err))) => {
             assert!(!in_range && names_a_bad_vertex(&err, &p))
         }
         Err(err) => assert!(in_range, "cotan: {err}"),

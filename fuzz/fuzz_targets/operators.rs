@@ -38,7 +38,7 @@ fuzz_target!(|input: Input| {
         .take(32)
         .map(|&(a, b, c)| [a as u32 % 26, b as u32 % 26, c as u32 % 26])
         .collect();
-    let Ok(()) = ops::error::check_mesh(&v, &f) else {
+    let Ok(()) = meshcore::arrays::check_arrays(&v, &f) else {
         // Out-of-range faces must be rejected by every entry point.
         assert!(ops::cotan_laplacian(&v, &f).is_err());
         assert!(FaceBvh::new(&v, &f).is_err());

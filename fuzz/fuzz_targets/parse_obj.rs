@@ -23,8 +23,11 @@ fuzz_target!(|bytes: &[u8]| {
             let faces: Vec<[i64; 3]> = faces.iter().map(|t| t.map(i64::from)).collect();
             assert_eq!(back.faces, faces);
         }
-        Err(ImportError::TexcoordOutOfRange { .. } | ImportError::TooLarge { .. }) => {}
-        Err(ImportError::Coordinate(e)) => {
+        Err(
+            ImportError::TexcoordOutOfRange { .. }
+            | ImportError::Array(meshcore::arrays::ArrayError::TooMany { .. }),
+        ) => {}
+        Err(ImportError::Array(meshcore::arrays::ArrayError::Coordinate(e))) => {
             assert!(check_coordinates(&data.positions).is_err(), "{e}")
         }
         Err(e) => panic!("unexpected error: {e}"),

@@ -21,43 +21,13 @@ use crate::handles::{FaceId, HalfedgeId, VertexId};
 use crate::mesh::Mesh;
 use rayon::prelude::*;
 
-/// The most vertices a mesh holds: handles are `u32`, and `u32::MAX` means "none".
-pub const MAX_VERTICES: usize = u32::MAX as usize - 1;
-
-/// The most faces a mesh holds: their 3 halfedges each plus up to as many boundary halfedges
-/// must have `u32` handles below `u32::MAX`.
-pub const MAX_FACES: usize = (u32::MAX as usize - 1) / 6;
-
 /// Why a triangle list cannot be built into a half-edge mesh as it is.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum BuildError {
-    /// More elements than `u32` handles can name.
-    #[error("too many {what}: {count} (at most {limit} are supported)")]
-    TooManyElements {
-        /// Which element kind.
-        what: &'static str,
-        /// How many were given.
-        count: usize,
-        /// The most supported ([`MAX_VERTICES`] or [`MAX_FACES`]).
-        limit: usize,
-    },
-    /// A vertex coordinate is NaN, infinite or outside the [supported range](crate::range).
+    /// The arrays fail the [raw-array checks](crate::arrays): too many elements, a
+    /// coordinate outside the supported range, or a face index that names no vertex.
     #[error(transparent)]
-    Coordinate(#[from] crate::range::CoordinateError),
-    /// A face index does not name a vertex.
-    #[error(
-        "face {face} corner {corner} refers to vertex {index}, but there are {n_vertices} vertices"
-    )]
-    IndexOutOfRange {
-        /// The face index.
-        face: u32,
-        /// The corner (0, 1, 2).
-        corner: u8,
-        /// The offending index.
-        index: u32,
-        /// The number of vertices.
-        n_vertices: u32,
-    },
+    Array(#[from] crate::arrays::ArrayError),
     /// A face uses the same vertex twice.
     #[error("face {face} repeats vertex {vertex}")]
     RepeatedVertex {
@@ -116,32 +86,8 @@ impl Mesh {
     ) -> Result<Mesh, BuildError> {
         let n = positions.len();
         let nf = faces.len();
-        if n > MAX_VERTICES {
-            return Err(BuildError::TooManyElements {
-                what: "vertices",
-                count: n,
-                limit: MAX_VERTICES,
-            });
-        }
-        if nf > MAX_FACES {
-            return Err(BuildError::TooManyElements {
-                what: "faces",
-                count: nf,
-                limit: MAX_FACES,
-            });
-        }
-        crate::range::check_coordinates(&positions)?;
+        crate::arrays::check_arrays(&positions, faces)?;
         for (f, t) in faces.iter().enumerate() {
-            for (k, &i) in t.iter().enumerate() {
-                if i as usize >= n {
-                    return Err(BuildError::IndexOutOfRange {
-                        face: f as u32,
-                        corner: k as u8,
-                        index: i,
-                        n_vertices: n as u32,
-                    });
-                }
-            }
             if t[0] == t[1] || t[0] == t[2] {
                 return Err(BuildError::RepeatedVertex {
                     face: f as u32,
@@ -347,6 +293,7 @@ fn conflict_error(d: usize, faces: &[[u32; 3]], out: &Buckets<u32>) -> BuildErro
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::arrays::ArrayError;
     use crate::range::CoordinateError;
 
     fn pts(n: usize) -> Vec<[f64; 3]> {
@@ -360,12 +307,12 @@ mod tests {
         let err = |faces: &[[u32; 3]], n: usize| Mesh::from_triangles(pts(n), faces).unwrap_err();
         assert_eq!(
             err(&[[0, 1, 5]], 3),
-            BuildError::IndexOutOfRange {
+            BuildError::Array(ArrayError::IndexOutOfRange {
                 face: 0,
                 corner: 2,
-                index: 5,
+                vertex: 5,
                 n_vertices: 3
-            }
+            })
         );
         assert_eq!(
             err(&[[0, 1, 2], [3, 1, 3]], 4),
@@ -394,16 +341,18 @@ mod tests {
         p[1][2] = f64::NAN;
         assert_eq!(
             Mesh::from_triangles(p.clone(), &[[0, 1, 2]]).unwrap_err(),
-            BuildError::Coordinate(CoordinateError::NonFinite { vertex: 1 })
+            BuildError::Array(ArrayError::Coordinate(CoordinateError::NonFinite {
+                vertex: 1
+            }))
         );
         p[1][2] = 0.0;
         p[2][0] = -1e31;
         assert_eq!(
             Mesh::from_triangles(p, &[[0, 1, 2]]).unwrap_err(),
-            BuildError::Coordinate(CoordinateError::OutOfRange {
+            BuildError::Array(ArrayError::Coordinate(CoordinateError::OutOfRange {
                 vertex: 2,
                 value: -1e31
-            })
+            }))
         );
     }
 

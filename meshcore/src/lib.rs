@@ -11,6 +11,7 @@
 //! - [`edit`]: `split_edge`, `flip_edge`, `collapse_edge`, `delete_face`, `compact`.
 //! - [`validate`](mod@validate): the complete invariant check.
 //! - [`generate`]: grids, icospheres, tori for tests and benchmarks.
+//! - [`arrays`]: the checks every entry point runs on raw position and face arrays.
 //! - [`range`](mod@range): the coordinate range every geometric entry point accepts.
 //! - [`degeneracy`]: when a triangle is degenerate (flat), the one test import, repair and the
 //!   remeshers share.
@@ -39,6 +40,7 @@
 //! ```
 #![forbid(unsafe_code)]
 
+pub mod arrays;
 pub mod attributes;
 mod buckets;
 pub mod build;

@@ -276,7 +276,8 @@ impl fmt::Display for DefectReport {
 
 /// Detects every defect class of a raw face list; see the [module doc](self) for definitions.
 ///
-/// Fails only with [`ImportError::TooLarge`] or [`ImportError::InvalidOptions`].
+/// Fails only with [`ImportError::Array`] (too many elements) or
+/// [`ImportError::InvalidOptions`].
 ///
 /// ```
 /// use meshcore::import::{inspect, ImportOptions};
@@ -315,18 +316,7 @@ pub(crate) fn check_limits(
     if let Err(e) = opts.area_tolerance.check() {
         return Err(ImportError::InvalidOptions(e.to_string()));
     }
-    if n_vertices > crate::build::MAX_VERTICES {
-        return Err(ImportError::TooLarge {
-            what: "vertices",
-            count: n_vertices,
-        });
-    }
-    if n_faces > crate::build::MAX_FACES {
-        return Err(ImportError::TooLarge {
-            what: "faces",
-            count: n_faces,
-        });
-    }
+    crate::arrays::check_counts(n_vertices, n_faces)?;
     Ok(())
 }
 

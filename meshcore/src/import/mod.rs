@@ -94,18 +94,11 @@ pub enum ImportError {
     /// Strict mode found defects; the report lists all of them.
     #[error("the input has defects: {0}")]
     Defects(Box<DefectReport>),
-    /// More elements than `u32` handles can name.
-    #[error("too many {what}: {count}")]
-    TooLarge {
-        /// Which element kind.
-        what: &'static str,
-        /// How many were given.
-        count: usize,
-    },
-    /// A vertex has a finite coordinate outside the [supported range](crate::range): the
-    /// mesh is in the wrong unit, which no repair can fix.
+    /// Too many elements for `u32` handles, or a vertex with a finite coordinate outside
+    /// the [supported range](crate::range) (the mesh is in the wrong unit, which no repair can
+    /// fix). See [`arrays`](crate::arrays).
     #[error(transparent)]
-    Coordinate(crate::range::CoordinateError),
+    Array(#[from] crate::arrays::ArrayError),
     /// The options are not usable.
     #[error("invalid import options: {0}")]
     InvalidOptions(String),

@@ -1,7 +1,7 @@
 //! Repair mode: turns any raw face list into a consistently oriented two-manifold.
 //!
 //! A finite coordinate outside the [supported range](crate::range) is refused
-//! ([`ImportError::Coordinate`]): it means the wrong unit, not a defect a repair can fix.
+//! ([`ImportError::Array`]): it means the wrong unit, not a defect a repair can fix.
 //!
 //! The steps, each recorded in the [`RepairReport`] with the input indices involved:
 //! 1. Drop faces with an out-of-range index, a repeated vertex, a non-finite vertex or texture
@@ -176,8 +176,8 @@ pub struct Repaired {
 
 /// Repairs raw arrays into a mesh; see the [module doc](self) for what is repaired.
 ///
-/// Fails only on [`ImportError::TooLarge`], [`ImportError::InvalidOptions`] or a coordinate
-/// outside the supported range ([`ImportError::Coordinate`]); any face soup gives a mesh that
+/// Fails only on [`ImportError::Array`] (too many elements, or a coordinate outside the
+/// supported range) or [`ImportError::InvalidOptions`]; any face soup gives a mesh that
 /// passes `validate()` (possibly empty).
 ///
 /// ```
@@ -239,7 +239,7 @@ pub(crate) fn repair_arrays(
     if let Some(e) =
         far.and_then(|&v| crate::range::check_point(v as usize, positions[v as usize]).err())
     {
-        return Err(ImportError::Coordinate(e));
+        return Err(ImportError::Array(crate::arrays::ArrayError::Coordinate(e)));
     }
     let before = a.report;
     let m = faces.len();

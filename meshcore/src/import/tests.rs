@@ -173,7 +173,7 @@ fn coordinates_past_the_range_are_reported_and_refused_by_both_modes() {
     ));
     assert!(matches!(
         import_repair(&p, &f, &opts()).unwrap_err(),
-        ImportError::Coordinate(CoordinateError::OutOfRange { vertex: 1, value }) if value == 1e154
+        ImportError::Array(crate::arrays::ArrayError::Coordinate(CoordinateError::OutOfRange { vertex: 1, value })) if value == 1e154
     ));
     // Just inside the range both import (with an absolute tolerance: by the default, relative
     // one, a triangle 2^100 long and 1 wide is flat).

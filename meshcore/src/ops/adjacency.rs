@@ -1,7 +1,8 @@
 //! The vertex adjacency shared by every sparse operator: vertex -> incident faces, and the
 //! sorted CSR sparsity pattern (neighbours plus the diagonal) of a vertex-by-vertex operator.
 
-use super::error::{check_faces, OpsError};
+use super::error::OpsError;
+use crate::arrays::check_faces;
 use crate::buckets::Buckets;
 use rayon::prelude::*;
 

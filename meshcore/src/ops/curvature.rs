@@ -1,10 +1,11 @@
 //! Gaussian curvature as the raw angle defect (libigl `gaussian_curvature`) and the
 //! mean-curvature normal `H n = -1/2 M^-1 L x` (cotangent Laplacian, Voronoi mass).
 
-use super::error::{check_mesh, OpsError};
+use super::error::OpsError;
 use super::geometry::{angles_from_squared, corners, squared_lengths};
 use super::laplacian::cotan_laplacian;
 use super::mass::{vertex_masses, MassKind};
+use crate::arrays::check_arrays;
 use rayon::prelude::*;
 
 /// The angle defect `2 pi - sum of incident angles` of every vertex, not divided by any area
@@ -21,7 +22,7 @@ pub fn gaussian_curvature(
     positions: &[[f64; 3]],
     faces: &[[u32; 3]],
 ) -> Result<Vec<f64>, OpsError> {
-    check_mesh(positions, faces)?;
+    check_arrays(positions, faces)?;
     let angles: Vec<[f64; 3]> = faces
         .par_iter()
         .with_min_len(4096)
@@ -51,7 +52,7 @@ pub fn mean_curvature_normal(
     positions: &[[f64; 3]],
     faces: &[[u32; 3]],
 ) -> Result<Vec<[f64; 3]>, OpsError> {
-    check_mesh(positions, faces)?;
+    check_arrays(positions, faces)?;
     let (l, _) = cotan_laplacian(positions, faces)?;
     let m = vertex_masses(positions, faces, MassKind::Voronoi)?;
     let out = l

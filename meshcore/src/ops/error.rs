@@ -1,27 +1,22 @@
-//! The typed error of the operators and the input checks every entry point runs first.
+//! The typed error of the operators.
 
 /// An error of an operator; each variant names the offending element.
 ///
 /// ```
+/// use meshcore::arrays::ArrayError;
 /// use meshcore::ops::{uniform_laplacian, OpsError};
 /// let err = uniform_laplacian(2, &[[0, 1, 5]]).unwrap_err();
-/// assert_eq!(err, OpsError::IndexOutOfRange { face: 0, vertex: 5, n_vertices: 2 });
+/// assert_eq!(
+///     err,
+///     OpsError::Array(ArrayError::IndexOutOfRange { face: 0, corner: 2, vertex: 5, n_vertices: 2 })
+/// );
 /// ```
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum OpsError {
-    /// A face refers to a vertex that does not exist.
-    #[error("face {face} refers to vertex {vertex}, but there are only {n_vertices} vertices")]
-    IndexOutOfRange {
-        /// The face.
-        face: usize,
-        /// The vertex index it holds.
-        vertex: u32,
-        /// The number of vertices.
-        n_vertices: usize,
-    },
-    /// A vertex coordinate is NaN, infinite or outside the [supported range](crate::range).
+    /// The arrays fail the [raw-array checks](crate::arrays): too many elements, a
+    /// coordinate outside the supported range, or a face index that names no vertex.
     #[error(transparent)]
-    Coordinate(#[from] crate::range::CoordinateError),
+    Array(#[from] crate::arrays::ArrayError),
     /// An array does not have the length the operator needs.
     #[error("{what}: expected length {expected}, got {got}")]
     Shape {
@@ -48,48 +43,10 @@ pub enum OpsError {
         /// The diagonal value found.
         value: f64,
     },
-    /// More than `u32::MAX` vertices or faces, which the indices cannot address.
-    #[error("too many elements: {0}")]
-    TooLarge(usize),
 }
 
-/// Checks that every face index is below `n_vertices`.
-///
-/// ```
-/// use meshcore::ops::error::check_faces;
-/// assert!(check_faces(3, &[[0, 1, 2]]).is_ok());
-/// assert!(check_faces(2, &[[0, 1, 2]]).is_err());
-/// ```
-pub fn check_faces(n_vertices: usize, faces: &[[u32; 3]]) -> Result<(), OpsError> {
-    if n_vertices > u32::MAX as usize {
-        return Err(OpsError::TooLarge(n_vertices));
+impl From<crate::range::CoordinateError> for OpsError {
+    fn from(e: crate::range::CoordinateError) -> Self {
+        OpsError::Array(e.into())
     }
-    if faces.len() > u32::MAX as usize {
-        return Err(OpsError::TooLarge(faces.len()));
-    }
-    for (fi, f) in faces.iter().enumerate() {
-        for &v in f {
-            if v as usize >= n_vertices {
-                return Err(OpsError::IndexOutOfRange {
-                    face: fi,
-                    vertex: v,
-                    n_vertices,
-                });
-            }
-        }
-    }
-    Ok(())
-}
-
-/// Checks that every coordinate is in the [supported range](crate::range) and every face index
-/// is in range.
-///
-/// ```
-/// use meshcore::ops::error::check_mesh;
-/// assert!(check_mesh(&[[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]], &[[0, 1, 2]]).is_ok());
-/// assert!(check_mesh(&[[f64::NAN; 3]], &[]).is_err());
-/// ```
-pub fn check_mesh(positions: &[[f64; 3]], faces: &[[u32; 3]]) -> Result<(), OpsError> {
-    crate::range::check_coordinates(positions)?;
-    check_faces(positions.len(), faces)
 }

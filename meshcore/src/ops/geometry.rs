@@ -3,7 +3,8 @@
 //! Per-face triples are ordered by the edge opposite each corner: entry `k` of face `[a, b, c]`
 //! belongs to the edge opposite corner `k`, i.e. `[b, c]`, `[c, a]`, `[a, b]` (libigl's order).
 
-use super::error::{check_mesh, OpsError};
+use super::error::OpsError;
+use crate::arrays::check_arrays;
 use rayon::prelude::*;
 
 #[inline]
@@ -96,7 +97,7 @@ pub fn double_area_from_lengths(l: [f64; 3]) -> f64 {
 /// assert_eq!(l[0], [5.0, 4.0, 3.0]);
 /// ```
 pub fn edge_lengths(positions: &[[f64; 3]], faces: &[[u32; 3]]) -> Result<Vec<[f64; 3]>, OpsError> {
-    check_mesh(positions, faces)?;
+    check_arrays(positions, faces)?;
     Ok(faces
         .par_iter()
         .map(|&f| squared_lengths(corners(positions, f)).map(f64::sqrt))
@@ -110,7 +111,7 @@ pub fn edge_lengths(positions: &[[f64; 3]], faces: &[[u32; 3]]) -> Result<Vec<[f
 /// assert_eq!(a, vec![1.0]);
 /// ```
 pub fn double_areas(positions: &[[f64; 3]], faces: &[[u32; 3]]) -> Result<Vec<f64>, OpsError> {
-    check_mesh(positions, faces)?;
+    check_arrays(positions, faces)?;
     Ok(faces
         .par_iter()
         .map(|&f| {
@@ -167,7 +168,7 @@ pub fn internal_angles(
     positions: &[[f64; 3]],
     faces: &[[u32; 3]],
 ) -> Result<Vec<[f64; 3]>, OpsError> {
-    check_mesh(positions, faces)?;
+    check_arrays(positions, faces)?;
     Ok(faces
         .par_iter()
         .map(|&f| angles_from_squared(squared_lengths(corners(positions, f))))

@@ -8,9 +8,10 @@
 //! create a degenerate triangle, is skipped (counted in [`IntrinsicReport::skipped`]).
 
 use super::adjacency::{has_repeat, Adjacency};
-use super::error::{check_mesh, OpsError};
+use super::error::OpsError;
 use super::geometry::{corners, squared_lengths};
 use super::laplacian::{assemble_cotan, collect_entries, half_cots, CotanOptions, CotanReport};
+use crate::arrays::check_arrays;
 use sprs::CsMat;
 use std::collections::HashMap;
 
@@ -176,7 +177,7 @@ pub fn intrinsic_delaunay_cotan_laplacian(
     positions: &[[f64; 3]],
     faces: &[[u32; 3]],
 ) -> Result<(CsMat<f64>, IntrinsicReport), OpsError> {
-    check_mesh(positions, faces)?;
+    check_arrays(positions, faces)?;
     let mut it = Intrinsic::new(positions, faces);
     let mut report = IntrinsicReport::default();
     let mut stack: Vec<u32> = (0..faces.len() as u32 * 3).rev().collect();

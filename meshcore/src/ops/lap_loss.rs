@@ -12,8 +12,9 @@
 //! for any thread count and between the single and batched entry points.
 
 use super::adjacency::Adjacency;
-use super::error::{check_faces, OpsError};
+use super::error::OpsError;
 use super::laplacian::{assemble_cotan, cotan_entries, CotanOptions};
+use crate::arrays::check_faces;
 use crate::buckets::Buckets;
 use rayon::prelude::*;
 

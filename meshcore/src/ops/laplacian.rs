@@ -10,8 +10,9 @@
 //! libigl's entry for entry.
 
 use super::adjacency::{has_repeat, Adjacency};
-use super::error::{check_mesh, OpsError};
+use super::error::OpsError;
 use super::geometry::{corners, double_area_from_lengths, squared_lengths};
+use crate::arrays::check_arrays;
 use rayon::prelude::*;
 use sprs::CsMat;
 
@@ -140,7 +141,7 @@ pub fn cotan_entries(
     faces: &[[u32; 3]],
     options: CotanOptions,
 ) -> Result<(Vec<[f64; 3]>, CotanReport), OpsError> {
-    check_mesh(positions, faces)?;
+    check_arrays(positions, faces)?;
     check_options(options)?;
     let per: Vec<Option<([f64; 3], usize)>> = faces
         .par_iter()
@@ -252,7 +253,7 @@ pub fn cotan_laplacian_with(
     faces: &[[u32; 3]],
     options: CotanOptions,
 ) -> Result<(CsMat<f64>, CotanReport), OpsError> {
-    check_mesh(positions, faces)?;
+    check_arrays(positions, faces)?;
     let adj = Adjacency::new(positions.len(), faces)?;
     let (entries, report) = cotan_entries(positions, faces, options)?;
     Ok((assemble_cotan(&adj, faces, &entries), report))

@@ -4,8 +4,9 @@
 
 use super::adjacency::has_repeat;
 use super::adjacency::to_csr;
-use super::error::{check_mesh, OpsError};
+use super::error::OpsError;
 use super::geometry::{corners, double_area_from_lengths, squared_lengths};
+use crate::arrays::check_arrays;
 use rayon::prelude::*;
 use sprs::CsMat;
 
@@ -76,7 +77,7 @@ pub fn vertex_masses(
     faces: &[[u32; 3]],
     kind: MassKind,
 ) -> Result<Vec<f64>, OpsError> {
-    check_mesh(positions, faces)?;
+    check_arrays(positions, faces)?;
     let per: Vec<[f64; 3]> = faces
         .par_iter()
         .with_min_len(4096)

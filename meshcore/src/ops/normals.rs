@@ -1,7 +1,8 @@
 //! Per-face and per-vertex normals (libigl `per_face_normals`, `per_vertex_normals`).
 
-use super::error::{check_mesh, OpsError};
+use super::error::OpsError;
 use super::geometry::{angles_from_squared, corners, cross, norm, squared_lengths, sub};
+use crate::arrays::check_arrays;
 use rayon::prelude::*;
 
 /// How face normals are weighted into a vertex normal.
@@ -38,7 +39,7 @@ fn unit(a: [f64; 3]) -> [f64; 3] {
 /// assert_eq!(n[0], [0.0, 0.0, 1.0]);
 /// ```
 pub fn face_normals(positions: &[[f64; 3]], faces: &[[u32; 3]]) -> Result<Vec<[f64; 3]>, OpsError> {
-    check_mesh(positions, faces)?;
+    check_arrays(positions, faces)?;
     Ok(faces
         .par_iter()
         .with_min_len(4096)
@@ -64,7 +65,7 @@ pub fn vertex_normals(
     faces: &[[u32; 3]],
     weighting: NormalWeighting,
 ) -> Result<Vec<[f64; 3]>, OpsError> {
-    check_mesh(positions, faces)?;
+    check_arrays(positions, faces)?;
     // Weighted face normal per corner, computed in parallel ...
     let per: Vec<[[f64; 3]; 3]> = faces
         .par_iter()

@@ -4,10 +4,11 @@
 
 use super::adjacency::Adjacency;
 use super::cg::{conjugate_gradient, CgOptions, CgReport};
-use super::error::{check_mesh, OpsError};
+use super::error::OpsError;
 use super::lap_loss::LaplacianLoss;
 use super::laplacian::{assemble_cotan, cotan_entries, CotanOptions};
 use super::mass::{vertex_masses, MassKind};
+use crate::arrays::check_arrays;
 use rayon::prelude::*;
 
 /// Neighbour weights of explicit smoothing.
@@ -50,7 +51,7 @@ pub fn explicit_smooth(
     lambda: f64,
     iterations: usize,
 ) -> Result<Vec<[f64; 3]>, OpsError> {
-    check_mesh(positions, faces)?;
+    check_arrays(positions, faces)?;
     check_lambda(lambda)?;
     // K = I - W is exactly the loss operator; a step is x -= lambda K x.
     let k = match kind {
@@ -87,7 +88,7 @@ pub fn implicit_smooth(
     lambda: f64,
     options: CgOptions,
 ) -> Result<(Vec<[f64; 3]>, [CgReport; 3]), OpsError> {
-    check_mesh(positions, faces)?;
+    check_arrays(positions, faces)?;
     check_lambda(lambda)?;
     let n = positions.len();
     let adj = Adjacency::new(n, faces)?;

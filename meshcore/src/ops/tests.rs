@@ -195,16 +195,19 @@ fn errors_name_the_offender() {
     let v = [[0.0; 3], [1.0, 0.0, 0.0], [0.0, f64::INFINITY, 0.0]];
     assert_eq!(
         cotan_laplacian(&v, &[[0, 1, 2]]).unwrap_err(),
-        OpsError::Coordinate(crate::range::CoordinateError::NonFinite { vertex: 2 })
+        OpsError::Array(crate::arrays::ArrayError::Coordinate(
+            crate::range::CoordinateError::NonFinite { vertex: 2 }
+        ))
     );
     let v = [[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
     assert_eq!(
         mass_matrix(&v, &[[0, 1, 2], [0, 1, 3]], MassKind::Voronoi).unwrap_err(),
-        OpsError::IndexOutOfRange {
+        OpsError::Array(crate::arrays::ArrayError::IndexOutOfRange {
             face: 1,
+            corner: 2,
             vertex: 3,
             n_vertices: 3
-        }
+        })
     );
 }
 

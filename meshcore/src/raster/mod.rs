@@ -56,19 +56,10 @@ pub enum RasterError {
     /// A camera parameter is not usable.
     #[error("camera: {0}")]
     Camera(String),
-    /// A face refers to a vertex that does not exist.
-    #[error("face {face} refers to vertex {vertex}, but there are only {n_vertices} vertices")]
-    FaceIndex {
-        /// The face.
-        face: usize,
-        /// The index.
-        vertex: u32,
-        /// Vertices given.
-        n_vertices: usize,
-    },
-    /// A vertex coordinate is NaN, infinite or outside the [supported range](crate::range).
+    /// The arrays fail the [raw-array checks](crate::arrays): too many elements, a
+    /// coordinate outside the supported range, or a face index that names no vertex.
     #[error(transparent)]
-    Coordinate(#[from] crate::range::CoordinateError),
+    Array(#[from] crate::arrays::ArrayError),
     /// An image is not usable (sizes, non-finite values).
     #[error("image: {0}")]
     Image(String),
@@ -237,7 +228,7 @@ pub fn rasterize_into(
     out: &mut Raster,
 ) -> Result<(), RasterError> {
     check_camera(camera)?;
-    check_mesh(positions, faces)?;
+    crate::arrays::check_arrays(positions, faces)?;
     if !TriangleSet::fits(faces.len()) {
         return Err(RasterError::Camera(format!(
             "{} faces are more than rasterization numbers",
@@ -287,21 +278,6 @@ pub fn rasterize_into(
                 band::draw(&tris, list, out, scratch);
             },
         );
-    Ok(())
-}
-
-/// Positions in the supported range, and faces that refer to them.
-fn check_mesh(positions: &[[f64; 3]], faces: &[[u32; 3]]) -> Result<(), RasterError> {
-    crate::range::check_coordinates(positions)?;
-    for (face, t) in faces.iter().enumerate() {
-        if let Some(&vertex) = t.iter().find(|&&v| v as usize >= positions.len()) {
-            return Err(RasterError::FaceIndex {
-                face,
-                vertex,
-                n_vertices: positions.len(),
-            });
-        }
-    }
     Ok(())
 }
 

@@ -2,7 +2,7 @@
 //! shading, pixel for pixel from the same [`Raster`] as [`super::unwrap`] uses.
 
 use super::texture::rotate;
-use super::{check_mesh, Camera, Image, Projection, Raster, RasterError, Uvs};
+use super::{Camera, Image, Projection, Raster, RasterError, Uvs};
 use crate::ops::geometry::{cross, dot, sub};
 use rayon::prelude::*;
 
@@ -43,7 +43,7 @@ pub fn render(
     shading: Shading<'_>,
     background: &[f32],
 ) -> Result<Image, RasterError> {
-    check_mesh(positions, faces)?;
+    crate::arrays::check_arrays(positions, faces)?;
     raster.check()?;
     if (raster.width, raster.height) != (camera.width, camera.height) {
         return Err(RasterError::Mismatch(format!(

@@ -151,13 +151,15 @@ fn the_result_does_not_depend_on_the_thread_count_and_bad_input_is_an_error() {
     bad[3][1] = f64::NAN;
     assert_eq!(
         rasterize(&bad, &f, &cam, &RasterOptions::default()),
-        Err(RasterError::Coordinate(
+        Err(RasterError::Array(crate::arrays::ArrayError::Coordinate(
             crate::range::CoordinateError::NonFinite { vertex: 3 }
-        ))
+        )))
     );
     assert!(matches!(
         rasterize(&v, &[[0, 1, 99999]], &cam, &RasterOptions::default()),
-        Err(RasterError::FaceIndex { face: 0, .. })
+        Err(RasterError::Array(
+            crate::arrays::ArrayError::IndexOutOfRange { face: 0, .. }
+        ))
     ));
     let mut c = cam.clone();
     c.width = 0;
@@ -171,7 +173,11 @@ fn the_result_does_not_depend_on_the_thread_count_and_bad_input_is_an_error() {
     for scale in [1e30, 1e300] {
         let far = [[scale, 0.0, 1.0], [0.0, scale, 1.0], [0.0, 0.0, 1.0]];
         let r = match rasterize(&far, &[[0, 1, 2]], &cam, &RasterOptions::default()) {
-            Err(RasterError::Coordinate(_)) if scale > crate::range::MAX_COORDINATE => continue,
+            Err(RasterError::Array(crate::arrays::ArrayError::Coordinate(_)))
+                if scale > crate::range::MAX_COORDINATE =>
+            {
+                continue
+            }
             r => r.unwrap(),
         };
         for (i, &id) in r.face_id.iter().enumerate() {

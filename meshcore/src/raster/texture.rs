@@ -7,8 +7,7 @@
 //! `(u, v)` sits at atlas pixel coordinates `(u W, (1 - v) H)`.
 
 use super::{
-    check_camera, check_mesh, rasterize, Camera, Image, Projection, Raster, RasterError,
-    RasterOptions,
+    check_camera, rasterize, Camera, Image, Projection, Raster, RasterError, RasterOptions,
 };
 use crate::ops::geometry::{cross, dot, sub};
 use rayon::prelude::*;
@@ -174,7 +173,7 @@ pub fn unwrap(
     options: &UnwrapOptions,
 ) -> Result<Unwrapped, RasterError> {
     check_camera(camera)?;
-    check_mesh(positions, faces)?;
+    crate::arrays::check_arrays(positions, faces)?;
     if texels.n_faces != faces.len() {
         return Err(RasterError::Mismatch(format!(
             "the texel map has {} faces, the mesh {}",
@@ -474,15 +473,7 @@ pub fn sample_uv(
 ) -> Result<Vec<f32>, RasterError> {
     uvs.check(faces.len())?;
     map.check()?;
-    for (face, t) in faces.iter().enumerate() {
-        if let Some(&vertex) = t.iter().find(|&&v| v as usize >= n_vertices) {
-            return Err(RasterError::FaceIndex {
-                face,
-                vertex,
-                n_vertices,
-            });
-        }
-    }
+    crate::arrays::check_faces(n_vertices, faces)?;
     let ch = map.channels;
     let mut sum = vec![0.0f64; n_vertices * ch];
     let mut count = vec![0u32; n_vertices];

@@ -90,32 +90,15 @@ impl FaceBvh {
     /// points are on their edges).
     ///
     /// ```
+    /// use meshcore::arrays::ArrayError;
     /// use meshcore::spatial::{FaceBvh, SpatialError};
     /// let v = [[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
-    /// assert!(matches!(FaceBvh::new(&v, &[[0, 1, 3]]), Err(SpatialError::IndexOutOfRange { face: 0, .. })));
+    /// assert!(matches!(FaceBvh::new(&v, &[[0, 1, 3]]), Err(SpatialError::Array(ArrayError::IndexOutOfRange { face: 0, .. }))));
     /// ```
     pub fn new(positions: &[[f64; 3]], faces: &[[u32; 3]]) -> Result<Self, SpatialError> {
-        crate::range::check_coordinates(positions)?;
-        for (fi, f) in faces.iter().enumerate() {
-            for &v in f {
-                if v as usize >= positions.len() {
-                    return Err(SpatialError::IndexOutOfRange {
-                        face: fi,
-                        vertex: v,
-                        n_vertices: positions.len(),
-                    });
-                }
-            }
-        }
+        crate::arrays::check_arrays(positions, faces)?;
         if faces.is_empty() {
             return Err(SpatialError::NoFaces);
-        }
-        if faces.len() > u32::MAX as usize / 2 {
-            return Err(SpatialError::IndexOutOfRange {
-                face: faces.len(),
-                vertex: 0,
-                n_vertices: positions.len(),
-            });
         }
         let boxes: Vec<Aabb> = faces
             .iter()

@@ -41,20 +41,11 @@ pub enum SpatialError {
     /// The mesh has no faces, so there is nothing to query.
     #[error("the mesh has no faces")]
     NoFaces,
-    /// A face refers to a vertex that does not exist.
-    #[error("face {face} refers to vertex {vertex}, but there are only {n_vertices} vertices")]
-    IndexOutOfRange {
-        /// The face.
-        face: usize,
-        /// The vertex index.
-        vertex: u32,
-        /// The number of vertices.
-        n_vertices: usize,
-    },
-    /// A vertex coordinate is NaN, infinite or outside the [supported range](crate::range)
-    /// (the tree's boxes are `f32`).
+    /// The arrays fail the [raw-array checks](crate::arrays): too many elements, a
+    /// coordinate outside the supported range (the tree's boxes are `f32`), or a face index
+    /// that names no vertex.
     #[error(transparent)]
-    Coordinate(#[from] crate::range::CoordinateError),
+    Array(#[from] crate::arrays::ArrayError),
     /// A query point or ray has a NaN or infinite coordinate.
     #[error("query {query} has a non-finite coordinate")]
     NonFiniteQuery {

@@ -195,7 +195,9 @@ fn errors() {
     );
     assert_eq!(
         FaceBvh::new(&[[f64::NAN; 3]], &[[0, 0, 0]]).unwrap_err(),
-        SpatialError::Coordinate(crate::range::CoordinateError::NonFinite { vertex: 0 })
+        SpatialError::Array(crate::arrays::ArrayError::Coordinate(
+            crate::range::CoordinateError::NonFinite { vertex: 0 }
+        ))
     );
 }
 
@@ -212,7 +214,9 @@ fn coordinates_past_the_range_are_refused_and_the_edge_of_the_range_works() {
         let (v, f) = grid_at(s);
         assert!(matches!(
             FaceBvh::new(&v, &f).unwrap_err(),
-            SpatialError::Coordinate(crate::range::CoordinateError::OutOfRange { .. })
+            SpatialError::Array(crate::arrays::ArrayError::Coordinate(
+                crate::range::CoordinateError::OutOfRange { .. }
+            ))
         ));
     }
     // Half the largest coordinate: the tree builds and answers exactly.

@@ -283,7 +283,9 @@ pub(super) fn join_line_ends(work: &Mesh, feature: &mut [bool], max_gap: f64) ->
 
 fn surface_error(e: SpatialError) -> IsotropicError {
     match e {
-        SpatialError::Coordinate(c) => IsotropicError::Coordinate(c),
+        SpatialError::Array(crate::arrays::ArrayError::Coordinate(c)) => {
+            IsotropicError::Coordinate(c)
+        }
         _ => IsotropicError::NoFaces,
     }
 }
