@@ -26,6 +26,8 @@
 //! assert!(AreaTolerance::Absolute(1e-300).is_degenerate([0.0; 3], [1e-160, 0.0, 0.0], [0.0, 1e-160, 0.0]));
 //! ```
 
+use crate::vector::{cross, dot, norm, sub};
+
 /// The default relative tolerance: a face is degenerate when its area is at most this times
 /// its longest edge squared.
 pub const DEFAULT_RELATIVE_AREA: f64 = 1e-12;
@@ -166,13 +168,7 @@ impl Scaled {
 
     /// `0.5 |u x v|` in scaled units.
     fn half_cross_norm(&self) -> f64 {
-        let (u, v) = (self.u, self.v);
-        let n = [
-            u[1] * v[2] - u[2] * v[1],
-            u[2] * v[0] - u[0] * v[2],
-            u[0] * v[1] - u[1] * v[0],
-        ];
-        0.5 * dot(n, n).sqrt()
+        0.5 * norm(cross(self.u, self.v))
     }
 
     /// The longest edge squared in scaled units.
@@ -186,14 +182,6 @@ impl Scaled {
     fn area(&self) -> f64 {
         times_pow2(self.half_cross_norm(), -2 * self.shift)
     }
-}
-
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
 /// `floor(log2(x))` of a finite `x > 0`, subnormals included.

@@ -58,6 +58,7 @@ pub mod remesh;
 pub mod spatial;
 mod union_find;
 pub mod validate;
+mod vector;
 
 pub use attributes::{AttributeError, AttributeRule, AttributeValue, Attributes};
 pub use build::BuildError;

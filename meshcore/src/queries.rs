@@ -16,8 +16,8 @@
 
 use crate::handles::{EdgeId, FaceId, HalfedgeId, VertexId};
 use crate::mesh::Mesh;
-use crate::ops::geometry::{cross, norm, sub};
 use crate::union_find::UnionFind;
+use crate::vector::{area_vector, cross, norm, sub};
 
 /// Connected components: a label per vertex slot (`u32::MAX` for deleted vertices).
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -80,8 +80,7 @@ impl Mesh {
 
     /// The unnormalised normal of `f`: the cross product of two edges (length = twice the area).
     pub fn face_area_vector(&self, f: FaceId) -> [f64; 3] {
-        let [a, b, c] = self.face_vertices(f).map(|v| self.position(v));
-        cross(sub(b, a), sub(c, a))
+        area_vector(self.face_vertices(f).map(|v| self.position(v)))
     }
 
     /// The unit normal of `f` (zero for a degenerate face).

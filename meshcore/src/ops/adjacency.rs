@@ -36,6 +36,18 @@ pub(crate) fn has_repeat(f: [u32; 3]) -> bool {
     f[0] == f[1] || f[1] == f[2] || f[0] == f[2]
 }
 
+/// The faces around each of `n_vertices` vertices, ascending, leaving out faces with a repeated
+/// vertex. Every index must be below `n_vertices`.
+pub(crate) fn vertex_faces(n_vertices: usize, faces: &[[u32; 3]]) -> Buckets<u32> {
+    Buckets::from_pairs(
+        n_vertices,
+        (0u32..)
+            .zip(faces)
+            .filter(|(_, f)| !has_repeat(**f))
+            .flat_map(|(fi, f)| f.map(|v| (v, fi))),
+    )
+}
+
 impl Adjacency {
     /// Builds the adjacency of `faces` over `n_vertices` vertices.
     ///
@@ -48,13 +60,7 @@ impl Adjacency {
         let degenerate: Vec<u32> = (0..faces.len() as u32)
             .filter(|&fi| has_repeat(faces[fi as usize]))
             .collect();
-        // The faces around each vertex (degenerate faces left out), in face order.
-        let vertex_faces = Buckets::from_pairs(
-            n_vertices,
-            (0..faces.len() as u32)
-                .filter(|&fi| !has_repeat(faces[fi as usize]))
-                .flat_map(|fi| faces[fi as usize].map(|v| (v, fi))),
-        );
+        let vertex_faces = vertex_faces(n_vertices, faces);
         // Rows in parallel, in fixed chunks; concatenation keeps the order.
         let rows: Vec<Vec<u32>> = (0..n_vertices)
             .into_par_iter()

@@ -5,38 +5,8 @@
 
 use super::error::OpsError;
 use crate::arrays::check_arrays;
+use crate::vector::{area_vector, norm, sub};
 use rayon::prelude::*;
-
-#[inline]
-pub(crate) fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-#[inline]
-pub(crate) fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-#[inline]
-pub(crate) fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
-/// Squared distance between two points.
-#[inline]
-pub(crate) fn dist2(a: [f64; 3], b: [f64; 3]) -> f64 {
-    let d = sub(a, b);
-    dot(d, d)
-}
-
-#[inline]
-pub(crate) fn norm(a: [f64; 3]) -> f64 {
-    dot(a, a).sqrt()
-}
 
 #[inline]
 pub(crate) fn corners(positions: &[[f64; 3]], f: [u32; 3]) -> [[f64; 3]; 3] {
@@ -116,7 +86,7 @@ pub fn double_areas(positions: &[[f64; 3]], faces: &[[u32; 3]]) -> Result<Vec<f6
         .par_iter()
         .map(|&f| {
             let p = corners(positions, f);
-            norm(cross(sub(p[1], p[0]), sub(p[2], p[0])))
+            norm(area_vector(p))
         })
         .collect())
 }

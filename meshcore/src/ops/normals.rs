@@ -1,8 +1,9 @@
 //! Per-face and per-vertex normals (libigl `per_face_normals`, `per_vertex_normals`).
 
 use super::error::OpsError;
-use super::geometry::{angles_from_squared, corners, cross, norm, squared_lengths, sub};
+use super::geometry::{angles_from_squared, corners, squared_lengths};
 use crate::arrays::check_arrays;
+use crate::vector::{area_vector, norm, unit};
 use rayon::prelude::*;
 
 /// How face normals are weighted into a vertex normal.
@@ -21,16 +22,6 @@ pub enum NormalWeighting {
     Angle,
 }
 
-#[inline]
-fn unit(a: [f64; 3]) -> [f64; 3] {
-    let n = norm(a);
-    if n > 0.0 && n.is_finite() {
-        [a[0] / n, a[1] / n, a[2] / n]
-    } else {
-        [0.0; 3]
-    }
-}
-
 /// Unit normal of every face (right-hand rule on the corner order); a zero-area face gets
 /// `[0, 0, 0]`.
 ///
@@ -45,7 +36,7 @@ pub fn face_normals(positions: &[[f64; 3]], faces: &[[u32; 3]]) -> Result<Vec<[f
         .with_min_len(4096)
         .map(|&f| {
             let p = corners(positions, f);
-            unit(cross(sub(p[1], p[0]), sub(p[2], p[0])))
+            unit(area_vector(p))
         })
         .collect())
 }
@@ -72,7 +63,7 @@ pub fn vertex_normals(
         .with_min_len(4096)
         .map(|&f| {
             let p = corners(positions, f);
-            let c = cross(sub(p[1], p[0]), sub(p[2], p[0]));
+            let c = area_vector(p);
             let n = unit(c);
             let w = match weighting {
                 NormalWeighting::Uniform => [1.0; 3],

@@ -3,7 +3,7 @@
 
 use super::texture::rotate;
 use super::{Camera, Image, Projection, Raster, RasterError, Uvs};
-use crate::ops::geometry::{cross, dot, sub};
+use crate::vector::{area_vector, dot};
 use rayon::prelude::*;
 
 /// How [`render`] colours a covered pixel.
@@ -71,7 +71,7 @@ pub fn render(
             .par_iter()
             .map(|t| {
                 let [a, b, c] = t.map(|i| positions[i as usize]);
-                let n = rotate(&camera.rotation, cross(sub(b, a), sub(c, a)));
+                let n = rotate(&camera.rotation, area_vector([a, b, c]));
                 let centroid = camera.to_camera([0, 1, 2].map(|k| (a[k] + b[k] + c[k]) / 3.0));
                 let ray = match camera.projection {
                     Projection::Perspective => centroid,

@@ -9,7 +9,7 @@
 use super::{
     check_camera, rasterize, Camera, Image, Projection, Raster, RasterError, RasterOptions,
 };
-use crate::ops::geometry::{cross, dot, sub};
+use crate::vector::{area_vector, dot};
 use rayon::prelude::*;
 
 /// A UV layout: texture coordinates and, per face, the coordinate index of each corner (FLAME's
@@ -210,7 +210,7 @@ pub fn unwrap(
         .par_iter()
         .map(|t| {
             let [a, b, c] = t.map(|i| cam[i as usize]);
-            let n = cross(sub(b, a), sub(c, a));
+            let n = area_vector([a, b, c]);
             let l = dot(n, n).sqrt();
             if l > 0.0 && l.is_finite() {
                 n.map(|x| x / l)

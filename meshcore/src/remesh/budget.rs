@@ -15,7 +15,7 @@
 //! ```
 
 use crate::mesh::Mesh;
-use crate::ops::geometry::{cross, dot, sub};
+use crate::vector::{cross, dot, sub};
 
 /// The default limit on output faces: about 10 GB of working memory.
 pub const DEFAULT_MAX_FACES: usize = 20_000_000;

@@ -39,7 +39,7 @@ use super::provenance::RowArena;
 use super::seams::{seam_edges, seam_vertices};
 use crate::handles::{EdgeId, HalfedgeId, VertexId};
 use crate::mesh::Mesh;
-use crate::ops::geometry::{cross, dot, norm, sub};
+use crate::vector::{cross, dot, norm, sub};
 use sprs::CsMat;
 
 /// The reference edge length: one value for all vertices, or one per vertex slot.

@@ -8,7 +8,7 @@
 
 use crate::handles::{FaceId, HalfedgeId, VertexId};
 use crate::mesh::Mesh;
-use crate::ops::geometry::{cross, dot, sub};
+use crate::vector::{area_vector, cross, dot, sub};
 use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
 use std::collections::{BTreeMap, BTreeSet};
 
@@ -431,7 +431,7 @@ pub(crate) fn plan_hole(
     for idx in tris {
         let tri = idx.map(|i| loop_v[i]);
         let [a, b, c3] = tri.map(|v| mesh.position(v));
-        if dot(cross(sub(b, a), sub(c3, a)), normal) <= 0.0 || !valid(tri) {
+        if dot(area_vector([a, b, c3]), normal) <= 0.0 || !valid(tri) {
             return None;
         }
         fill.push(tri);
@@ -649,7 +649,7 @@ mod tests {
             for i in 0..12 {
                 for j in i + 1..12 {
                     for k in j + 1..12 {
-                        let n = cross(sub(pts[j], pts[i]), sub(pts[k], pts[i]));
+                        let n = area_vector([pts[i], pts[j], pts[k]]);
                         assert!(0.5 * dot(n, n).sqrt() <= bound, "case {case}");
                     }
                 }

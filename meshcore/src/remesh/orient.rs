@@ -3,7 +3,7 @@
 //! re-winding all faces of such a component makes it outward.
 
 use crate::mesh::Mesh;
-use crate::ops::geometry::{cross, dot};
+use crate::vector::{cross, dot};
 
 /// Per face slot: whether the face belongs to a closed component with negative signed volume
 /// (deleted faces: `false`); `None` when no face does (the usual case, found without building

@@ -3,7 +3,7 @@
 
 use super::bvh::FaceBvh;
 use super::SpatialError;
-use crate::ops::geometry::{dist2, dot, sub};
+use crate::vector::{dist2, dot, sub};
 use rayon::prelude::*;
 
 /// The closest point of the mesh to a query.

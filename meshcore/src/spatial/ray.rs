@@ -2,7 +2,7 @@
 
 use super::bvh::FaceBvh;
 use super::SpatialError;
-use crate::ops::geometry::{cross, dot, sub};
+use crate::vector::{cross, dot, sub};
 use rayon::prelude::*;
 
 /// The first intersection of a ray with the mesh.

@@ -51,10 +51,11 @@ use super::provenance::RowArena;
 use super::rebuild::{rebuild, NewFace};
 use crate::handles::{FaceId, VertexId};
 use crate::mesh::Mesh;
-use crate::ops::geometry::dot;
+use crate::vector::area_vector;
+use crate::vector::dot;
 use rayon::prelude::*;
 use sprs::CsMat;
-use state::{area_vector, Room, State};
+use state::{Room, State};
 
 /// Parameters of [`correct_topology`].
 #[derive(Debug, Clone)]
@@ -1108,7 +1109,9 @@ mod tests {
                 let n = area_vector(vs.map(|v| m.position(v)));
                 let nr = area_vector(vs.map(|v| reference[v.index()]));
                 let [a, b, c] = vs.map(|v| reference[v.index()]);
-                let scale = state::dist2(a, b) + state::dist2(b, c) + state::dist2(c, a);
+                let scale = crate::vector::dist2(a, b)
+                    + crate::vector::dist2(b, c)
+                    + crate::vector::dist2(c, a);
                 dot(nr, nr).sqrt() > 1e-9 * scale && dot(n, nr) < 0.0
             })
             .count();

@@ -6,9 +6,10 @@
 //! changes neither the surface nor any provenance, and it turns chains of longest-edge bisections
 //! into regular 1-to-4 splits, so fewer vertices are needed.
 
-use super::state::{area_vector, dist2, State};
+use super::state::State;
 use crate::handles::{EdgeId, FaceId, HalfedgeId};
-use crate::ops::geometry::dot;
+use crate::vector::dot;
+use crate::vector::{area_vector, dist2};
 
 /// Long edges by length level, longest level first; within a level, in ascending edge order.
 /// A level spans a factor sqrt(2) of length (one binary exponent of the squared length). A

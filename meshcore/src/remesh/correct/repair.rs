@@ -9,9 +9,10 @@
 //! could fold a face next to it again (folds are judged against the neighbours), and the two
 //! would take turns, halving an edge each time, until the rounds ran out.
 
-use super::state::{area_vector, dist2, lerp, State};
+use super::state::State;
 use crate::handles::{EdgeId, FaceId, HalfedgeId, VertexId};
-use crate::ops::geometry::dot;
+use crate::vector::dot;
+use crate::vector::{area_vector, dist2, lerp};
 
 impl State {
     fn face_points(&self, f: FaceId) -> [[f64; 3]; 3] {

@@ -7,19 +7,8 @@
 
 use crate::handles::{EdgeId, FaceId, HalfedgeId, VertexId};
 use crate::mesh::Mesh;
-use crate::ops::geometry::{cross, sub};
 use crate::remesh::provenance::RowArena;
-
-pub(super) fn area_vector(p: [[f64; 3]; 3]) -> [f64; 3] {
-    cross(sub(p[1], p[0]), sub(p[2], p[0]))
-}
-
-pub(super) use crate::ops::geometry::dist2;
-
-#[inline]
-pub(super) fn lerp(a: [f64; 3], b: [f64; 3], t: f64) -> [f64; 3] {
-    [0, 1, 2].map(|k| (1.0 - t) * a[k] + t * b[k])
-}
+use crate::vector::{dist2, lerp};
 
 /// The most splits any correction makes (about 2e8 new faces, the isotropic remesher's
 /// limit too): past it the memory would run out first.

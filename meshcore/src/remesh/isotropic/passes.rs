@@ -4,7 +4,7 @@
 use super::surface::{Location, Surface};
 use crate::handles::{EdgeId, FaceId, HalfedgeId, VertexId};
 use crate::mesh::Mesh;
-use crate::ops::geometry::{cross, dist2, dot, sub};
+use crate::vector::{area_vector, cross, dist2, dot, midpoint, sub, unit};
 
 /// What a vertex may do.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -46,11 +46,6 @@ pub(crate) struct Remesher<'s> {
     pub(crate) face_cap: usize,
 }
 
-#[inline]
-pub(crate) fn area_vector(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> [f64; 3] {
-    cross(sub(b, a), sub(c, a))
-}
-
 /// An edge longer than this factor times its target is long: split, and never made by a
 /// collapse.
 const LONG: f64 = 4.0 / 3.0;
@@ -60,21 +55,6 @@ const LONG: f64 = 4.0 / 3.0;
 pub(crate) fn tri_dist2(p: [f64; 3], a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> f64 {
     let (_, q) = crate::spatial::closest_point_on_triangle(p, &[a, b, c]);
     dist2(p, q)
-}
-
-#[inline]
-fn mid(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [0, 1, 2].map(|k| 0.5 * (a[k] + b[k]))
-}
-
-#[inline]
-fn unit(a: [f64; 3]) -> [f64; 3] {
-    let n = dot(a, a).sqrt();
-    if n > 0.0 {
-        a.map(|x| x / n)
-    } else {
-        [0.0; 3]
-    }
 }
 
 /// The three angles of a triangle in radians (0 for a degenerate corner).
@@ -224,7 +204,7 @@ impl Remesher<'_> {
     fn split_shortens(&self, e: EdgeId, l2: f64) -> bool {
         let m = &self.mesh;
         let [a, b] = m.edge_vertices(e);
-        let midpoint = mid(self.pos(a), self.pos(b));
+        let midpoint = midpoint(self.pos(a), self.pos(b));
         // The new vertex's size, as `split` sets it.
         let mid_size = self.edge_target(a, b);
         [e.halfedge(0), e.halfedge(1)].into_iter().all(|h| {
@@ -331,8 +311,8 @@ impl Remesher<'_> {
                     continue;
                 }
                 let py = self.pos(y);
-                let before = area_vector(pr, pw, py);
-                let after = area_vector(p, pw, py);
+                let before = area_vector([pr, pw, py]);
+                let after = area_vector([p, pw, py]);
                 if dot(before, after) <= 0.0 {
                     return false;
                 }
@@ -470,19 +450,19 @@ impl Remesher<'_> {
     fn flip_geometry_ok(&self, a: VertexId, b: VertexId, c: VertexId, d: VertexId) -> bool {
         let [pa, pb, pc, pd] = [a, b, c, d].map(|v| self.pos(v));
         let old = {
-            let x = area_vector(pa, pb, pc);
-            let y = area_vector(pb, pa, pd);
+            let x = area_vector([pa, pb, pc]);
+            let y = area_vector([pb, pa, pd]);
             [x[0] + y[0], x[1] + y[1], x[2] + y[2]]
         };
-        let n1 = area_vector(pa, pd, pc);
-        let n2 = area_vector(pb, pc, pd);
+        let n1 = area_vector([pa, pd, pc]);
+        let n2 = area_vector([pb, pc, pd]);
         if !(dot(n1, old) > 0.0 && dot(n2, old) > 0.0 && dot(n1, n2) > 0.0) {
             return false;
         }
         if self.tolerance.is_finite() {
             let tol = self.tolerance * 0.5 * (self.edge_target(a, b) + self.edge_target(c, d));
             let t2 = tol * tol;
-            let (mab, mcd) = (mid(pa, pb), mid(pc, pd));
+            let (mab, mcd) = (midpoint(pa, pb), midpoint(pc, pd));
             let gone = tri_dist2(mab, pa, pd, pc).min(tri_dist2(mab, pb, pc, pd));
             let new = tri_dist2(mcd, pa, pb, pc).min(tri_dist2(mcd, pb, pa, pd));
             if gone > t2 || new > t2 {

@@ -1,12 +1,13 @@
 //! Tangential relaxation and projection onto the input surface. Both compute every vertex in
 //! parallel from the current positions and apply the results in index order.
 
-use super::passes::{area_vector, tri_dist2, Kind, Remesher};
+use super::passes::{tri_dist2, Kind, Remesher};
 use super::surface::Location;
 use super::Relaxation;
 use crate::handles::VertexId;
-use crate::ops::geometry::dot;
 use crate::spatial::ClosestScratch;
+use crate::vector::area_vector;
+use crate::vector::dot;
 use rayon::prelude::*;
 
 const MIN_LEN: usize = 256;
@@ -44,7 +45,7 @@ impl Remesher<'_> {
                 continue;
             }
             let py = self.pos(m.to_vertex(m.next(g)));
-            let n = area_vector(p, pw, py);
+            let n = area_vector([p, pw, py]);
             for k in 0..3 {
                 normal[k] += n[k];
             }
@@ -112,7 +113,7 @@ impl Remesher<'_> {
         m.outgoing_halfedges(v).any(|g| {
             let w = m.to_vertex(g);
             let lo = 0.05 * self.edge_target(v, w);
-            let d = crate::ops::geometry::sub(p, self.pos(w));
+            let d = crate::vector::sub(p, self.pos(w));
             dot(d, d) < lo * lo
         })
     }

@@ -1,15 +1,15 @@
 //! Parameter checks, the input surface, the remeshing loop and the assembly of the result.
 
 use super::passes::{angles, Kind, Remesher};
-use super::surface::{Adjacency, Chains, Location, Surface};
+use super::surface::{Chains, FaceNeighbours, Location, Surface};
 use super::transfer;
 use super::{AdaptiveSizing, IsotropicError, IsotropicParams, IsotropicRemesh, IsotropicReport};
 use crate::attributes::Attributes;
 use crate::handles::{EdgeId, VertexId};
 use crate::mesh::Mesh;
-use crate::ops::geometry::{dot, sub};
 use crate::spatial::{FaceBvh, SpatialError};
 use crate::union_find::UnionFind;
+use crate::vector::{dot, sub};
 use rayon::prelude::*;
 use sprs::TriMat;
 
@@ -351,9 +351,9 @@ pub(crate) fn run(
             vertex_face[v as usize] = i as u32;
         }
     }
-    let adjacency = Adjacency::new(&work, &faces);
+    let neighbours = FaceNeighbours::new(&work, &faces);
     let surf = Surface {
-        adjacency,
+        neighbours,
         vertex_face,
         positions,
         faces,

@@ -2,8 +2,8 @@
 //! constraint polylines (boundary loops and feature lines) for vertices that slide along them.
 
 use crate::buckets::Buckets;
-use crate::ops::geometry::{dot, sub};
 use crate::spatial::{ClosestScratch, FaceBvh};
+use crate::vector::{dot, sub};
 
 /// "No segment" / "no neighbour" sentinel.
 pub(crate) const NONE: u32 = u32::MAX;
@@ -140,8 +140,8 @@ pub(crate) struct Surface {
     pub(crate) sizing: Vec<f64>,
     /// One face incident to each input vertex (0 for an isolated vertex).
     pub(crate) vertex_face: Vec<u32>,
-    /// Face adjacency for projection walks.
-    pub(crate) adjacency: Adjacency,
+    /// Face neighbourhoods for projection walks.
+    pub(crate) neighbours: FaceNeighbours,
 }
 
 impl Surface {
@@ -225,17 +225,17 @@ impl Surface {
     }
 }
 
-/// Face adjacency of the input for local projection walks.
+/// The face neighbourhoods of the input for local projection walks.
 #[derive(Debug, Clone, Default)]
-pub(crate) struct Adjacency {
+pub(crate) struct FaceNeighbours {
     /// Per face, the face across the edge opposite each corner (`NONE` on the boundary).
     pub(crate) across: Vec<[u32; 3]>,
     /// The faces around each vertex, ascending.
     pub(crate) faces_around: Buckets<u32>,
 }
 
-impl Adjacency {
-    /// Builds the adjacency of a compact mesh whose faces are `faces`.
+impl FaceNeighbours {
+    /// Builds the neighbourhoods of a compact mesh whose faces are `faces`.
     pub(crate) fn new(mesh: &crate::mesh::Mesh, faces: &[[u32; 3]]) -> Self {
         let across = (0..faces.len())
             .map(|f| {
@@ -243,11 +243,9 @@ impl Adjacency {
                 [0, 1, 2].map(|k| mesh.face(c[(k + 2) % 3].twin()).map_or(NONE, |g| g.0))
             })
             .collect();
-        let faces_around = Buckets::from_pairs(
-            mesh.vertex_capacity(),
-            (0u32..).zip(faces).flat_map(|(i, f)| f.map(|v| (v, i))),
-        );
-        Adjacency {
+        // A mesh face never repeats a vertex, so every face is listed.
+        let faces_around = crate::ops::adjacency::vertex_faces(mesh.vertex_capacity(), faces);
+        FaceNeighbours {
             across,
             faces_around,
         }
@@ -268,7 +266,7 @@ impl Surface {
     /// distance)`: a local minimum of the distance (the global one unless another part of the
     /// surface comes closer than the walk's neighbourhood).
     pub(crate) fn closest_local(&self, p: [f64; 3], hint: u32) -> (u32, [f64; 3], f64) {
-        let adj = &self.adjacency;
+        let adj = &self.neighbours;
         let mut cur = hint;
         let (mut b, mut d) = self.face_closest(p, cur);
         for _ in 0..256 {

@@ -620,8 +620,8 @@ fn a_thin_plate_keeps_its_corners() {
         let vs: Vec<VertexId> = o.vertices().collect();
         for (i, &v) in vs.iter().enumerate() {
             for &w in &vs[i + 1..] {
-                let d = crate::ops::geometry::sub(o.position(v), o.position(w));
-                let d = crate::ops::geometry::dot(d, d).sqrt();
+                let d = crate::vector::sub(o.position(v), o.position(w));
+                let d = crate::vector::dot(d, d).sqrt();
                 assert!(
                     d >= h * (1.0 - 1e-9),
                     "h = {h}: {v:?} and {w:?} are {d} apart"
@@ -649,8 +649,8 @@ fn grading_gives_the_largest_field_that_grows_at_most_g_per_unit_length() {
     let mut h = raw.clone();
     super::setup::grade(&m, &v, &mut h, g);
     let dist = |a: usize, b: usize| {
-        let d = crate::ops::geometry::sub(v[a], v[b]);
-        crate::ops::geometry::dot(d, d).sqrt()
+        let d = crate::vector::sub(v[a], v[b]);
+        crate::vector::dot(d, d).sqrt()
     };
     let mut lowered = 0;
     for w in m.vertices() {

@@ -19,8 +19,8 @@ use super::surface::{Location, Surface};
 use crate::attributes::Attributes;
 use crate::handles::{FaceId, VertexId};
 use crate::mesh::Mesh;
-use crate::ops::geometry::{dot, sub};
 use crate::spatial::closest_point_on_triangle;
+use crate::vector::{dot, sub};
 
 /// Output vertex attributes from the input's, through the provenance rows.
 pub(crate) fn vertex_attributes(mut input: Attributes, rows: &[Vec<(u32, f64)>]) -> Attributes {
