@@ -13,8 +13,7 @@ use meshcore::ops::{self, LaplacianLoss, MassKind};
 use meshcore::spatial::FaceBvh;
 use std::hint::black_box;
 
-/// As in the `meshlam` binary: the system allocator hands freed megabytes back to the kernel and
-/// faults them in again on the next iteration (the correction bench: 12.8 ms instead of 7.7 ms).
+/// As in the `meshlam` binary; `benches/README.md` ("The allocator in loops") says why.
 #[global_allocator]
 static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 

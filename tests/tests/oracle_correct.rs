@@ -181,7 +181,7 @@ fn oracle_topology(v: &Value, euler: &Value) -> [i64; 4] {
     ]
 }
 
-/// The corpus exercises what the issue asks for: folds, edges stretched 10x and more, open and
+/// The corpus exercises folds, edges stretched 10x and more, open and
 /// closed meshes, genus 1, a case without a reference, and the hair-like head.
 #[test]
 fn corpus_covers_folds_stretches_and_topologies() {

@@ -448,9 +448,9 @@ fn dragged_vertices_fold_and_are_fixed_or_reported() {
 #[test]
 fn spiked_meshes_without_a_reference_end_with_no_tiny_face() {
     // Shrunk cases of the property test above (folds are judged against the neighbours here).
-    // The repairs used to take turns without end: an in-face flip made a fold the fold repair
-    // flipped back, or a fold repair made an edge longer than eps whose split folded a face
-    // again, and each turn halved an edge until tiny faces were left when the rounds ran out.
+    // Guards against repairs taking turns without end: an in-face flip making a fold the fold
+    // repair flips back, or a fold repair making an edge longer than eps whose split folds a
+    // face again, each turn halving an edge until tiny faces are left when the rounds run out.
     let cases = [
         (
             generate::torus(4, 6),

@@ -209,7 +209,7 @@ fn grid_at(s: f64) -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
 
 #[test]
 fn coordinates_past_the_range_are_refused_and_the_edge_of_the_range_works() {
-    // 1e154 used to reach the f32 boxes of obvhs and panic inside its build.
+    // Without the range check, 1e154 reaches the f32 boxes of obvhs and panics inside its build.
     for s in [1e154, 1e39, 1e31, f64::MAX / 4.0] {
         let (v, f) = grid_at(s);
         assert!(matches!(

@@ -579,8 +579,7 @@ const PARALLEL_ELEMENTS: usize = 1 << 16;
 const PARALLEL_SETUP_FACES: usize = 1 << 12;
 
 /// How many times faces left invalid are removed and filled (a region next to one planned in
-/// the same pass waits for the next; on the property test's spiky meshes, 2 passes left folds
-/// in 40 % of the cases, 8 in 36 %).
+/// the same pass waits for the next).
 const REMOVAL_PASSES: usize = 8;
 
 /// Runs the topology correction; see the [module docs](self).

@@ -36,8 +36,7 @@
 //! feature angle are such isolated edges). A line that ends less than half a target length
 //! from a vertex of another line is joined to it by the mesh edge between them: left apart, the
 //! end is a fixed corner next to the other line, and the faces between them become caps that no
-//! flip may remove (on the FLAME template's eye corners this raised the smallest angle from 1.6
-//! to 3.2 degrees).
+//! flip may remove.
 //!
 //! Constraints: boundary vertices stay on the input boundary polylines, feature edges (dihedral
 //! angle above `feature_angle_deg`) are never flipped or collapsed across and their vertices
@@ -46,7 +45,7 @@
 //! and isolated vertices never move and are never removed, with one exception in the sliver
 //! pass: a corner where a line only turns, joined by a feature edge shorter than a tenth of the
 //! target to another corner, is merged into it (the needles between two such corners cannot go
-//! otherwise; on the FLAME template this raised the smallest angle from 3.2 to 4.0 degrees).
+//! otherwise).
 //! Splits, collapses and flips
 //! keep the topology, so the output has the input's Euler characteristic, components and
 //! boundary loops.
