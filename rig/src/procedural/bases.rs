@@ -3,8 +3,9 @@
 //! smooth steps, scalings); the eye structures (eyeball, pocket, lids) move rigidly with the eye
 //! centre under identity changes, and the inner lip roll follows its lip-line vertex.
 
-use super::build::{eye_centre, layout, Built, Side, Tag};
+use super::build::{layout, Built, Side, Tag};
 use super::ear::ear_centre;
+use super::eyes::eye_centre;
 use super::surface::{smoothstep, V3};
 use std::f64::consts::TAU;
 
@@ -398,7 +399,7 @@ fn apply_rigidity(b: &Built, f: impl Fn(&V3) -> V3) -> Vec<V3> {
 }
 
 /// The identity basis, one field per component.
-pub(crate) fn shape_basis(b: &Built) -> Vec<Vec<V3>> {
+pub(super) fn shape_basis(b: &Built) -> Vec<Vec<V3>> {
     let ear_c = [ear_centre(&b.surface, 1.0), ear_centre(&b.surface, -1.0)];
     (0..SHAPE_NAMES.len())
         .map(|i| apply_rigidity(b, |p| shape_field(i, p, &ear_c)))
@@ -406,7 +407,7 @@ pub(crate) fn shape_basis(b: &Built) -> Vec<Vec<V3>> {
 }
 
 /// The eyelid blendshapes `[left, right]` (full close of the upper lid).
-pub(crate) fn eyelids(b: &Built) -> [Vec<V3>; 2] {
+pub(super) fn eyelids(b: &Built) -> [Vec<V3>; 2] {
     [
         lid_motion(b, Side::Left, true, 0.92),
         lid_motion(b, Side::Right, true, 0.92),
@@ -414,7 +415,7 @@ pub(crate) fn eyelids(b: &Built) -> [Vec<V3>; 2] {
 }
 
 /// The expression basis, one field per component.
-pub(crate) fn expression_basis(b: &Built, lids: &[Vec<V3>; 2]) -> Vec<Vec<V3>> {
+pub(super) fn expression_basis(b: &Built, lids: &[Vec<V3>; 2]) -> Vec<Vec<V3>> {
     let squint: Vec<V3> = {
         let l = lid_motion(b, Side::Left, false, 0.25);
         let r = lid_motion(b, Side::Right, false, 0.25);
@@ -452,7 +453,7 @@ pub(crate) fn expression_basis(b: &Built, lids: &[Vec<V3>; 2]) -> Vec<Vec<V3>> {
 }
 
 /// The pose correctives, 36 columns: column `9 (j - 1) + 3 r + c` multiplies `(R_j - I)[r, c]`.
-pub(crate) fn pose_basis(b: &Built, lids: &[Vec<V3>; 2]) -> Vec<Vec<V3>> {
+pub(super) fn pose_basis(b: &Built, lids: &[Vec<V3>; 2]) -> Vec<Vec<V3>> {
     let mut cols = vec![vec![V3::zeros(); b.pos.len()]; 36];
     for (k, (p, t)) in b.pos.iter().zip(&b.tag).enumerate() {
         if matches!(t, Tag::Eyeball { .. }) {

@@ -9,14 +9,18 @@
 //! the side axis. Along one direction `b` the profile `(rho, h)` is a simple curve, and different
 //! directions lie in disjoint half-planes, so the ear never crosses itself; every lifted point
 //! (`h > 0`) lies outside the skull, so the ear never crosses the head either.
+//!
+//! [`ear_patch`] stitches the ear into the head mesh: a hole cut where the auricle attaches, the
+//! rings zipped to the hole's rim, and a fan closing the innermost ring at the canal.
 
+use super::build::{band, zip, Chart, Mesh, Side, Tag};
 use super::surface::{smoothstep, Surface, V3};
 use std::f64::consts::TAU;
 
 /// Vertices around each ear ring.
-pub(crate) const EAR_M: usize = 32;
+pub(super) const EAR_M: usize = 32;
 /// Ear rings (ring 0 on the skull), the canal vertex not counted.
-pub(crate) const EAR_K: usize = 15;
+pub(super) const EAR_K: usize = 15;
 /// The ear canal's `(y, z)` (the ear's centre of construction).
 const CANAL: [f64; 2] = [0.004, -0.017];
 /// Backward tilt of the ear's long axis, radians.
@@ -36,7 +40,7 @@ fn outline_inside(a: f64, b: f64) -> bool {
 }
 
 /// Distance from the canal to the outline in direction `beta` (side-view angle).
-pub(crate) fn outline_radius(beta: f64) -> f64 {
+fn outline_radius(beta: f64) -> f64 {
     // Direction in (forward, up); to the tilted frame: the long axis leans back by TILT.
     let (f, u) = (beta.cos(), beta.sin());
     let (st, ct) = TILT.sin_cos();
@@ -55,7 +59,7 @@ pub(crate) fn outline_radius(beta: f64) -> f64 {
 }
 
 /// Side-view angle of a point around the canal.
-pub(crate) fn beta_of(p: &V3) -> f64 {
+pub(super) fn beta_of(p: &V3) -> f64 {
     (p.y - CANAL[0]).atan2(p.z - CANAL[1]).rem_euclid(TAU)
 }
 
@@ -81,7 +85,7 @@ fn front(beta: f64) -> f64 {
 }
 
 /// Whether a head-surface vertex of side `s` lies where the ear is attached (the hole cut).
-pub(crate) fn in_attachment(p: &V3, s: f64) -> bool {
+pub(super) fn in_attachment(p: &V3, s: f64) -> bool {
     if s * p.x < 0.04 {
         return false;
     }
@@ -122,7 +126,7 @@ fn profile(k: usize, beta: f64, r_out: f64) -> (f64, f64) {
 }
 
 /// Ear ring vertex `(k, j)` of the ear on side `s` (`k == EAR_K` is the canal).
-pub(crate) fn ear_point(surface: &Surface, s: f64, k: usize, j: usize) -> V3 {
+pub(super) fn ear_point(surface: &Surface, s: f64, k: usize, j: usize) -> V3 {
     let beta = TAU * (j as f64 + 0.5) / EAR_M as f64;
     let (rho, h) = if k >= EAR_K {
         (0.0, -0.002)
@@ -136,11 +140,53 @@ pub(crate) fn ear_point(surface: &Surface, s: f64, k: usize, j: usize) -> V3 {
 }
 
 /// The ear's centre (for the ear-size identity component and the ear regions).
-pub(crate) fn ear_centre(surface: &Surface, s: f64) -> V3 {
+pub(super) fn ear_centre(surface: &Surface, s: f64) -> V3 {
     let (st, ct) = TILT.sin_cos();
     let (a, b) = (OUT_C[0], OUT_C[1]);
     let f = a * ct - b * st;
     let u = a * st + b * ct;
     let base = surface.project_side(s, CANAL[0] + u, CANAL[1] + f);
     base + V3::new(s * 0.006, 0.0, 0.0)
+}
+
+/// The ear: a hole cut where the auricle attaches, the auricle's rings stitched to the
+/// hole's rim, and a fan closing the rings at the canal.
+pub(super) fn ear_patch(m: &mut Mesh, s: &Surface, side: Side) {
+    let sg = side.sign();
+    let hole = m.cut_hole(|p| in_attachment(p, sg), beta_of);
+    let mut rings: Vec<Vec<u32>> = Vec::new();
+    for k in 0..EAR_K {
+        let ring = (0..EAR_M)
+            .map(|j| {
+                let p = ear_point(s, sg, k, j);
+                m.add(p, Tag::Ear { side, ring: k, j })
+            })
+            .collect();
+        rings.push(ring);
+    }
+    let outer: Vec<(u32, f64)> = rings[0]
+        .iter()
+        .map(|&v| (v, beta_of(&m.pos[v as usize])))
+        .collect();
+    let mut f = Vec::new();
+    zip(&outer, &hole, &mut f);
+    m.add_faces(f, Chart::Head);
+    for k in 0..EAR_K - 1 {
+        let mut f = Vec::new();
+        band(&rings[k], &rings[k + 1], &mut f);
+        m.add_faces(f, Chart::Ear(side));
+    }
+    let canal = m.add(
+        ear_point(s, sg, EAR_K, 0),
+        Tag::Ear {
+            side,
+            ring: EAR_K,
+            j: 0,
+        },
+    );
+    let last = &rings[EAR_K - 1];
+    let f = (0..EAR_M)
+        .map(|j| [last[j], canal, last[(j + 1) % EAR_M]])
+        .collect();
+    m.add_faces(f, Chart::Ear(side));
 }

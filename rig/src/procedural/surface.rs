@@ -3,11 +3,11 @@
 
 use nalgebra::Vector3;
 
-pub(crate) type V3 = Vector3<f64>;
+pub(super) type V3 = Vector3<f64>;
 
 /// One primitive of the union.
 #[derive(Debug, Clone, Copy)]
-pub(crate) enum Prim {
+pub(super) enum Prim {
     /// Axis-aligned ellipsoid: centre, radii, blend width.
     Ellipsoid { c: V3, r: V3, k: f64 },
     /// Vertical elliptic cylinder through `(cx, *, cz)` with radii `rx, rz`, for `y <= y_max`.
@@ -22,13 +22,13 @@ pub(crate) enum Prim {
 }
 
 /// Polynomial smooth maximum: exactly `max(a, b)` when `|a - b| >= k`.
-pub(crate) fn smax(a: f64, b: f64, k: f64) -> f64 {
+fn smax(a: f64, b: f64, k: f64) -> f64 {
     let h = (k - (a - b).abs()).max(0.0) / k;
     a.max(b) + h * h * k / 4.0
 }
 
 /// `smoothstep` from 0 at `e0` to 1 at `e1` (either order).
-pub(crate) fn smoothstep(e0: f64, e1: f64, x: f64) -> f64 {
+pub(super) fn smoothstep(e0: f64, e1: f64, x: f64) -> f64 {
     let t = ((x - e0) / (e1 - e0)).clamp(0.0, 1.0);
     t * t * (3.0 - 2.0 * t)
 }
@@ -38,7 +38,7 @@ pub(crate) fn smoothstep(e0: f64, e1: f64, x: f64) -> f64 {
 /// A ray that misses gets the mirror image of the hit formula, `(-b - sqrt(-disc)) / 2a`: it
 /// equals the tangent point's `t` at tangency and falls off beyond, so a primitive the origin
 /// lies outside of fades out continuously instead of dropping to 0 at its silhouette (which,
-/// inside a smooth-max blend, left a step in the surface).
+/// inside a smooth-max blend, would leave a step in the surface).
 fn far_hit(o: [f64; 3], d: [f64; 3]) -> f64 {
     let a: f64 = d.iter().map(|x| x * x).sum();
     let b: f64 = 2.0 * o.iter().zip(&d).map(|(x, y)| x * y).sum::<f64>();
@@ -90,7 +90,7 @@ impl Prim {
 
 /// The radial head surface.
 #[derive(Debug, Clone)]
-pub(crate) struct Surface {
+pub(super) struct Surface {
     pub origin: V3,
     pub prims: Vec<Prim>,
 }
@@ -160,7 +160,7 @@ impl Surface {
 }
 
 /// Unit direction for spherical angles: `theta` from +y (top), `phi` from -z (back) towards +x.
-pub(crate) fn direction(theta: f64, phi: f64) -> V3 {
+pub(super) fn direction(theta: f64, phi: f64) -> V3 {
     V3::new(
         theta.sin() * phi.sin(),
         theta.cos(),
@@ -169,7 +169,7 @@ pub(crate) fn direction(theta: f64, phi: f64) -> V3 {
 }
 
 /// Spherical angles `(theta, phi)` of a direction, `phi` in `[0, 2 pi)`.
-pub(crate) fn angles(d: &V3) -> (f64, f64) {
+pub(super) fn angles(d: &V3) -> (f64, f64) {
     let n = d.norm();
     let theta = (d.y / n).clamp(-1.0, 1.0).acos();
     let mut phi = d.x.atan2(-d.z);
