@@ -8,7 +8,7 @@ The model is built here with numpy the way `rig/src/synthetic.rs` builds its FLA
 in the open npz layout to a temporary directory; `meshlam bench lbs MODEL.npz` (and `--f32`,
 the bases stored in single precision) poses that very file, so both sides read the same model.
 
-The numpy reference frame follows `flame.md` with the identity prepared (shaped template and
+The numpy reference frame follows the FLAME formulas (the `rig::lbs` module doc) with the identity prepared (shaped template and
 joints computed once, not timed): joints `J = J_shaped + J_E psi`, Rodrigues, the lrotmin
 feature, `v = v_shaped + expr_basis @ psi + posedirs @ feature`, the kinematic chain,
 `T = W @ A`, `v' = T (v, 1)`. Several numpy formulations are timed and the fastest is the
@@ -127,7 +127,7 @@ def write_npz(path: Path, m: dict) -> None:
 
 
 def rodrigues(r):
-    """(K, 3) axis-angles -> (K, 3, 3), theta = |r + 1e-8| as flame.md writes it."""
+    """(K, 3) axis-angles -> (K, 3, 3), theta = |r + 1e-8| as FLAME's lbs writes it."""
     theta = np.linalg.norm(r + 1e-8, axis=1, keepdims=True)
     kk = r / theta
     s, c = np.sin(theta)[:, :, None], np.cos(theta)[:, :, None]

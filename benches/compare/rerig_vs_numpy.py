@@ -3,8 +3,8 @@
 correction, carry every channel through P, refit the regressor exactly) against the same step
 done the way LAM and SOAP do it, in numpy, on the same model and offsets in the same run.
 
-The peer's step (LAM's `FlameHeadSubdivided` and SOAP's refit, as `rig-transfer-and-export.md`
-describes them):
+The peer's step (LAM's `FlameHeadSubdivided` and SOAP's refit, as their published code
+works):
   * the same per-part clipping of the offsets (per axis; hair 0.08, neck 0.02, eyes and eyelids
     0, face 0.003) and the deformation;
   * every per-vertex channel packed into one array `[v_template, shapedirs, posedirs, weights,

@@ -1,4 +1,4 @@
-//! The forward pass against a direct dense transcription of `flame.md`'s formulas (smplx's
+//! The forward pass against a direct dense transcription of the FLAME formulas (smplx's
 //! `lbs`), written independently here: `v_shaped = T + S beta + E psi`,
 //! `J = J_regressor v_shaped`, Rodrigues with `theta = |r + 1e-8|`, the `lrotmin` feature,
 //! `G_k = G_parent [R_k | J_k - J_parent]`, `A_k = G_k - [0 | G_k J_k]`, `v' = sum_k w_vk A_k v`,

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""LBS parity on the synthetic FLAME files: float64 numpy (the formulas of flame.md, as smplx's
+"""LBS parity on the synthetic FLAME files: float64 numpy (the FLAME formulas, as smplx's
 lbs.py computes them), the body-models package (float32), and `meshlam pose`.
 
     flame_parity.py --out DIR [--synth SYNTH]   pose, compare, and write params.npz,
@@ -49,7 +49,7 @@ def rodrigues(r):
 
 
 def lbs_numpy(m, shape, expression, pose, translation):
-    """One parameter set, float64, exactly the flame.md formulas."""
+    """One parameter set, float64, exactly the FLAME formulas."""
     T = m["v_template"]
     S = m["shapedirs"]
     n_shape = 300

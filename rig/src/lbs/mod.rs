@@ -1,6 +1,6 @@
 //! Linear blend skinning (the FLAME forward pass), batched.
 //!
-//! The formulas follow `flame.md` (smplx's `lbs`): `v_shaped = T + S beta + E psi`; joints
+//! The formulas are FLAME's (as in smplx's `lbs`): `v_shaped = T + S beta + E psi`; joints
 //! `J = J_regressor v_shaped` (through the precomputed regressions, joints being linear in the
 //! coefficients); Rodrigues rotations with `theta = |r + 1e-8|`; the `lrotmin` pose feature
 //! `vec(R_j - I)` for `j >= 1` times the pose correctives; the kinematic chain
