@@ -66,15 +66,17 @@ impl Uvs<'_> {
 /// let uv = [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]];
 /// let map = TexelMap::new(Uvs { coords: &uv, faces: &[[0, 1, 2]] }, 8, 8).unwrap();
 /// // The lower-left half of the atlas (v up, rows down) lies on the face.
-/// assert_eq!(map.raster.pixel(7, 0).face, Some(0));
-/// assert_eq!(map.raster.pixel(0, 7).face, None);
+/// assert_eq!(map.raster().pixel(7, 0).face, Some(0));
+/// assert_eq!(map.raster().pixel(0, 7).face, None);
+/// assert_eq!((map.n_faces(), map.raster().width), (1, 8));
 /// ```
 #[derive(Debug, Clone, PartialEq)]
 pub struct TexelMap {
-    /// Per texel, the face and its barycentric coordinates (depth is 1 everywhere covered).
-    pub raster: Raster,
+    /// Per texel, the face and its barycentric coordinates (depth is 1 everywhere covered);
+    /// every face id shown is below `n_faces`.
+    raster: Raster,
     /// Faces of the layout.
-    pub n_faces: usize,
+    n_faces: usize,
 }
 
 impl TexelMap {
@@ -99,6 +101,16 @@ impl TexelMap {
         camera.projection = Projection::Orthographic;
         let raster = rasterize(&points, &corners, &camera, &RasterOptions::default())?;
         Ok(TexelMap { raster, n_faces })
+    }
+
+    /// Per texel, the face and its barycentric coordinates (depth is 1 everywhere covered).
+    pub fn raster(&self) -> &Raster {
+        &self.raster
+    }
+
+    /// The number of faces of the layout it was built from.
+    pub fn n_faces(&self) -> usize {
+        self.n_faces
     }
 }
 
@@ -182,10 +194,8 @@ pub fn unwrap(
         )));
     }
     raster.check()?;
-    texels.raster.check()?;
     image.check()?;
     raster.check_faces(faces.len())?;
-    texels.raster.check_faces(faces.len())?;
     let sizes = [
         (raster.width, raster.height, "raster"),
         (image.width, image.height, "image"),

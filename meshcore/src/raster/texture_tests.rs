@@ -152,10 +152,10 @@ fn the_texels_seen_are_those_a_ray_from_the_camera_reaches_first() {
     });
     let (mut agree, mut differ, mut hidden) = (0, 0, 0);
     for i in 0..128 * 128 {
-        let Ok(face) = usize::try_from(map.raster.face_id[i]) else {
+        let Ok(face) = usize::try_from(map.raster().face_id[i]) else {
             continue;
         };
-        let b = map.raster.barycentric[i];
+        let b = map.raster().barycentric[i];
         let p = [0, 1, 2].map(|a| {
             (0..3)
                 .map(|k| b[k] * v[f[face][k] as usize][a])
