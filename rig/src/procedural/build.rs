@@ -181,6 +181,32 @@ impl Mesh {
         }
     }
 
+    /// Bands of faces of chart `c` between consecutive rings of equal length.
+    pub(super) fn add_bands(&mut self, rings: &[Vec<u32>], c: Chart) {
+        for pair in rings.windows(2) {
+            let mut f = Vec::new();
+            band(&pair[0], &pair[1], &mut f);
+            self.add_faces(f, c);
+        }
+    }
+
+    /// Head-chart faces closing the gap between `ring` and the `hole` cut for it, the ring's
+    /// vertices ordered around the hole by the angle `beta` of their positions.
+    pub(super) fn zip_into_hole(
+        &mut self,
+        ring: &[u32],
+        hole: &[(u32, f64)],
+        beta: impl Fn(&V3) -> f64,
+    ) {
+        let outer: Vec<(u32, f64)> = ring
+            .iter()
+            .map(|&v| (v, beta(&self.pos[v as usize])))
+            .collect();
+        let mut f = Vec::new();
+        zip(&outer, hole, &mut f);
+        self.add_faces(f, Chart::Head);
+    }
+
     /// Directed boundary edges of the alive faces: `u -> v` for a face edge whose twin is absent.
     fn boundary_edges(&self) -> HashMap<u32, Vec<u32>> {
         let mut directed: HashMap<(u32, u32), usize> = HashMap::new();

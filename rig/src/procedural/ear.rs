@@ -13,7 +13,7 @@
 //! [`ear_patch`] stitches the ear into the head mesh: a hole cut where the auricle attaches, the
 //! rings zipped to the hole's rim, and a fan closing the innermost ring at the canal.
 
-use super::build::{band, zip, Chart, Mesh, Side, Tag};
+use super::build::{Chart, Mesh, Side, Tag};
 use super::surface::{smoothstep, Surface, V3};
 use std::f64::consts::TAU;
 
@@ -164,18 +164,8 @@ pub(super) fn ear_patch(m: &mut Mesh, s: &Surface, side: Side) {
             .collect();
         rings.push(ring);
     }
-    let outer: Vec<(u32, f64)> = rings[0]
-        .iter()
-        .map(|&v| (v, beta_of(&m.pos[v as usize])))
-        .collect();
-    let mut f = Vec::new();
-    zip(&outer, &hole, &mut f);
-    m.add_faces(f, Chart::Head);
-    for k in 0..EAR_K - 1 {
-        let mut f = Vec::new();
-        band(&rings[k], &rings[k + 1], &mut f);
-        m.add_faces(f, Chart::Ear(side));
-    }
+    m.zip_into_hole(&rings[0], &hole, beta_of);
+    m.add_bands(&rings, Chart::Ear(side));
     let canal = m.add(
         ear_point(s, sg, EAR_K, 0),
         Tag::Ear {

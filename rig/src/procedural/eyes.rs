@@ -2,7 +2,7 @@
 //! pocket behind the lid margin hugging a sphere around the eye centre and closed at its back,
 //! and a closed UV-sphere eyeball inside the pocket.
 
-use super::build::{band, erad, layout, zip, Chart, Mesh, Side, Tag};
+use super::build::{band, erad, layout, Chart, Mesh, Side, Tag};
 use super::surface::{Surface, V3};
 use std::f64::consts::{PI, TAU};
 
@@ -45,18 +45,8 @@ pub(super) fn eye(m: &mut Mesh, s: &Surface, side: Side) {
             .collect();
         skin.push(ring);
     }
-    for k in 0..EYE_K - 1 {
-        let mut f = Vec::new();
-        band(&skin[k], &skin[k + 1], &mut f);
-        m.add_faces(f, Chart::Head);
-    }
-    let outer: Vec<(u32, f64)> = skin[EYE_K - 1]
-        .iter()
-        .map(|&v| (v, beta(&m.pos[v as usize])))
-        .collect();
-    let mut f = Vec::new();
-    zip(&outer, &hole, &mut f);
-    m.add_faces(f, Chart::Head);
+    m.add_bands(&skin, Chart::Head);
+    m.zip_into_hole(&skin[EYE_K - 1], &hole, beta);
     // The pocket behind the margin, hugging a sphere of POCKET_R around the eye centre.
     let margin: Vec<V3> = skin[0].iter().map(|&v| m.pos[v as usize] - c).collect();
     let mut prev = skin[0].clone();

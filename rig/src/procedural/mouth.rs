@@ -3,7 +3,7 @@
 //! into the mouth. Lip vertices take their skin weights from a slightly open mouth, so the jaw
 //! parts the lips cleanly.
 
-use super::build::{band, erad, layout, zip, Chart, Mesh, Tag};
+use super::build::{band, erad, layout, Chart, Mesh, Tag};
 use super::surface::{Surface, V3};
 use std::f64::consts::{PI, TAU};
 
@@ -60,18 +60,8 @@ pub(super) fn mouth(m: &mut Mesh, s: &Surface) {
             .collect();
         rings.push(ring);
     }
-    for k in 0..MOUTH_K - 1 {
-        let mut f = Vec::new();
-        band(&rings[k], &rings[k + 1], &mut f);
-        m.add_faces(f, Chart::Head);
-    }
-    let outer: Vec<(u32, f64)> = rings[MOUTH_K - 1]
-        .iter()
-        .map(|&v| (v, beta(&m.pos[v as usize])))
-        .collect();
-    let mut f = Vec::new();
-    zip(&outer, &hole, &mut f);
-    m.add_faces(f, Chart::Head);
+    m.add_bands(&rings, Chart::Head);
+    m.zip_into_hole(&rings[MOUTH_K - 1], &hole, beta);
     // The inner lip roll: back into the mouth, the upper lip's roll rising, the lower's falling.
     let lip: Vec<V3> = rings[0].iter().map(|&v| m.pos[v as usize]).collect();
     let mut prev = rings[0].clone();
