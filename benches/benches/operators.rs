@@ -18,28 +18,6 @@ use std::hint::black_box;
 #[global_allocator]
 static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
-/// Deterministic points in the padded bounding box.
-fn queries(v: &[[f64; 3]], n: usize) -> Vec<[f64; 3]> {
-    let mut lo = [f64::INFINITY; 3];
-    let mut hi = [f64::NEG_INFINITY; 3];
-    for p in v {
-        for d in 0..3 {
-            lo[d] = lo[d].min(p[d]);
-            hi[d] = hi[d].max(p[d]);
-        }
-    }
-    let mut s = 1u64;
-    let mut next = || {
-        s = s
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (s >> 11) as f64 / (1u64 << 53) as f64
-    };
-    (0..n)
-        .map(|_| [0, 1, 2].map(|d| lo[d] - 0.1 * (hi[d] - lo[d]) + 1.2 * (hi[d] - lo[d]) * next()))
-        .collect()
-}
-
 fn operators(c: &mut Criterion) {
     // Torus of 1000 x 500 quads: 1M faces.
     let (v, f) = generate::torus(1000, 500);
@@ -59,7 +37,8 @@ fn operators(c: &mut Criterion) {
             (l, m)
         })
     });
-    let q = queries(&v, 100_000);
+    // The query points `meshlam bench closest` draws by default.
+    let q = netbridge::cli::closest::bench_points(&v, 100_000);
     g.bench_function("closest_100K_with_build", |b| {
         b.iter(|| {
             FaceBvh::new(black_box(&v), &f)

@@ -1,5 +1,5 @@
 """Helpers shared by the comparison scripts in this directory (not a script itself): where our
-binary is, the torus inputs and their sizes, OBJ writing, and the timing statistics.
+binary is, the torus inputs and their sizes, OBJ writing and reading, and the timing statistics.
 
 numpy is imported inside the functions that need it, never at import time: lbs_vs_numpy.py sets
 the BLAS thread variables before numpy is first imported.
@@ -70,13 +70,21 @@ def torus(n: int, m: int):
     uu, ww = np.meshgrid(u, w, indexing="ij")
     r = 1 + 0.3 * np.cos(ww)
     v = np.stack([r * np.cos(uu), r * np.sin(uu), 0.3 * np.sin(ww)], axis=-1).reshape(-1, 3)
+    return v.astype(np.float64), torus_faces(n, m)
+
+
+def torus_faces(n: int, m: int):
+    """The 2 n m triangles (int64) of n x m quads closed in both directions, vertex (i, j) at
+    index i m + j."""
+    import numpy as np
+
     i, j = np.meshgrid(np.arange(n), np.arange(m), indexing="ij")
     a = i * m + j
     b = ((i + 1) % n) * m + j
     c = ((i + 1) % n) * m + (j + 1) % m
     d = i * m + (j + 1) % m
     f = np.concatenate([np.stack([a, b, c], -1).reshape(-1, 3), np.stack([a, c, d], -1).reshape(-1, 3)])
-    return v.astype(np.float64), f.astype(np.int64)
+    return f.astype(np.int64)
 
 
 def write_obj(path: Path, v, f) -> None:
@@ -86,6 +94,25 @@ def write_obj(path: Path, v, f) -> None:
     with open(path, "w") as out:
         np.savetxt(out, v, fmt="v %.17g %.17g %.17g")
         np.savetxt(out, f + 1, fmt="f %d %d %d")
+
+
+def read_obj(path: Path):
+    """Positions (float64, N x 3) and faces (int64, 0-based, F x 3) of an OBJ file; polygons are
+    split into fans, `f a/b/c` tokens are read by their first number, other lines are skipped."""
+    import numpy as np
+
+    v, f = [], []
+    for line in Path(path).read_text().splitlines():
+        p = line.split()
+        if not p:
+            continue
+        if p[0] == "v":
+            v.append([float(x) for x in p[1:4]])
+        elif p[0] == "f":
+            idx = [int(x.split("/")[0]) - 1 for x in p[1:]]
+            for k in range(1, len(idx) - 1):
+                f.append([idx[0], idx[k], idx[k + 1]])
+    return np.array(v, dtype=np.float64).reshape(-1, 3), np.array(f, dtype=np.int64).reshape(-1, 3)
 
 
 def stats(times: list[float]) -> dict:

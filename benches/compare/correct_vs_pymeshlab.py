@@ -55,7 +55,7 @@ from pathlib import Path
 
 import numpy as np
 
-from _common import REPO, SIZES, binary_and_sizes, ratio, stats, write_obj
+from _common import REPO, SIZES, binary_and_sizes, ratio, read_obj, stats, write_obj
 
 sys.path.insert(0, str(REPO / "tests" / "oracles"))
 
@@ -177,7 +177,7 @@ def builtin_head(binary: Path):
 
 
 def flame_head(path: Path):
-    rest, faces = co.read_obj(path)
+    rest, faces = read_obj(path)
     labels = co.face_components(len(rest), faces)
     biggest = np.bincount(labels).argmax()
     head_vertices = np.unique(faces[labels == biggest])

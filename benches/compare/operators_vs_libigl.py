@@ -34,7 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
-from _common import default_binary, timed, write_obj
+from _common import default_binary, timed, torus_faces, write_obj
 
 
 def bumpy_torus(faces: int) -> tuple[np.ndarray, np.ndarray]:
@@ -47,13 +47,7 @@ def bumpy_torus(faces: int) -> tuple[np.ndarray, np.ndarray]:
     r_tube = 0.3 * (1 + 0.15 * np.sin(7 * uu) * np.cos(5 * ww))
     r = 1 + r_tube * np.cos(ww)
     v = np.stack([r * np.cos(uu), r * np.sin(uu), r_tube * np.sin(ww)], axis=-1).reshape(-1, 3)
-    i, j = np.meshgrid(np.arange(n), np.arange(m), indexing="ij")
-    a = i * m + j
-    b = ((i + 1) % n) * m + j
-    c = ((i + 1) % n) * m + (j + 1) % m
-    d = i * m + (j + 1) % m
-    f = np.concatenate([np.stack([a, b, c], -1).reshape(-1, 3), np.stack([a, c, d], -1).reshape(-1, 3)])
-    return v, f.astype(np.int64)
+    return v, torus_faces(n, m)
 
 
 def ours(meshlam: Path, args: list[str], threads: int) -> float:

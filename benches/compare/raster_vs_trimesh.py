@@ -37,25 +37,10 @@ import numpy as np
 import trimesh
 from trimesh.ray.ray_triangle import RayMeshIntersector
 
-from _common import default_binary, have_binary, ratio, timed
+from _common import default_binary, have_binary, ratio, read_obj, timed
 
 SIZE = 512
 ATLAS = 1024
-
-
-def read_obj(path: Path):
-    v, f = [], []
-    for line in path.read_text().splitlines():
-        p = line.split()
-        if not p:
-            continue
-        if p[0] == "v":
-            v.append([float(x) for x in p[1:4]])
-        elif p[0] == "f":
-            idx = [int(x.split("/")[0]) - 1 for x in p[1:]]
-            for k in range(1, len(idx) - 1):
-                f.append([idx[0], idx[k], idx[k + 1]])
-    return np.array(v), np.array(f)
 
 
 def framing_camera(v):

@@ -54,7 +54,7 @@ from pathlib import Path
 
 import numpy as np
 
-from _common import SIZES, binary_and_sizes, ratio, stats, torus, write_obj
+from _common import SIZES, binary_and_sizes, ratio, read_obj, stats, torus, write_obj
 
 PROG = "remesh_vs_pymeshlab"
 DEFAULT_REPEAT = {"10k": 5, "100k": 3, "1m": 1}
@@ -92,17 +92,6 @@ def unique_edges(f: np.ndarray) -> np.ndarray:
 def mean_edge(v: np.ndarray, f: np.ndarray) -> float:
     e = unique_edges(f)
     return float(np.linalg.norm(v[e[:, 0]] - v[e[:, 1]], axis=1).mean())
-
-
-def read_obj(path: Path) -> tuple[np.ndarray, np.ndarray]:
-    verts, faces = [], []
-    with open(path) as src:
-        for line in src:
-            if line.startswith("v "):
-                verts.append([float(t) for t in line.split()[1:4]])
-            elif line.startswith("f "):
-                faces.append([int(t.split("/")[0]) - 1 for t in line.split()[1:4]])
-    return np.array(verts, dtype=np.float64), np.array(faces, dtype=np.int64)
 
 
 def run_json(cmd: list[str]) -> dict:

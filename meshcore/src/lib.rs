@@ -54,6 +54,8 @@ pub mod range;
 pub mod raster;
 pub mod remesh;
 pub mod spatial;
+#[cfg(test)]
+mod test_support;
 mod union_find;
 pub mod validate;
 

@@ -107,19 +107,37 @@ fn write_zero_offsets() -> std::path::PathBuf {
     p
 }
 
-/// A 2 x 2 grid of 8 faces with spacing `s`, as an OBJ file.
-fn grid_obj(name: &str, s: f64) -> std::path::PathBuf {
-    let mut text = String::new();
-    for j in 0..3 {
-        for i in 0..3 {
-            text += &format!("v {:e} {:e} 0\n", f64::from(i) * s, f64::from(j) * s);
+/// An `n x n` grid of `2 n^2` faces with spacing `scale` in the plane z = 0: positions and
+/// 1-based OBJ face indices.
+fn grid(scale: f64, n: usize) -> (Vec<[f64; 3]>, Vec<[i64; 3]>) {
+    let mut v = Vec::new();
+    let mut f = Vec::new();
+    for j in 0..=n {
+        for i in 0..=n {
+            v.push([i as f64 * scale, j as f64 * scale, 0.0]);
         }
     }
-    for j in 0..2 {
-        for i in 0..2 {
-            let a = j * 3 + i + 1;
-            text += &format!("f {a} {} {}\nf {a} {} {}\n", a + 1, a + 4, a + 4, a + 3);
+    for j in 0..n {
+        for i in 0..n {
+            let a = (j * (n + 1) + i + 1) as i64;
+            let b = a + 1;
+            let c = a + n as i64 + 1;
+            f.push([a, b, c + 1]);
+            f.push([a, c + 1, c]);
         }
+    }
+    (v, f)
+}
+
+/// A 2 x 2 grid of 8 faces with spacing `s`, as an OBJ file.
+fn grid_obj(name: &str, s: f64) -> std::path::PathBuf {
+    let (v, f) = grid(s, 2);
+    let mut text = String::new();
+    for p in &v {
+        text += &format!("v {:e} {:e} 0\n", p[0], p[1]);
+    }
+    for t in &f {
+        text += &format!("f {} {} {}\n", t[0], t[1], t[2]);
     }
     write_temp(name, &text)
 }
@@ -359,25 +377,6 @@ impl Lcg {
 /// or collinear points.
 fn hostile_mesh(k: u64) -> (String, f64) {
     let mut r = Lcg(k + 1);
-    let grid = |scale: f64, n: usize| {
-        let mut v = Vec::new();
-        let mut f = Vec::new();
-        for j in 0..=n {
-            for i in 0..=n {
-                v.push([i as f64 * scale, j as f64 * scale, 0.0]);
-            }
-        }
-        for j in 0..n {
-            for i in 0..n {
-                let a = (j * (n + 1) + i + 1) as i64;
-                let b = a + 1;
-                let c = a + n as i64 + 1;
-                f.push([a, b, c + 1]);
-                f.push([a, c + 1, c]);
-            }
-        }
-        (v, f)
-    };
     let (mut v, mut f, len) = match k % 8 {
         0 => {
             let n = 3 + r.below(20) as usize;

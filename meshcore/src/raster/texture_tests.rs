@@ -51,33 +51,68 @@ fn photo(w: usize, h: usize) -> Image {
     img
 }
 
+/// The [`scene`] rasterized by a camera at `eye` looking at the origin (`size` pixels square,
+/// focal length `focal` in pixels).
+struct View {
+    v: Vec<[f64; 3]>,
+    f: Vec<[u32; 3]>,
+    uv: Vec<[f64; 2]>,
+    ft: Vec<[u32; 3]>,
+    cam: Camera,
+    raster: Raster,
+}
+
+impl View {
+    fn new(eye: [f64; 3], size: usize, focal: f64) -> Self {
+        let (v, f, uv, ft) = scene();
+        let cam = looking_at_origin(eye, size, focal);
+        let raster = rasterize(&v, &f, &cam, &RasterOptions::default()).unwrap();
+        View {
+            v,
+            f,
+            uv,
+            ft,
+            cam,
+            raster,
+        }
+    }
+
+    fn uvs(&self) -> Uvs<'_> {
+        Uvs {
+            coords: &self.uv,
+            faces: &self.ft,
+        }
+    }
+
+    /// [`unwrap`] of `image` into `map` through the view's camera and raster.
+    fn unwrap(&self, map: &TexelMap, image: &Image, options: &UnwrapOptions) -> Unwrapped {
+        unwrap(
+            &self.v,
+            &self.f,
+            map,
+            &self.cam,
+            &self.raster,
+            image,
+            options,
+        )
+        .unwrap()
+    }
+}
+
 #[test]
 fn unwrap_then_render_reproduces_the_photo_on_the_pixels_seen() {
-    let (v, f, uv, ft) = scene();
-    let uvs = Uvs {
-        coords: &uv,
-        faces: &ft,
-    };
-    let cam = looking_at_origin([0.6, -0.9, 2.2], 128, 110.0);
-    let raster = rasterize(&v, &f, &cam, &RasterOptions::default()).unwrap();
+    let view = View::new([0.6, -0.9, 2.2], 128, 110.0);
+    let (v, f, uv, ft) = (&view.v, &view.f, &view.uv, &view.ft);
+    let (cam, raster, uvs) = (&view.cam, &view.raster, view.uvs());
     let image = photo(128, 128);
     let map = TexelMap::new(uvs, 512, 512).unwrap();
-    let u = unwrap(
-        &v,
-        &f,
-        &map,
-        &cam,
-        &raster,
-        &image,
-        &UnwrapOptions::default(),
-    )
-    .unwrap();
+    let u = view.unwrap(&map, &image, &UnwrapOptions::default());
     assert!(u.texels_seen > u.texels_on_faces / 3, "{}", u.texels_seen);
     let shown = render(
-        &v,
-        &f,
-        &cam,
-        &raster,
+        v,
+        f,
+        cam,
+        raster,
         Shading::Texture {
             uvs,
             texture: &u.texture,
@@ -92,7 +127,7 @@ fn unwrap_then_render_reproduces_the_photo_on_the_pixels_seen() {
         .chunks(2)
         .flat_map(|c| uv[ft[c[0]][c[1]] as usize])
         .collect();
-    let pixel_uv = interpolate_corners(&raster, f.len(), &corners, 2).unwrap();
+    let pixel_uv = interpolate_corners(raster, f.len(), &corners, 2).unwrap();
     let (mut checked, mut worst, mut total) = (0, 0.0f32, 0.0f32);
     for i in 0..128 * 128 {
         if raster.face_id[i] < 0 {
@@ -124,26 +159,12 @@ fn unwrap_then_render_reproduces_the_photo_on_the_pixels_seen() {
 
 #[test]
 fn the_texels_seen_are_those_a_ray_from_the_camera_reaches_first() {
-    let (v, f, uv, ft) = scene();
-    let uvs = Uvs {
-        coords: &uv,
-        faces: &ft,
-    };
-    let cam = looking_at_origin([0.3, 0.5, 2.0], 96, 80.0);
-    let raster = rasterize(&v, &f, &cam, &RasterOptions::default()).unwrap();
+    let view = View::new([0.3, 0.5, 2.0], 96, 80.0);
+    let (v, f, cam) = (&view.v, &view.f, &view.cam);
     let image = photo(96, 96);
-    let map = TexelMap::new(uvs, 128, 128).unwrap();
-    let u = unwrap(
-        &v,
-        &f,
-        &map,
-        &cam,
-        &raster,
-        &image,
-        &UnwrapOptions::default(),
-    )
-    .unwrap();
-    let bvh = FaceBvh::new(&v, &f).unwrap();
+    let map = TexelMap::new(view.uvs(), 128, 128).unwrap();
+    let u = view.unwrap(&map, &image, &UnwrapOptions::default());
+    let bvh = FaceBvh::new(v, f).unwrap();
     let r = &cam.rotation;
     let eye = [0, 1, 2].map(|j| {
         -(r[0][j] * cam.translation[0]
@@ -188,38 +209,21 @@ fn the_texels_seen_are_those_a_ray_from_the_camera_reaches_first() {
         .num_threads(1)
         .build()
         .unwrap()
-        .install(|| {
-            unwrap(
-                &v,
-                &f,
-                &map,
-                &cam,
-                &raster,
-                &image,
-                &UnwrapOptions::default(),
-            )
-        })
-        .unwrap();
+        .install(|| view.unwrap(&map, &image, &UnwrapOptions::default()));
     assert_eq!(one, u);
 }
 
 #[test]
 fn dilation_fills_a_margin_around_the_charts_and_nothing_else() {
-    let (v, f, uv, ft) = scene();
-    let uvs = Uvs {
-        coords: &uv,
-        faces: &ft,
-    };
-    let cam = looking_at_origin([0.0, 0.0, 2.5], 64, 60.0);
-    let raster = rasterize(&v, &f, &cam, &RasterOptions::default()).unwrap();
+    let view = View::new([0.0, 0.0, 2.5], 64, 60.0);
     let image = Image::from_data(64, 64, 1, vec![1.0; 64 * 64]).unwrap();
-    let map = TexelMap::new(uvs, 100, 100).unwrap();
+    let map = TexelMap::new(view.uvs(), 100, 100).unwrap();
     let run = |passes: usize| {
         let o = UnwrapOptions {
             dilation: passes,
             ..UnwrapOptions::default()
         };
-        unwrap(&v, &f, &map, &cam, &raster, &image, &o).unwrap()
+        view.unwrap(&map, &image, &o)
     };
     let seen = run(0).seen;
     // Chebyshev distance of every texel to the nearest texel seen, by brute force.
@@ -404,13 +408,8 @@ fn sample_uv_reads_a_linear_map_exactly_and_averages_seam_corners() {
 
 #[test]
 fn render_paints_the_texture_through_the_uvs_and_the_background_elsewhere() {
-    let (v, f, uv, ft) = scene();
-    let uvs = Uvs {
-        coords: &uv,
-        faces: &ft,
-    };
-    let cam = looking_at_origin([0.0, 0.0, 3.0], 48, 50.0);
-    let raster = rasterize(&v, &f, &cam, &RasterOptions::default()).unwrap();
+    let view = View::new([0.0, 0.0, 3.0], 48, 50.0);
+    let (v, f, cam, raster, uvs) = (&view.v, &view.f, &view.cam, &view.raster, view.uvs());
     // Left half of the atlas 0.25, right half 0.75: the field's left is dark, its right light.
     let mut tex = Image::new(64, 64, 1);
     for r in 0..64 {
@@ -419,10 +418,10 @@ fn render_paints_the_texture_through_the_uvs_and_the_background_elsewhere() {
         }
     }
     let img = render(
-        &v,
-        &f,
-        &cam,
-        &raster,
+        v,
+        f,
+        cam,
+        raster,
         Shading::Texture { uvs, texture: &tex },
         &[0.5],
     )
@@ -436,6 +435,6 @@ fn render_paints_the_texture_through_the_uvs_and_the_background_elsewhere() {
         }
     }
     assert!(img.data.contains(&0.25) && img.data.contains(&0.75));
-    let wrong = render(&v, &f, &cam, &raster, Shading::Flat, &[0.0, 0.0]).unwrap_err();
+    let wrong = render(v, f, cam, raster, Shading::Flat, &[0.0, 0.0]).unwrap_err();
     assert!(matches!(wrong, RasterError::Mismatch(_)));
 }

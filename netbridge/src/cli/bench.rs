@@ -41,18 +41,26 @@ pub fn time_op<T>(
         times.push(start.elapsed().as_secs_f64());
         std::hint::black_box(out);
     }
-    times.sort_by(f64::total_cmp);
-    let median = if repeat % 2 == 1 {
-        times[repeat / 2]
-    } else {
-        0.5 * (times[repeat / 2 - 1] + times[repeat / 2])
-    };
+    let (median, min) = median_and_min(times);
     Ok(BenchReport {
         op: op.to_string(),
         repeat,
         median_seconds: median,
-        min_seconds: times[0],
+        min_seconds: min,
     })
+}
+
+/// The median (the mean of the middle two for an even count) and the minimum of `times`, which
+/// must not be empty.
+pub(crate) fn median_and_min(mut times: Vec<f64>) -> (f64, f64) {
+    times.sort_by(f64::total_cmp);
+    let n = times.len();
+    let median = if n % 2 == 1 {
+        times[n / 2]
+    } else {
+        0.5 * (times[n / 2 - 1] + times[n / 2])
+    };
+    (median, times[0])
 }
 
 /// Arguments of `meshlam bench`.

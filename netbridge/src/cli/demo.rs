@@ -63,8 +63,7 @@ mod tests {
 
     #[test]
     fn the_demo_writes_a_textured_animated_avatar_that_plays() {
-        let dir = std::env::temp_dir().join(format!("meshlam-demo-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let dir = crate::cli::test_support::test_dir("demo");
         let out = dir.join("demo.glb");
         let head = rig::procedural::builtin_head();
         let job = AvatarJob {

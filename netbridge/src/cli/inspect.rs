@@ -314,8 +314,7 @@ mod tests {
     use super::*;
 
     fn write_tmp(name: &str, text: &str) -> PathBuf {
-        let dir = std::env::temp_dir().join(format!("meshlam-inspect-test-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let dir = crate::cli::test_support::test_dir("inspect-test");
         let p = dir.join(name);
         std::fs::write(&p, text).unwrap();
         p

@@ -15,6 +15,8 @@ pub mod remesh;
 pub mod repair;
 pub mod rerig;
 mod shared;
+#[cfg(test)]
+mod test_support;
 pub mod texture;
 pub mod transfer;
 

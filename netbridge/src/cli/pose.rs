@@ -361,17 +361,6 @@ pub struct LbsBenchArgs {
     f32: bool,
 }
 
-fn median_and_min(mut t: Vec<f64>) -> (f64, f64) {
-    t.sort_by(f64::total_cmp);
-    let n = t.len();
-    let median = if n % 2 == 1 {
-        t[n / 2]
-    } else {
-        0.5 * (t[n / 2 - 1] + t[n / 2])
-    };
-    (median, t[0])
-}
-
 /// Runs `meshlam bench lbs`: the identity is prepared once (not timed); each repetition poses
 /// `batch` frames with random expression and pose (fixed seed) into reused buffers, then copies
 /// the bytes one frame must read (blocked bases, skin weights, shaped template) with a memcpy,
@@ -443,8 +432,8 @@ pub fn bench_lbs(args: LbsBenchArgs) -> Result<super::bench::BenchReport, CliErr
         black_box(&mut dst);
         t_copy.push(start.elapsed().as_secs_f64());
     }
-    let (median, min) = median_and_min(t_pose);
-    let (copy_median, copy_min) = median_and_min(t_copy);
+    let (median, min) = super::bench::median_and_min(t_pose);
+    let (copy_median, copy_min) = super::bench::median_and_min(t_copy);
     let memcpy = serde_json::json!({
         "op": "lbs_memcpy",
         "bytes": bytes,

@@ -158,20 +158,13 @@ pub fn bench_rasterize(args: BenchRasterizeArgs) -> Result<BenchReport, CliError
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::cli::test_support::{front_camera, test_dir};
     use crate::tensor::read_npz;
 
     #[test]
     fn the_builtin_head_seen_from_the_front_writes_the_documented_buffers() {
-        let dir = std::env::temp_dir().join(format!("meshlam-raster-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let cam_path = dir.join("cam.json");
-        // 0.6 m in front of the face, looking back along -z (OpenCV: R flips y and z).
-        std::fs::write(
-            &cam_path,
-            r#"{"fx": 300, "fy": 300, "cx": 64, "cy": 64, "width": 128, "height": 96,
-                "R": [[1, 0, 0], [0, -1, 0], [0, 0, -1]], "t": [0, 0, 0.6]}"#,
-        )
-        .unwrap();
+        let dir = test_dir("raster");
+        let cam_path = front_camera(&dir, [64, 64], [128, 96]);
         let out = dir.join("r.npz");
         run(RasterizeArgs {
             input: "builtin".into(),

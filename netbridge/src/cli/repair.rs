@@ -189,8 +189,7 @@ mod tests {
 
     #[test]
     fn repairs_a_bowtie_with_a_flipped_face_and_writes_a_clean_obj() {
-        let dir = std::env::temp_dir().join(format!("meshlam-repair-test-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let dir = crate::cli::test_support::test_dir("repair-test");
         let input = dir.join("in.obj");
         let output = dir.join("out.obj");
         // Two triangles sharing only vertex 3, a third wound against the first, a sliver.

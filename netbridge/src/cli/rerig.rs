@@ -500,8 +500,7 @@ mod tests {
     };
 
     fn temp(name: &str) -> PathBuf {
-        let dir = std::env::temp_dir().join(format!("meshlam-rerig-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let dir = crate::cli::test_support::test_dir("rerig");
         dir.join(name)
     }
 

@@ -417,18 +417,12 @@ pub fn bench_unwrap(args: BenchUnwrapArgs) -> Result<BenchReport, CliError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::cli::test_support::{front_camera, test_dir};
 
     #[test]
     fn the_builtin_head_renders_and_a_photo_bakes_into_its_atlas() {
-        let dir = std::env::temp_dir().join(format!("meshlam-texture-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let cam_path = dir.join("cam.json");
-        std::fs::write(
-            &cam_path,
-            r#"{"fx": 300, "fy": 300, "cx": 48, "cy": 48, "width": 96, "height": 96,
-                "R": [[1, 0, 0], [0, -1, 0], [0, 0, -1]], "t": [0, 0, 0.6]}"#,
-        )
-        .unwrap();
+        let dir = test_dir("texture");
+        let cam_path = front_camera(&dir, [48, 48], [96, 96]);
         let flat = dir.join("flat.png");
         run_render(RenderArgs {
             input: "builtin".into(),

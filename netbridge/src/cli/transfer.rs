@@ -172,8 +172,7 @@ mod tests {
     use crate::model_io::read_model_npz;
 
     fn temp(name: &str) -> PathBuf {
-        let dir = std::env::temp_dir().join(format!("meshlam-transfer-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let dir = crate::cli::test_support::test_dir("transfer");
         dir.join(name)
     }
 

@@ -10,8 +10,10 @@
 //! would take turns, halving an edge each time, until the rounds ran out.
 
 use super::state::{area_vector, dist2, lerp, State};
+use super::PARALLEL_ELEMENTS;
 use crate::handles::{EdgeId, FaceId, HalfedgeId, VertexId};
 use crate::ops::geometry::dot;
+use rayon::prelude::*;
 
 impl State {
     fn face_points(&self, f: FaceId) -> [[f64; 3]; 3] {
@@ -275,5 +277,17 @@ impl State {
             }
         }
         removed
+    }
+
+    /// The faces that are folded or tiny, in slot order (checked in parallel on large meshes:
+    /// on small ones waking the other threads costs more than the check).
+    pub(super) fn invalid_faces(&self, min_area: f64) -> Vec<FaceId> {
+        let n = self.mesh.face_capacity() as u32;
+        let bad = |&f: &FaceId| self.mesh.is_valid_face(f) && self.is_invalid(f, min_area);
+        if (n as usize) < PARALLEL_ELEMENTS {
+            (0..n).map(FaceId).filter(bad).collect()
+        } else {
+            (0..n).into_par_iter().map(FaceId).filter(bad).collect()
+        }
     }
 }

@@ -4,14 +4,7 @@ use super::*;
 use crate::generate;
 use crate::handles::VertexId;
 use crate::range::CoordinateError;
-
-fn mesh(t: generate::Triangles) -> Mesh {
-    Mesh::from_triangles(t.0, &t.1).unwrap()
-}
-
-fn mean_edge(m: &Mesh) -> f64 {
-    m.edges().map(|e| m.edge_length(e)).sum::<f64>() / m.n_edges() as f64
-}
+use crate::test_support::{mean_edge, mesh, shifted_unit_triangle};
 
 #[test]
 fn sphere_is_remeshed_into_the_band_and_stays_on_the_sphere() {
@@ -756,11 +749,7 @@ fn degenerate_or_unresolvable_inputs_are_refused_instead_of_running_away() {
         "{faces}"
     );
     // A unit triangle at 1e15, where coordinates are 0.125 apart.
-    let far = Mesh::from_triangles(
-        vec![[1e15, 0.0, 0.0], [1e15 + 1.0, 0.0, 0.0], [1e15, 1.0, 0.0]],
-        &[[0, 1, 2]],
-    )
-    .unwrap();
+    let far = shifted_unit_triangle(1e15);
     assert!(matches!(
         isotropic_remesh(&far, &IsotropicParams::new(0.01)).unwrap_err(),
         IsotropicError::BelowResolution { floor: 128.0, .. }
