@@ -56,6 +56,8 @@ pub mod range;
 pub mod raster;
 pub mod remesh;
 pub mod spatial;
+#[cfg(test)]
+mod test_support;
 mod union_find;
 pub mod validate;
 mod vector;

@@ -16,7 +16,7 @@ fn tetra() -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
 }
 
 /// Unit icosahedron subdivided `level` times (midpoints pushed to the sphere).
-pub(crate) fn icosphere(level: usize) -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
+fn icosphere(level: usize) -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
     crate::generate::icosphere(level as u32)
 }
 

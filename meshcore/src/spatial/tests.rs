@@ -1,7 +1,8 @@
 //! BVH queries against brute force.
 
 use super::*;
-use crate::ops::tests_support::{icosphere, Lcg};
+use crate::generate::icosphere;
+use crate::test_support::Lcg;
 
 fn sqr(a: [f64; 3], b: [f64; 3]) -> f64 {
     (0..3).map(|d| (a[d] - b[d]) * (a[d] - b[d])).sum()
