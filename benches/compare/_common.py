@@ -97,22 +97,13 @@ def write_obj(path: Path, v, f) -> None:
 
 
 def read_obj(path: Path):
-    """Positions (float64, N x 3) and faces (int64, 0-based, F x 3) of an OBJ file; polygons are
-    split into fans, `f a/b/c` tokens are read by their first number, other lines are skipped."""
-    import numpy as np
+    """Positions (float64, N x 3) and fan-triangulated faces (int64, 0-based, F x 3) of an OBJ
+    file: the oracles' reader (`tests/oracles/_fixtures.py`), so benches and oracles read a
+    file alike."""
+    sys.path.insert(0, str(REPO / "tests" / "oracles"))
+    from _fixtures import read_obj as oracle_read_obj
 
-    v, f = [], []
-    for line in Path(path).read_text().splitlines():
-        p = line.split()
-        if not p:
-            continue
-        if p[0] == "v":
-            v.append([float(x) for x in p[1:4]])
-        elif p[0] == "f":
-            idx = [int(x.split("/")[0]) - 1 for x in p[1:]]
-            for k in range(1, len(idx) - 1):
-                f.append([idx[0], idx[k], idx[k + 1]])
-    return np.array(v, dtype=np.float64).reshape(-1, 3), np.array(f, dtype=np.int64).reshape(-1, 3)
+    return oracle_read_obj(Path(path))
 
 
 def stats(times: list[float]) -> dict:

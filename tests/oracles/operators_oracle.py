@@ -36,7 +36,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _fixtures import compare, numbers_close  # noqa: E402
+from _fixtures import compare, numbers_close, read_obj  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parent.parent
@@ -134,23 +134,6 @@ def corpus(rng):
     return meshes
 
 
-def load_obj(path):
-    v, f = [], []
-    with open(path) as fh:
-        for line in fh:
-            p = line.split()
-            if not p:
-                continue
-            if p[0] == "v":
-                v.append([float(x) for x in p[1:4]])
-            elif p[0] == "f":
-                idx = [int(x.split("/")[0]) for x in p[1:]]
-                idx = [i - 1 if i > 0 else len(v) + i for i in idx]
-                for k in range(1, len(idx) - 1):
-                    f.append([idx[0], idx[k], idx[k + 1]])
-    return np.array(v, dtype=float), np.array(f)
-
-
 # ----------------------------------------------------------------------------------------------
 # Oracle
 
@@ -218,7 +201,7 @@ def generate(out_dir: Path) -> list[str]:
         if out_dir.resolve() == DEFAULT_OUT.resolve():
             print("FLAME_TEMPLATE_OBJ set, but not writing licensed-data results into the committed fixtures")
         elif Path(flame).is_file():
-            v, f = load_obj(flame)
+            v, f = read_obj(Path(flame))
             items.append(("flame_template", "FLAME head template (from FLAME_TEMPLATE_OBJ)", v, f))
     names = []
     for name, desc, v, f in items:
