@@ -352,22 +352,15 @@ fn outputs_past_the_estimate_or_the_resolution_are_refused_up_front() {
     assert!(err.contains("degenerate for this target length"), "{err}");
 }
 
-/// A deterministic generator for the hostile meshes below.
-struct Lcg(u64);
+/// Draws for the hostile meshes: the shared [`SplitMix64`](rig::synthetic::SplitMix64) stream.
+struct Draws(rig::synthetic::SplitMix64);
 
-impl Lcg {
-    fn next(&mut self) -> u64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        self.0 >> 33
-    }
+impl Draws {
     fn below(&mut self, n: u64) -> u64 {
-        self.next() % n
+        self.0.next_u64() % n
     }
     fn unit(&mut self) -> f64 {
-        self.next() as f64 / (1u64 << 31) as f64
+        self.0.uniform()
     }
 }
 
@@ -376,7 +369,7 @@ impl Lcg {
 /// past the supported range, a grid at 1e-160, CR line endings, duplicated and flipped faces,
 /// or collinear points.
 fn hostile_mesh(k: u64) -> (String, f64) {
-    let mut r = Lcg(k + 1);
+    let mut r = Draws(rig::synthetic::SplitMix64::new(k + 1));
     let (mut v, mut f, len) = match k % 8 {
         0 => {
             let n = 3 + r.below(20) as usize;

@@ -242,8 +242,8 @@ pub mod json {
     }
 }
 
-/// A deterministic source of noise: each call returns the next number of a xorshift64
-/// sequence from `seed` (not zero), uniform in `[-1, 1)`.
+/// A deterministic source of noise: each call returns the next number of the
+/// [`SplitMix64`](rig::synthetic::SplitMix64) stream from `seed`, uniform in `[-1, 1)`.
 ///
 /// ```
 /// let mut noise = meshlam_tests::uniform_noise(7);
@@ -252,11 +252,6 @@ pub mod json {
 /// assert_ne!(x[0], x[1]);
 /// ```
 pub fn uniform_noise(seed: u64) -> impl FnMut() -> f64 {
-    let mut state = seed;
-    move || {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-    }
+    let mut stream = rig::synthetic::SplitMix64::new(seed);
+    move || stream.symmetric(1.0)
 }
