@@ -3,13 +3,13 @@
 //! output invariant: `validate()`, the Euler characteristic, the components and the boundary
 //! loops of the input; provenance rows non-negative and summing to 1, `V_out = P V_in` (every
 //! output vertex lies on the input surface), locked vertices unchanged, boundary vertices on the
-//! input boundary.
+//! input boundary, boundary corners kept.
 
 use meshcore::generate::{self, Triangles};
 use meshcore::remesh::isotropic::{
     isotropic_remesh, AdaptiveSizing, IsotropicParams, IsotropicRemesh, Relaxation,
 };
-use meshcore::{FaceId, Mesh};
+use meshcore::{FaceId, Mesh, VertexId};
 use meshlam_tests::check_provenance_rows;
 use proptest::prelude::*;
 use std::collections::HashSet;
@@ -121,6 +121,30 @@ fn input(c: &Case) -> Mesh {
     Mesh::from_triangles(noisy, f).unwrap()
 }
 
+/// The input boundary vertices with two boundary edges where the boundary turns by more than
+/// the angle whose cosine is `corner_cos`.
+fn boundary_corners(m: &Mesh, corner_cos: f64) -> Vec<VertexId> {
+    m.vertices()
+        .filter(|&v| {
+            let others: Vec<[f64; 3]> = m
+                .outgoing_halfedges(v)
+                .filter(|&h| m.is_boundary_edge(h.edge()))
+                .map(|h| m.position(m.to_vertex(h)))
+                .collect();
+            if others.len() != 2 {
+                return false;
+            }
+            let p = m.position(v);
+            let d1: Vec<f64> = (0..3).map(|k| p[k] - others[0][k]).collect();
+            let d2: Vec<f64> = (0..3).map(|k| others[1][k] - p[k]).collect();
+            let dot: f64 = (0..3).map(|k| d1[k] * d2[k]).sum();
+            let n = (d1.iter().map(|x| x * x).sum::<f64>() * d2.iter().map(|x| x * x).sum::<f64>())
+                .sqrt();
+            dot < corner_cos * n
+        })
+        .collect()
+}
+
 fn check(
     c: &Case,
     m: &Mesh,
@@ -194,7 +218,31 @@ fn check(
         locked_in,
         "every locked vertex is kept as itself"
     );
-    let _ = c;
+    // Without feature lines, a boundary corner (the boundary turns there by more than 45
+    // degrees) stays where it is, unless the sliver pass may merge it into a corner closer
+    // than a tenth of the largest target length.
+    if c.feature.is_none() {
+        let corners = boundary_corners(m, 45f64.to_radians().cos());
+        let largest = params.adaptive.map_or(params.target_edge, |a| a.max_edge);
+        for &v in &corners {
+            let p = m.position(v);
+            let merge_candidate = corners.iter().any(|&w| {
+                w != v && {
+                    let q = m.position(w);
+                    let d: f64 = (0..3).map(|k| (p[k] - q[k]).powi(2)).sum();
+                    d.sqrt() < 0.1 * largest
+                }
+            });
+            if !merge_candidate {
+                prop_assert!(
+                    o.vertices().any(|x| o.position(x) == p),
+                    "boundary corner {:?} at {:?} is gone",
+                    v,
+                    p
+                );
+            }
+        }
+    }
     Ok(())
 }
 

@@ -118,6 +118,21 @@ impl Remesher<'_> {
         })
     }
 
+    /// Whether `p`, on input segment `s`, is within a twentieth of the target length of an
+    /// end of `s` where the chain ends (a fixed vertex, which never moves from its input
+    /// position).
+    fn near_fixed_end(&self, v: VertexId, s: u32, p: [f64; 3]) -> bool {
+        let chains = &self.surf.chains;
+        let lo = 0.05 * self.size[v.index()];
+        (0..2).any(|k| {
+            chains.nb[s as usize][k] == super::surface::NONE && {
+                let e = chains.seg[s as usize][k];
+                let d = crate::vector::sub(p, self.surf.positions[e as usize]);
+                dot(d, d) < lo * lo
+            }
+        })
+    }
+
     /// One tangential relaxation pass.
     pub(crate) fn relax(&mut self, how: Relaxation) {
         let moved: Vec<Option<[f64; 3]>> = (0..self.mesh.vertex_capacity())
@@ -183,9 +198,17 @@ impl Remesher<'_> {
         for (i, r) in found.into_iter().enumerate() {
             if let Some((kind, loc)) = r {
                 let p = self.surf.point(loc);
-                if matches!(kind, Kind::Slide(_)) && self.too_close(VertexId(i as u32), p) {
-                    // Two line vertices must not meet (a zigzag line can pull both onto the
-                    // same point): stay where the last projection put this one.
+                let v = VertexId(i as u32);
+                // Two line vertices must not meet (a zigzag line can pull both onto the same
+                // point, and a chain that ends at a fixed vertex holds a vertex pulled past it
+                // there): stay where the last projection put this one.
+                let crowds_line = match (kind, loc) {
+                    (Kind::Slide(_), Location::Segment(s, _)) => {
+                        self.too_close(v, p) || self.near_fixed_end(v, s, p)
+                    }
+                    _ => false,
+                };
+                if crowds_line {
                     self.mesh.positions[i] = self.surf.point(self.loc[i]);
                     continue;
                 }

@@ -84,13 +84,13 @@ const DEFAULT_CORNER_DEG: f64 = 45.0;
 
 /// Whether the line through input vertex `v` (two segments) turns there by more than the angle
 /// whose cosine is `corner_cos`.
-fn line_corner(surf: &Surface, v: u32, corner_cos: f64) -> bool {
-    let inc = surf.chains.incident(v);
+fn line_corner(chains: &Chains, positions: &[[f64; 3]], v: u32, corner_cos: f64) -> bool {
+    let inc = chains.incident(v);
     let other = |s: u32| {
-        let [a, b] = surf.chains.seg[s as usize];
-        surf.positions[(if a == v { b } else { a }) as usize]
+        let [a, b] = chains.seg[s as usize];
+        positions[(if a == v { b } else { a }) as usize]
     };
-    let p = surf.positions[v as usize];
+    let p = positions[v as usize];
     let d1 = sub(p, other(inc[0]));
     let d2 = sub(other(inc[1]), p);
     let n = (dot(d1, d1) * dot(d2, d2)).sqrt();
@@ -340,7 +340,37 @@ pub(crate) fn run(
         .filter(|&e| feature[e.index()] || work.is_boundary_edge(e))
         .map(|e| work.edge_vertices(e).map(|v| v.0))
         .collect();
-    let chains = Chains::new(n_in, segments);
+    let mut chains = Chains::new(n_in, segments);
+    let corner_cos = params
+        .feature_angle_deg
+        .unwrap_or(DEFAULT_CORNER_DEG)
+        .to_radians()
+        .cos();
+    let mut locked = vec![false; n_in];
+    for (old, &l) in params.locked.iter().enumerate() {
+        let v = maps.vertices[old];
+        if l && v.is_valid() {
+            locked[v.index()] = true;
+        }
+    }
+    let kind: Vec<Kind> = (0..n_in)
+        .map(|i| {
+            let v = VertexId(i as u32);
+            if locked[i] || work.is_isolated(v) {
+                return Kind::Fixed;
+            }
+            match chains.degree(v.0) {
+                0 => Kind::Free,
+                2 if !line_corner(&chains, &positions, v.0, corner_cos) => {
+                    Kind::Slide(chains.incident(v.0)[0])
+                }
+                _ => Kind::Fixed,
+            }
+        })
+        .collect();
+    // A vertex sliding along a line stops at the fixed vertices: past a corner it would cut
+    // the corner off (and flatten a lone triangle whose one vertex slides).
+    chains.end_at(|v| kind[v as usize] == Kind::Fixed);
     let sizing = match params.adaptive {
         Some(s) => sizing_field(&work, &positions, &faces, s),
         None => Vec::new(),
@@ -362,33 +392,6 @@ pub(crate) fn run(
         sizing,
     };
 
-    let corner_cos = params
-        .feature_angle_deg
-        .unwrap_or(DEFAULT_CORNER_DEG)
-        .to_radians()
-        .cos();
-    let mut locked = vec![false; n_in];
-    for (old, &l) in params.locked.iter().enumerate() {
-        let v = maps.vertices[old];
-        if l && v.is_valid() {
-            locked[v.index()] = true;
-        }
-    }
-    let kind: Vec<Kind> = (0..n_in)
-        .map(|i| {
-            let v = VertexId(i as u32);
-            if locked[i] || work.is_isolated(v) {
-                return Kind::Fixed;
-            }
-            match surf.chains.degree(v.0) {
-                0 => Kind::Free,
-                2 if !line_corner(&surf, v.0, corner_cos) => {
-                    Kind::Slide(surf.chains.incident(v.0)[0])
-                }
-                _ => Kind::Fixed,
-            }
-        })
-        .collect();
     let size: Vec<f64> = if surf.sizing.is_empty() {
         vec![params.target_edge; n_in]
     } else {

@@ -57,6 +57,18 @@ impl Chains {
         Chains { seg, nb, incident }
     }
 
+    /// Ends the chains at every input vertex where `end` holds: no walk along a chain
+    /// passes such a vertex.
+    pub(crate) fn end_at(&mut self, end: impl Fn(u32) -> bool) {
+        for (s, nb) in self.seg.iter().zip(&mut self.nb) {
+            for k in 0..2 {
+                if end(s[k]) {
+                    nb[k] = NONE;
+                }
+            }
+        }
+    }
+
     /// The constraint segments incident to input vertex `v`.
     pub(crate) fn incident(&self, v: u32) -> &[u32] {
         if self.incident.n_keys() == 0 {

@@ -764,3 +764,31 @@ fn degenerate_or_unresolvable_inputs_are_refused_instead_of_running_away() {
         IsotropicError::TooManyFaces { limit: 1000, .. }
     ));
 }
+
+#[test]
+fn a_sliding_vertex_never_passes_a_corner() {
+    // A lone triangle whose boundary turns by 44.5 degrees at its first vertex (so it slides)
+    // and by more than 45 at the other two (fixed corners). Relaxation pulls the sliding
+    // vertex towards the splits of the long edge; walking its chain past a corner onto that
+    // edge would flatten every output face.
+    let v = vec![
+        [0.5300789975015889, 0.43596539982472504, 0.16703498914055104],
+        [0.4041421690502257, 0.6054203689753291, 0.4549379074702896],
+        [0.8843245635397898, 0.06596019314557644, 0.08141465400346082],
+    ];
+    let m = Mesh::from_triangles(v.clone(), &[[0, 1, 2]]).unwrap();
+    let out = isotropic_remesh(&m, &IsotropicParams::new(0.3)).unwrap();
+    let o = &out.mesh;
+    o.validate().unwrap();
+    assert!(out.report.splits > 0);
+    let flat = crate::degeneracy::AreaTolerance::default();
+    for f in o.faces() {
+        let [a, b, c] = o.face_vertices(f).map(|x| o.position(x));
+        assert!(!flat.is_degenerate(a, b, c), "face {f:?} is flat");
+    }
+    // The corners stay where they are.
+    for corner in [v[1], v[2]] {
+        assert!(o.vertices().any(|x| o.position(x) == corner));
+    }
+    assert!(out.report.min_angle_deg > 10.0, "{:?}", out.report);
+}
