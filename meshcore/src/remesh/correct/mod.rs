@@ -7,9 +7,8 @@
 //!    faces; corners and the corner provenance follow their vertex).
 //! 2. Before anything is split, the folded and tiny input faces are repaired as in the rounds
 //!    below (flips, then collapses; up to `max_rounds` passes over what the repairs touch). A
-//!    folded face split first leaves every sub-face folded, each then repaired on its own:
-//!    under noise of one to four mean edges on every vertex of the procedural head that made 6
-//!    to 140 times the repairs and left folds; repaired first, none were left.
+//!    folded face split first would leave every sub-face folded, each then repaired on its
+//!    own.
 //! 3. Rounds of: splitting every edge longer than `max_edge` at its midpoint, longest first
 //!    (with flips inside one input face that shorten an edge instead of splitting it, see
 //!    `refine`); resolving folded faces by a flip when that removes the fold, otherwise by

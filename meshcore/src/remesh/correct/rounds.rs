@@ -12,8 +12,7 @@ impl State {
     /// that a fold repair of the same pass has already touched is left to the next round (which
     /// examines everything the pass touched) unless its source face had an invalid face in
     /// `initial`: repairs then do not chase the effects of the repairs before them within one
-    /// pass (on the noisy test's sphere at four mean edges, chasing them left 6 folds instead
-    /// of 0). Every other face is checked: a face cut by midpoint splits from a face that is
+    /// pass. Every other face is checked: a face cut by midpoint splits from a face that is
     /// not folded keeps its orientation only in exact arithmetic, and where the reference
     /// triangle is degenerate (the fuzzer found a repair that made a face over three collinear
     /// reference points) the sub-faces' signs are rounding noise.
@@ -85,9 +84,7 @@ impl State {
     /// Repairs the folded and tiny faces among `invalid` (and what the repairs touch) before
     /// anything is split, a few passes at most; returns the faces still invalid. A folded face
     /// split first would leave every sub-face folded, each repaired on its own, and each repair
-    /// (a collapse) lengthens edges the next split pass cuts again: on the procedural head
-    /// with Gaussian noise of one mean edge on every vertex, 27K fold repairs for 4K folded
-    /// input faces (4.4K when repaired first); at four mean edges, 1.3M for 5.3K (8.9K).
+    /// (a collapse) lengthens edges the next split pass cuts again.
     pub(super) fn repair_before_splits(
         &mut self,
         params: &CorrectionParams,
