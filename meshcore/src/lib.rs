@@ -11,6 +11,7 @@
 //! - [`edit`]: `split_edge`, `flip_edge`, `collapse_edge`, `delete_face`, `compact`.
 //! - [`validate`](mod@validate): the complete invariant check.
 //! - [`generate`]: grids, icospheres, tori for tests and benchmarks.
+//! - [`random`]: the seeded pseudo-random stream tests and benchmarks share.
 //! - [`arrays`]: the checks every entry point runs on raw position and face arrays.
 //! - [`range`](mod@range): the coordinate range every geometric entry point accepts.
 //! - [`degeneracy`]: when a triangle is degenerate (flat), the one test import, repair and the
@@ -52,6 +53,7 @@ pub mod import;
 pub mod mesh;
 pub mod ops;
 pub mod queries;
+pub mod random;
 pub mod range;
 pub mod raster;
 pub mod remesh;

@@ -352,8 +352,8 @@ fn outputs_past_the_estimate_or_the_resolution_are_refused_up_front() {
     assert!(err.contains("degenerate for this target length"), "{err}");
 }
 
-/// Draws for the hostile meshes: the shared [`SplitMix64`](rig::synthetic::SplitMix64) stream.
-struct Draws(rig::synthetic::SplitMix64);
+/// Draws for the hostile meshes: the shared [`SplitMix64`](meshcore::random::SplitMix64) stream.
+struct Draws(meshcore::random::SplitMix64);
 
 impl Draws {
     fn below(&mut self, n: u64) -> u64 {
@@ -369,7 +369,7 @@ impl Draws {
 /// past the supported range, a grid at 1e-160, CR line endings, duplicated and flipped faces,
 /// or collinear points.
 fn hostile_mesh(k: u64) -> (String, f64) {
-    let mut r = Draws(rig::synthetic::SplitMix64::new(k + 1));
+    let mut r = Draws(meshcore::random::SplitMix64::new(k + 1));
     let (mut v, mut f, len) = match k % 8 {
         0 => {
             let n = 3 + r.below(20) as usize;

@@ -1,47 +1,12 @@
 //! Synthetic head models of any size with pseudo-random bases, for benchmarks and tests.
 //!
-//! The generator is a fixed SplitMix64 stream, so a seed always gives the same model.
+//! The generator is a fixed [`SplitMix64`] stream (meshcore's), so a seed always gives the same
+//! model.
 
 use crate::model::{Basis, HeadModel, HeadModelParts};
 use sprs::TriMat;
 
-/// A deterministic pseudo-random stream (SplitMix64).
-///
-/// ```
-/// let mut a = rig::synthetic::SplitMix64::new(7);
-/// let mut b = rig::synthetic::SplitMix64::new(7);
-/// assert_eq!(a.next_u64(), b.next_u64());
-/// let x = a.uniform();
-/// assert!((0.0..1.0).contains(&x));
-/// ```
-#[derive(Debug, Clone)]
-pub struct SplitMix64(u64);
-
-impl SplitMix64 {
-    /// A stream from a seed.
-    pub fn new(seed: u64) -> Self {
-        SplitMix64(seed)
-    }
-
-    /// The next 64 random bits.
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in `[0, 1)`.
-    pub fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    /// Uniform in `[-a, a)`.
-    pub fn symmetric(&mut self, a: f64) -> f64 {
-        a * (2.0 * self.uniform() - 1.0)
-    }
-}
+pub use meshcore::random::SplitMix64;
 
 /// Counts of a synthetic model.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -243,7 +243,7 @@ pub mod json {
 }
 
 /// A deterministic source of noise: each call returns the next number of the
-/// [`SplitMix64`](rig::synthetic::SplitMix64) stream from `seed`, uniform in `[-1, 1)`.
+/// [`SplitMix64`](meshcore::random::SplitMix64) stream from `seed`, uniform in `[-1, 1)`.
 ///
 /// ```
 /// let mut noise = meshlam_tests::uniform_noise(7);
@@ -252,6 +252,6 @@ pub mod json {
 /// assert_ne!(x[0], x[1]);
 /// ```
 pub fn uniform_noise(seed: u64) -> impl FnMut() -> f64 {
-    let mut stream = rig::synthetic::SplitMix64::new(seed);
+    let mut stream = meshcore::random::SplitMix64::new(seed);
     move || stream.symmetric(1.0)
 }

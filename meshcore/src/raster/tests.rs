@@ -307,7 +307,7 @@ fn rasterizing_into_stale_buffers_of_any_size_rewrites_every_pixel() {
 
 #[test]
 fn row_spans_equal_testing_every_column() {
-    let mut rng = crate::test_support::Lcg(0x9e3779b97f4a7c15);
+    let mut rng = crate::random::SplitMix64::new(0x9e3779b97f4a7c15);
     let mut next = move || rng.next_u64();
     for case in 0..200_000 {
         let len = (next() % [4, 40, 3000][case % 3]) as i64;

@@ -260,7 +260,7 @@ fn dilation_fills_a_margin_around_the_charts_and_nothing_else() {
 fn dilation_gives_each_new_texel_the_mean_of_its_filled_neighbours() {
     // Widths on both sides of a 64-bit word, random values and masks; the reference recomputes
     // every texel from the previous pass's state.
-    let mut rng = crate::test_support::Lcg(12345);
+    let mut rng = crate::random::SplitMix64::new(12345);
     let mut next = move || (rng.next_u64() >> 33) as u32;
     for (w, h, ch) in [(1, 1, 1), (7, 5, 2), (64, 3, 1), (65, 9, 3), (130, 4, 1)] {
         let data: Vec<f32> = (0..w * h * ch).map(|_| (next() % 1000) as f32).collect();

@@ -629,7 +629,7 @@ mod tests {
 
     #[test]
     fn no_triangle_on_the_points_exceeds_the_bound_in_any_orthonormal_frame() {
-        let mut rng = crate::test_support::Lcg(7);
+        let mut rng = crate::random::SplitMix64::new(7);
         for case in 0..200 {
             // Points stretched along a random direction (needles when the stretch is large).
             let stretch = 10f64.powi(case % 7);

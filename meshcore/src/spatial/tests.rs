@@ -2,7 +2,7 @@
 
 use super::*;
 use crate::generate::icosphere;
-use crate::test_support::Lcg;
+use crate::random::SplitMix64;
 
 fn sqr(a: [f64; 3], b: [f64; 3]) -> f64 {
     (0..3).map(|d| (a[d] - b[d]) * (a[d] - b[d])).sum()
@@ -12,7 +12,7 @@ fn sqr(a: [f64; 3], b: [f64; 3]) -> f64 {
 fn closest_matches_brute_force() {
     let (v, f) = icosphere(3);
     let bvh = FaceBvh::new(&v, &f).unwrap();
-    let mut rng = Lcg(7);
+    let mut rng = SplitMix64::new(7);
     let queries: Vec<[f64; 3]> = (0..500).map(|_| rng.point(1.5)).collect();
     let got = bvh.closest_points(&queries).unwrap();
     for (q, c) in queries.iter().zip(&got) {
@@ -44,7 +44,7 @@ fn closest_matches_brute_force() {
 /// queries above its vertices and edges tie between several faces.
 #[test]
 fn hinted_closest_matches_unhinted() {
-    let mut rng = Lcg(11);
+    let mut rng = SplitMix64::new(11);
     let (mut tv, tf) = crate::generate::torus(24, 12);
     for p in &mut tv {
         let d = rng.point(0.05);
@@ -83,7 +83,7 @@ fn hinted_closest_matches_unhinted() {
                 None,
                 Some(near),
                 Some((near + 1) % n),
-                Some((rng.next() * n as f64) as u32 % n),
+                Some((rng.uniform() * n as f64) as u32 % n),
                 Some(n + 3),
             ];
             for hint in hints {
@@ -136,7 +136,7 @@ fn closest_point_regions() {
 fn rays_match_brute_force() {
     let (v, f) = icosphere(3);
     let bvh = FaceBvh::new(&v, &f).unwrap();
-    let mut rng = Lcg(11);
+    let mut rng = SplitMix64::new(11);
     let n = 300;
     let origins: Vec<[f64; 3]> = (0..n).map(|_| rng.point(3.0)).collect();
     // Aim at a point inside the sphere, so most rays hit; some aim away.

@@ -144,13 +144,8 @@ pub fn bench_points(v: &[[f64; 3]], n: usize) -> Vec<[f64; 3]> {
             hi[d] = hi[d].max(p[d]);
         }
     }
-    let mut s: u64 = 0x9E37_79B9_7F4A_7C15;
-    let mut next = || {
-        s = s
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (s >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut stream = meshcore::random::SplitMix64::new(0x9E37_79B9_7F4A_7C15);
+    let mut next = || stream.uniform();
     (0..n)
         .map(|_| {
             [0, 1, 2].map(|d| {
