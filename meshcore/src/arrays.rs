@@ -112,6 +112,11 @@ pub fn check_counts(n_vertices: usize, n_faces: usize) -> Result<(), ArrayError>
 /// ```
 pub fn check_faces(n_vertices: usize, faces: &[[u32; 3]]) -> Result<(), ArrayError> {
     check_counts(n_vertices, faces.len())?;
+    check_indices(n_vertices, faces)
+}
+
+/// The first face corner whose index is not below `n_vertices`.
+fn check_indices(n_vertices: usize, faces: &[[u32; 3]]) -> Result<(), ArrayError> {
     for (face, t) in faces.iter().enumerate() {
         for (corner, &vertex) in t.iter().enumerate() {
             if vertex as usize >= n_vertices {
@@ -140,7 +145,7 @@ pub fn check_faces(n_vertices: usize, faces: &[[u32; 3]]) -> Result<(), ArrayErr
 pub fn check_arrays(positions: &[[f64; 3]], faces: &[[u32; 3]]) -> Result<(), ArrayError> {
     check_counts(positions.len(), faces.len())?;
     crate::range::check_coordinates(positions)?;
-    check_faces(positions.len(), faces)
+    check_indices(positions.len(), faces)
 }
 
 #[cfg(test)]

@@ -6,8 +6,7 @@ use super::surface::Location;
 use super::Relaxation;
 use crate::handles::VertexId;
 use crate::spatial::ClosestScratch;
-use crate::vector::area_vector;
-use crate::vector::dot;
+use crate::vector::{area_vector, dot};
 use rayon::prelude::*;
 
 const MIN_LEN: usize = 256;

@@ -375,13 +375,11 @@ pub(crate) fn run(
         Some(s) => sizing_field(&work, &positions, &faces, s),
         None => Vec::new(),
     };
-    let mut vertex_face = vec![0u32; n_in];
-    for (i, f) in faces.iter().enumerate().rev() {
-        for &v in f {
-            vertex_face[v as usize] = i as u32;
-        }
-    }
     let neighbours = FaceNeighbours::new(&work, &faces);
+    // The lowest face at each vertex (0 for an isolated one).
+    let vertex_face = (0..n_in)
+        .map(|v| neighbours.faces_around.get(v).first().copied().unwrap_or(0))
+        .collect();
     let surf = Surface {
         neighbours,
         vertex_face,
