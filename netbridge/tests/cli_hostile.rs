@@ -7,10 +7,29 @@ fn meshlam() -> Command {
     Command::new(env!("CARGO_BIN_EXE_meshlam"))
 }
 
+/// A directory removed with everything in it when dropped.
+struct TempDir(std::path::PathBuf);
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+thread_local! {
+    /// The temporary directory of the test running on this thread (each test has its own
+    /// thread), removed when the test ends, passed or failed.
+    static TEST_DIR: TempDir = {
+        static DIRS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+        let k = DIRS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let dir = std::env::temp_dir().join(format!("meshlam-hostile-{}-{k}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        TempDir(dir)
+    };
+}
+
 fn temp(name: &str) -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("meshlam-hostile-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
+    TEST_DIR.with(|d| d.0.join(name))
 }
 
 /// Writes `text` to the temporary file `name` and returns its path.
