@@ -1,9 +1,10 @@
 //! Property tests of isotropic remeshing: random icospheres, tori and grids with holes, noisy
 //! positions, random target lengths, locked sets, feature angles and adaptive sizing keep every
 //! output invariant: `validate()`, the Euler characteristic, the components and the boundary
-//! loops of the input; provenance rows non-negative and summing to 1, `V_out = P V_in` (every
-//! output vertex lies on the input surface), locked vertices unchanged, boundary vertices on the
-//! input boundary, boundary corners kept.
+//! loops of the input; faces flat by the default degeneracy test counted in the report, and
+//! none left where nothing is locked; provenance rows non-negative and summing to 1,
+//! `V_out = P V_in` (every output vertex lies on the input surface), locked vertices unchanged,
+//! boundary vertices on the input boundary, boundary corners kept.
 
 use meshcore::generate::{self, Triangles};
 use meshcore::remesh::isotropic::{
@@ -159,6 +160,19 @@ fn check(
         m.connected_components().count
     );
     prop_assert_eq!(o.boundary_loops().len(), m.boundary_loops().len());
+    // Flat faces are counted, and none is left where nothing is locked.
+    let flat = meshcore::degeneracy::AreaTolerance::default();
+    let flat_faces: Vec<_> = o
+        .faces()
+        .filter(|&f| {
+            let [a, b, c] = o.face_vertices(f).map(|x| o.position(x));
+            flat.is_degenerate(a, b, c)
+        })
+        .collect();
+    prop_assert_eq!(out.report.flat_faces, flat_faces.len());
+    if !params.locked.contains(&true) {
+        prop_assert!(flat_faces.is_empty(), "flat faces {:?}", flat_faces);
+    }
     prop_assert_eq!(out.face_provenance.len(), o.n_faces());
     prop_assert!(out
         .face_provenance

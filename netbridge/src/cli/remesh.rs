@@ -317,6 +317,8 @@ fn remesh_repaired(
         "collapses": r.collapses,
         "flips": r.flips,
         "cap_flips": r.cap_flips,
+        "flat_removals": r.flat_removals,
+        "flat_faces": r.flat_faces,
         "feature_edges": r.feature_edges,
         "seam_edges": r.seam_edges,
         "edge_min": r.edge_min,

@@ -14,7 +14,9 @@
 //!    their targets (6 inside, 4 on the boundary) and neither new face folds;
 //! 4. **tangential relaxation**: every free interior vertex moves to the area-weighted centroid
 //!    of its incident faces' centroids, projected onto its tangent plane; a vertex on a boundary
-//!    or feature line moves to the midpoint of its two line neighbours;
+//!    or feature line moves to the midpoint of its two line neighbours (it stays where a face
+//!    around it would be flat there, or where it would come within a twentieth of the target
+//!    length of a neighbour, as two vertices between the same two neighbours would);
 //! 5. **projection** back onto the input surface: interior vertices to the closest point of the
 //!    input faces, found by a walk over the input faces from the face the vertex was on (a
 //!    local minimum of the distance; when it ends farther than a quarter of the target length
@@ -29,6 +31,15 @@
 //! slivers (a face with an angle below 30 degrees) by a flip that raises the smallest angle of the
 //! two faces, else by a collapse of one of their edges under the collapse rules above; the
 //! surface is projected once more when a collapse moved a vertex.
+//!
+//! Last, faces flat by the default [degeneracy test](crate::degeneracy) (projection can put
+//! three vertices on one input edge) are removed: an edge of the face is flipped (the longest
+//! first) when both new faces are oriented and not flat, else an edge is collapsed (the
+//! shortest first) into an end that stays where it is (locked vertices and corners are never
+//! removed, a boundary vertex only along the boundary), else a free vertex of the face on an
+//! input edge is moved into an input face it touches, towards that face's centroid. No edit
+//! makes a flat face or turns one over. This runs also without cap removal;
+//! [`IsotropicReport::flat_faces`] counts what is left.
 //!
 //! Feature lines (connected sets of feature edges) shorter in total than two target lengths
 //! (the shortest one with adaptive sizing) are dropped: the target length cannot represent
@@ -75,6 +86,7 @@
 //! assert!(out.report.band_fraction > 0.9);
 //! ```
 
+mod flat;
 mod passes;
 mod relax;
 mod setup;
@@ -240,6 +252,13 @@ pub struct IsotropicReport {
     pub flips: usize,
     /// Cap- and sliver-removal flips.
     pub cap_flips: usize,
+    /// Flips and collapses of the last pass that removed faces flat by the default
+    /// [degeneracy test](crate::degeneracy).
+    pub flat_removals: usize,
+    /// Output faces flat by that test that no allowed edit could remove: 0 unless every edit
+    /// around such a face is forbidden (locked vertices, corners, feature and boundary edges,
+    /// the link condition) or would make another flat face or turn one over.
+    pub flat_faces: usize,
     /// Iterations run.
     pub iterations: usize,
     /// Input edges marked as feature edges (after dropping lines shorter than two target

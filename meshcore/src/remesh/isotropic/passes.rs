@@ -347,9 +347,15 @@ impl Remesher<'_> {
         } else {
             [0, 1, 2].map(|k| (1.0 - t) * pa[k] + t * pb[k])
         };
-        if !self.collapse_geometry_ok(h, p) {
-            return false;
-        }
+        let collapsed = self.collapse_geometry_ok(h, p) && self.collapse_at(h, t);
+        self.collapses += usize::from(collapsed);
+        collapsed
+    }
+
+    /// Collapses `h` at parameter `t` without the geometric checks (the link condition still
+    /// applies), keeping the feature flags of the merged edges and the sizing; returns whether
+    /// it collapsed.
+    pub(crate) fn collapse_at(&mut self, h: HalfedgeId, t: f64) -> bool {
         let m = &self.mesh;
         let o = h.twin();
         let mut merges = [(EdgeId::INVALID, EdgeId::INVALID); 2];
@@ -373,7 +379,6 @@ impl Remesher<'_> {
                 self.feature[keep.index()] = true;
             }
         }
-        self.collapses += 1;
         true
     }
 

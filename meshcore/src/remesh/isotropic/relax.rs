@@ -4,6 +4,7 @@
 use super::passes::{tri_dist2, Kind, Remesher};
 use super::surface::Location;
 use super::Relaxation;
+use crate::degeneracy::AreaTolerance;
 use crate::handles::VertexId;
 use crate::spatial::ClosestScratch;
 use crate::vector::{area_vector, dot};
@@ -85,7 +86,8 @@ impl Remesher<'_> {
         Some(q)
     }
 
-    /// The relaxed position of a line vertex: the midpoint of its two line neighbours.
+    /// The relaxed position of a line vertex: the midpoint of its two line neighbours, or `None`
+    /// when a face around it would be flat there.
     fn relaxed_line(&self, v: VertexId) -> Option<[f64; 3]> {
         let m = &self.mesh;
         let mut nbrs = [VertexId::INVALID; 2];
@@ -102,7 +104,15 @@ impl Remesher<'_> {
             return None;
         }
         let (a, b) = (self.pos(nbrs[0]), self.pos(nbrs[1]));
-        Some([0, 1, 2].map(|k| 0.5 * (a[k] + b[k])))
+        let q = [0, 1, 2].map(|k| 0.5 * (a[k] + b[k]));
+        // Where the two neighbours share a face with `v`, the midpoint would flatten it.
+        let flattens = m.outgoing_halfedges(v).any(|g| {
+            !m.is_boundary_halfedge(g) && {
+                let (pw, py) = (self.pos(m.to_vertex(g)), self.pos(m.to_vertex(m.next(g))));
+                AreaTolerance::default().is_degenerate(q, pw, py)
+            }
+        });
+        (!flattens).then_some(q)
     }
 
     /// Whether placing `v` at `p` would bring it within a twentieth of the target length of a
@@ -151,6 +161,12 @@ impl Remesher<'_> {
             .collect();
         for (i, p) in moved.into_iter().enumerate() {
             if let Some(p) = p {
+                // Two line vertices between the same two neighbours (where a line folds onto
+                // itself) both move to their midpoint: the second one stays.
+                let v = VertexId(i as u32);
+                if matches!(self.kind[i], Kind::Slide(_)) && self.too_close(v, p) {
+                    continue;
+                }
                 self.mesh.positions[i] = p;
             }
         }

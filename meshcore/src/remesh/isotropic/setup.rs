@@ -444,6 +444,7 @@ pub(crate) fn run(
             r.project();
         }
     }
+    let flat = r.remove_flat_faces();
     if !params.project {
         // Locate the vertices without moving them: P is then the closest point on the input.
         let moved = r.mesh.positions.clone();
@@ -507,6 +508,8 @@ pub(crate) fn run(
         collapses: r.collapses,
         flips: r.flips,
         cap_flips: r.cap_flips,
+        flat_removals: flat.removals,
+        flat_faces: flat.left,
         iterations: params.iterations,
         feature_edges: feature_count,
         seam_edges: seam_count,

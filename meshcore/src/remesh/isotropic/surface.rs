@@ -265,7 +265,8 @@ impl FaceNeighbours {
 }
 
 impl Surface {
-    fn face_closest(&self, p: [f64; 3], f: u32) -> ([f64; 3], f64) {
+    /// The closest point of input face `f` to `p`: `(barycentric, squared distance)`.
+    pub(crate) fn face_closest(&self, p: [f64; 3], f: u32) -> ([f64; 3], f64) {
         let tri = self.faces[f as usize].map(|v| self.positions[v as usize]);
         let (b, q) = crate::spatial::closest_point_on_triangle(p, &tri);
         let d = sub(p, q);

@@ -792,3 +792,112 @@ fn a_sliding_vertex_never_passes_a_corner() {
     }
     assert!(out.report.min_angle_deg > 10.0, "{:?}", out.report);
 }
+
+/// The faces of `m` that are flat by the default degeneracy test.
+fn flat_faces(m: &Mesh) -> usize {
+    let flat = crate::degeneracy::AreaTolerance::default();
+    m.faces()
+        .filter(|&f| {
+            let [a, b, c] = m.face_vertices(f).map(|x| m.position(x));
+            flat.is_degenerate(a, b, c)
+        })
+        .count()
+}
+
+/// Remeshing with no iterations and no cap removal: only the flat-face pass runs.
+fn flat_pass_only(m: &Mesh) -> IsotropicRemesh {
+    let mut p = IsotropicParams::new(1.0);
+    p.iterations = 0;
+    p.remove_caps = false;
+    isotropic_remesh(m, &p).unwrap()
+}
+
+#[test]
+fn a_flat_face_with_a_vertex_on_its_long_edge_is_flipped_away() {
+    // Vertex 2 lies on edge 0-1: face (0, 1, 2) has no area. The flip of 0-1 makes two
+    // proper triangles and moves nothing.
+    let v = vec![
+        [0.0, 0.0, 0.0],
+        [2.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [1.0, -1.0, 0.0],
+    ];
+    let m = Mesh::from_triangles(v.clone(), &[[0, 1, 2], [1, 0, 3]]).unwrap();
+    assert_eq!(flat_faces(&m), 1);
+    let out = flat_pass_only(&m);
+    let o = &out.mesh;
+    o.validate().unwrap();
+    assert_eq!((flat_faces(o), o.n_faces()), (0, 2));
+    assert_eq!((out.report.flat_removals, out.report.flat_faces), (1, 0));
+    assert!(o.find_halfedge(VertexId(2), VertexId(3)).is_some());
+    assert_eq!(o.positions(), &v[..]);
+}
+
+#[test]
+fn two_coincident_vertices_are_collapsed_into_one() {
+    // A unit square around two interior vertices at its centre: the faces (1, 5, 4) and
+    // (3, 4, 5) between them have no area. Collapsing 4 into 5 leaves a fan of four faces.
+    let c = [0.5, 0.5, 0.0];
+    let v = vec![
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [1.0, 1.0, 0.0],
+        [0.0, 1.0, 0.0],
+        c,
+        c,
+    ];
+    let f = [
+        [0, 1, 4],
+        [1, 2, 5],
+        [1, 5, 4],
+        [2, 3, 5],
+        [3, 0, 4],
+        [3, 4, 5],
+    ];
+    let m = Mesh::from_triangles(v, &f).unwrap();
+    assert_eq!(flat_faces(&m), 2);
+    let out = flat_pass_only(&m);
+    let o = &out.mesh;
+    o.validate().unwrap();
+    assert_eq!((flat_faces(o), o.n_faces(), o.n_vertices()), (0, 4, 5));
+    assert_eq!((out.report.flat_removals, out.report.flat_faces), (1, 0));
+    assert!(o.vertices().any(|x| o.position(x) == c));
+    // The kept vertex is located at an input vertex (at the centre).
+    let row = out.provenance.outer_view(4).unwrap();
+    assert_eq!(row.nnz(), 1);
+    assert_eq!(v_of(&m, row.indices()[0]), c);
+}
+
+fn v_of(m: &Mesh, i: usize) -> [f64; 3] {
+    m.position(VertexId(i as u32))
+}
+
+#[test]
+fn a_flat_face_between_locked_vertices_is_counted() {
+    // The square of the test above with both centre vertices locked: no edit may remove them.
+    let c = [0.5, 0.5, 0.0];
+    let v = vec![
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [1.0, 1.0, 0.0],
+        [0.0, 1.0, 0.0],
+        c,
+        c,
+    ];
+    let f = [
+        [0, 1, 4],
+        [1, 2, 5],
+        [1, 5, 4],
+        [2, 3, 5],
+        [3, 0, 4],
+        [3, 4, 5],
+    ];
+    let m = Mesh::from_triangles(v, &f).unwrap();
+    let mut p = IsotropicParams::new(1.0);
+    p.iterations = 0;
+    p.remove_caps = false;
+    p.locked = vec![false, false, false, false, true, true];
+    let out = isotropic_remesh(&m, &p).unwrap();
+    assert_eq!((out.report.flat_removals, out.report.flat_faces), (0, 2));
+    assert_eq!(flat_faces(&out.mesh), 2);
+}
