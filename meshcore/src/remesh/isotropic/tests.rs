@@ -833,10 +833,9 @@ fn a_flat_face_with_a_vertex_on_its_long_edge_is_flipped_away() {
     assert_eq!(o.positions(), &v[..]);
 }
 
-#[test]
-fn two_coincident_vertices_are_collapsed_into_one() {
-    // A unit square around two interior vertices at its centre: the faces (1, 5, 4) and
-    // (3, 4, 5) between them have no area. Collapsing 4 into 5 leaves a fan of four faces.
+/// A unit square around two interior vertices (4 and 5) at its centre, and the centre: the
+/// faces (1, 5, 4) and (3, 4, 5) between them have no area.
+fn square_around_two_centres() -> (Mesh, [f64; 3]) {
     let c = [0.5, 0.5, 0.0];
     let v = vec![
         [0.0, 0.0, 0.0],
@@ -854,7 +853,14 @@ fn two_coincident_vertices_are_collapsed_into_one() {
         [3, 0, 4],
         [3, 4, 5],
     ];
-    let m = Mesh::from_triangles(v, &f).unwrap();
+    (Mesh::from_triangles(v, &f).unwrap(), c)
+}
+
+#[test]
+fn two_coincident_vertices_are_collapsed_into_one() {
+    // A unit square around two interior vertices at its centre: the faces (1, 5, 4) and
+    // (3, 4, 5) between them have no area. Collapsing 4 into 5 leaves a fan of four faces.
+    let (m, c) = square_around_two_centres();
     assert_eq!(flat_faces(&m), 2);
     let out = flat_pass_only(&m);
     let o = &out.mesh;
@@ -865,34 +871,13 @@ fn two_coincident_vertices_are_collapsed_into_one() {
     // The kept vertex is located at an input vertex (at the centre).
     let row = out.provenance.outer_view(4).unwrap();
     assert_eq!(row.nnz(), 1);
-    assert_eq!(v_of(&m, row.indices()[0]), c);
-}
-
-fn v_of(m: &Mesh, i: usize) -> [f64; 3] {
-    m.position(VertexId(i as u32))
+    assert_eq!(m.position(VertexId(row.indices()[0] as u32)), c);
 }
 
 #[test]
 fn a_flat_face_between_locked_vertices_is_counted() {
     // The square of the test above with both centre vertices locked: no edit may remove them.
-    let c = [0.5, 0.5, 0.0];
-    let v = vec![
-        [0.0, 0.0, 0.0],
-        [1.0, 0.0, 0.0],
-        [1.0, 1.0, 0.0],
-        [0.0, 1.0, 0.0],
-        c,
-        c,
-    ];
-    let f = [
-        [0, 1, 4],
-        [1, 2, 5],
-        [1, 5, 4],
-        [2, 3, 5],
-        [3, 0, 4],
-        [3, 4, 5],
-    ];
-    let m = Mesh::from_triangles(v, &f).unwrap();
+    let (m, _) = square_around_two_centres();
     let mut p = IsotropicParams::new(1.0);
     p.iterations = 0;
     p.remove_caps = false;
