@@ -457,3 +457,60 @@ fn the_cached_fit_of_a_later_call_meets_the_same_constraints() {
     }
     assert!(cache.factored_joints() >= 1 && cache.bytes() > 0);
 }
+
+#[test]
+fn the_cached_fit_survives_fold_collapses() {
+    use rig::regressor::RegressorCache;
+    use rig::rerig::{rerig_step_in, Lineage};
+    use rig::synthetic::SplitMix64;
+    let model = flame_noise();
+    let identity = rig::carry::identity(model.n_vertices());
+    let mut cache = RegressorCache::new();
+    let targets = JointTargets::of(model);
+    for (call, noise) in [0.004, 0.002].into_iter().enumerate() {
+        // A hair field with per-vertex noise of a few millimetres folds faces everywhere, so
+        // the correction collapses hundreds of them and the joints' supports lose vertices.
+        let mut d = hair_offsets(model, 0.06);
+        let mut rng = SplitMix64::new(7 + call as u64);
+        for v in &mut d {
+            for x in v.iter_mut() {
+                *x += rng.symmetric(noise);
+            }
+        }
+        let lineage = Lineage {
+            original: model,
+            provenance: &identity,
+            cache: &mut cache,
+        };
+        let step = rerig_step_in(model, &d, &targets, &RerigParams::default(), lineage).unwrap();
+        let c = &step.report.correction;
+        assert!(c.folds_fixed_by_collapse > 100, "call {call}: {c:?}");
+        let lost = survivors(&step.provenance)
+            .iter()
+            .enumerate()
+            .filter(|(_, s)| s.is_none())
+            .count();
+        assert!(lost > 100, "call {call}: {lost} original vertices lost");
+        let r = &step.report.regressor;
+        assert!(r.exact, "call {call}: {r:?}");
+        for j in &r.joints {
+            assert!(
+                j.cached || j.solves == 0,
+                "call {call}: joint {} took the general path",
+                j.joint
+            );
+        }
+        assert!(r.joints.iter().filter(|j| j.cached).count() >= 2);
+        let m = measure(model, model, &step, &[61 + call as u64]);
+        assert!(
+            m.joints <= 1e-9,
+            "call {call}: joints moved by {}",
+            m.joints
+        );
+        assert!(
+            m.carried <= 1e-9,
+            "call {call}: carried skinning differs by {}",
+            m.carried
+        );
+    }
+}

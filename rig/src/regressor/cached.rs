@@ -1,20 +1,21 @@
 //! The fast path of the regressor fit: per-joint factorisations of the original model's basis
-//! constraints, computed once and reused by every later fit of a rig carried from that model.
+//! constraints, computed once and reused by every later fit of a rig carried from that model,
+//! whatever the correction did to the vertices.
 //!
-//! When every vertex of a joint's support in the original model survives in the current rig (a
-//! row of the composed provenance that is exactly that vertex, as after split-only corrections),
-//! the base row (the original regressor placed at the survivors) already meets the constant and
-//! every basis constraint exactly, because survivors carry the original basis rows bit for bit:
-//! only the three template constraints are off, by `J_k D` for the offsets `D` the support
-//! took. The correction of smallest weighted norm that keeps the other constraints is then
-//! `delta = W^1/2 Pi u c`, with `u = W^1/2 T'` on the support, `Pi` the projection onto the null
-//! space of the (weighted, row-scaled) constant and basis rows, and `c` the solution of the 3 x 3
-//! system `(u^T Pi u) c = -r`. `Pi` needs the factorisation of the Gram matrix of those rows on
-//! the support, which depends on the original model only: [`RegressorCache`] keeps it, so a fit
-//! costs a few products of the support's rows with three vectors instead of a new
-//! factorisation. The support and weights are those of the general fit's first attempt
-//! (`max(2 m, |base| + m)` nearest vertices in the original template). A fit that is not exact
-//! this way, or a joint whose support lost a vertex (a collapse), takes the general path.
+//! A vertex of the original model *survives* in the current rig when a row of the composed
+//! provenance is exactly that vertex; survivors carry the original basis rows bit for bit. For
+//! joint `k` the factor holds a support `S` of original vertices (the base row first, then the
+//! nearest) with weights `w`, and `R`, an orthonormal basis (rows) of the span of the constant
+//! and basis constraint rows on `S`, scaled by `w^1/2`. The fitted row is
+//! `y = x0 + W^1/2 d` on `S` placed at the survivors, where `x0` is the original regressor row:
+//! `x0` already meets the constant and every basis constraint (those are the targets), so `d`
+//! must stay in the null space of `R`, vanish where `y` must (a support vertex that did not
+//! survive gets `y = 0`, so `d = -x0 / w^1/2` there) and restore the three template
+//! constraints. The smallest such `d` is `Pi M^T l` with `Pi = I - R^T R`, `M` the rows of the
+//! lost vertices and the (normalised) template rows, and `l` the solution of the small system
+//! `(M Pi M^T) l = b`, of the size of the lost vertices plus three: a fit costs a few products
+//! with `R` and that system instead of a new factorisation. Up to two rounds of iterative
+//! refinement follow; a row that is still not within the tolerance takes the general path.
 
 use super::{
     check_inputs, finish, fit_joint, fit_rows, max_abs, nearest_to_base, weighted_support,
@@ -22,7 +23,7 @@ use super::{
     RegressorReport, PIVOT_TOLERANCE,
 };
 use crate::model::{Basis, BasisData, HeadModel};
-use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
+use nalgebra::{DMatrix, DVector, Vector3};
 use rayon::prelude::*;
 use sprs::CsMat;
 
@@ -33,21 +34,19 @@ struct JointFactor {
     support: Vec<usize>,
     /// Square roots of their weights.
     sqrt_w: Vec<f64>,
-    /// The constant and basis rows on the support, columns scaled by `sqrt_w`, rows to unit norm.
-    a: DMatrix<f64>,
-    /// The factor of `a a^T`.
+    /// The norms that scaled the constant and basis rows (columns already scaled by `sqrt_w`)
+    /// to unit length.
+    row_norms: Vec<f64>,
+    /// The factor of the scaled rows' Gram matrix `a a^T`.
     gram: PivotedCholesky,
+    /// `L^-1 a_P`: orthonormal rows spanning the kept scaled rows (`rank x |support|`).
+    r: DMatrix<f64>,
 }
 
 impl JointFactor {
     fn bytes(&self) -> usize {
-        8 * (self.a.len() + self.sqrt_w.len() + self.support.len()) + self.gram.bytes()
-    }
-
-    /// `G^+ (a v)` for a vector `v` on the support.
-    fn solve_one(&self, v: &DVector<f64>) -> DVector<f64> {
-        let av = &self.a * v;
-        DVector::from_vec(self.gram.solve(av.as_slice()))
+        8 * (self.r.len() + self.sqrt_w.len() + self.support.len() + self.row_norms.len())
+            + self.gram.bytes()
     }
 }
 
@@ -135,28 +134,81 @@ fn factor(m: &HeadModel, base: &[(usize, f64)]) -> JointFactor {
             *dst = x * sqrt_w[j];
         }
     }
+    let mut row_norms = Vec::with_capacity(rows);
     for r in 0..rows {
         let n = a.row(r).norm();
+        row_norms.push(n);
         a.row_mut(r).scale_mut(if n > 0.0 { 1.0 / n } else { 0.0 });
     }
     let g = &a * a.transpose();
+    let gram = PivotedCholesky::new(&g, PIVOT_TOLERANCE);
+    let r = gram.whiten_rows(&a);
     JointFactor {
         support,
         sqrt_w,
-        a,
-        gram: PivotedCholesky::new(&g, PIVOT_TOLERANCE),
+        row_norms,
+        gram,
+        r,
     }
 }
 
-/// Solves the symmetric 3 x 3 system by its pseudo-inverse (singular values below 1e-14 of the
-/// largest dropped).
-fn solve3(s: &Matrix3<f64>, r: &Vector3<f64>) -> Vector3<f64> {
-    let svd = s.svd(true, true);
-    svd.solve(r, 1e-14 * svd.singular_values.max())
-        .unwrap_or_else(|_| Vector3::zeros())
+/// The correction of one fit (see the module docs): the smallest `d` with `R d = rho`,
+/// `d_j = lost_values_j` at the lost support positions and `u^T d = want` for the three
+/// template columns `u` (unit norm, zero at the lost positions). `None` when the small system
+/// leaves a constraint unmet.
+fn correction(
+    f: &JointFactor,
+    rho: &DVector<f64>,
+    lost: &[usize],
+    lost_values: &[f64],
+    u: &DMatrix<f64>,
+    want: &Vector3<f64>,
+) -> Option<DVector<f64>> {
+    let l = lost.len();
+    // The part along the rows, then the rest in their null space: d = R^T rho + Pi M^T lambda.
+    let along = f.r.tr_mul(rho);
+    let rl = f.r.select_columns(lost);
+    let ru = &f.r * u;
+    let mut k = DMatrix::<f64>::zeros(l + 3, l + 3);
+    let rl_rl = rl.tr_mul(&rl);
+    let rl_ru = rl.tr_mul(&ru);
+    let uu = u.tr_mul(u) - ru.tr_mul(&ru);
+    for i in 0..l {
+        for j in 0..l {
+            k[(i, j)] = -rl_rl[(i, j)];
+        }
+        k[(i, i)] += 1.0;
+        for a in 0..3 {
+            k[(i, l + a)] = -rl_ru[(i, a)];
+            k[(l + a, i)] = -rl_ru[(i, a)];
+        }
+    }
+    for a in 0..3 {
+        for b in 0..3 {
+            k[(l + a, l + b)] = 0.5 * (uu[(a, b)] + uu[(b, a)]);
+        }
+    }
+    let mut rhs = vec![0.0; l + 3];
+    for (i, &j) in lost.iter().enumerate() {
+        rhs[i] = lost_values[i] - along[j];
+    }
+    let ua = u.tr_mul(&along);
+    for a in 0..3 {
+        rhs[l + a] = want[a] - ua[a];
+    }
+    let kf = PivotedCholesky::new(&k, PIVOT_TOLERANCE);
+    let lambda = kf.solve(&rhs);
+    // M^T lambda, then its projection.
+    let mut mt = u * Vector3::new(lambda[l], lambda[l + 1], lambda[l + 2]);
+    for (i, &j) in lost.iter().enumerate() {
+        mt[j] += lambda[i];
+    }
+    let projected = &mt - f.r.tr_mul(&(&f.r * &mt));
+    let d = along + projected;
+    d.iter().all(|x| x.is_finite()).then_some(d)
 }
 
-/// One joint through its factor; `None` when the cached path does not apply or is not exact.
+/// One joint through its factor; `None` when the cached path is not exact.
 fn fit_cached(
     f: &JointFactor,
     c: &Constraints<'_>,
@@ -165,101 +217,106 @@ fn fit_cached(
     survivor: &[Option<usize>],
     params: &RegressorParams,
 ) -> Option<(Vec<(usize, f64)>, JointFit)> {
-    let cur: Vec<usize> = f
+    let cur: Vec<Option<usize>> = f
         .support
         .iter()
         .map(|&v| survivor.get(v).copied().flatten())
-        .collect::<Option<_>>()?;
-    // The base row sits on the first |base0| support vertices (support_of puts them first).
-    let x0: Vec<(usize, f64)> = base0.iter().zip(&cur).map(|(&(_, w), &i)| (i, w)).collect();
-    let t = c.target(k);
-    let r0 = c.residual(&x0, &t);
-    let base_residual = max_abs(&r0);
-    let mut fit = JointFit::start(k, x0.len(), base_residual, params.tolerance, true);
+        .collect();
     let finish = |mut x: Vec<(usize, f64)>, fit: JointFit| {
         x.sort_by_key(|e| e.0);
         finish(x, fit)
     };
-    if fit.exact {
-        return Some(finish(x0, fit));
+    let t = c.target(k);
+    // The base row sits on the first |base0| support vertices (support_of puts them first).
+    let x0: Vec<f64> = (0..f.support.len())
+        .map(|j| base0.get(j).map_or(0.0, |e| e.1))
+        .collect();
+    let placed = |y: &[f64]| -> Vec<(usize, f64)> {
+        cur.iter()
+            .zip(y)
+            .filter_map(|(i, &w)| i.map(|i| (i, w)))
+            .filter(|e| e.1 != 0.0)
+            .collect()
+    };
+    let row0 = placed(&x0);
+    let r0 = c.residual(&row0, &t);
+    let base_residual = max_abs(&r0);
+    let mut fit = JointFit::start(k, row0.len(), base_residual, params.tolerance, true);
+    if fit.exact && cur[..base0.len()].iter().all(Option::is_some) {
+        return Some(finish(row0, fit));
     }
-    // Only the template rows may be off; otherwise the survivors do not carry the original
-    // basis rows and the general path decides.
-    if r0[0].abs() > params.tolerance || max_abs(&r0[4..]) > params.tolerance {
-        return None;
-    }
+    let lost: Vec<usize> = (0..cur.len()).filter(|&j| cur[j].is_none()).collect();
+    let lost_values: Vec<f64> = lost.iter().map(|&j| -x0[j] / f.sqrt_w[j]).collect();
     let s = f.support.len();
     let mut u = DMatrix::<f64>::zeros(s, 3);
-    for (j, &i) in cur.iter().enumerate() {
-        for a in 0..3 {
-            u[(j, a)] = f.sqrt_w[j] * c.template[i][a];
+    for (j, i) in cur.iter().enumerate() {
+        if let Some(i) = *i {
+            for a in 0..3 {
+                u[(j, a)] = f.sqrt_w[j] * c.template[i][a];
+            }
         }
     }
-    // With y = G^+ (a u): Pi u = u - a^T y, and u^T Pi u = u^T u - (a u)^T y, so the 3 x 3
-    // system needs one product with `a`, and the correction one more with `a^T`.
-    let au = &f.a * &u;
-    let rows: Vec<[f64; 3]> = au.row_iter().map(|r| [r[0], r[1], r[2]]).collect();
-    let y = f.gram.solve_many(&rows);
-    let gram: Matrix3<f64> = Matrix3::from_fn(|i, j| {
-        let projected: f64 = rows.iter().zip(&y).map(|(a, b)| a[i] * b[j]).sum();
-        u.column(i).dot(&u.column(j)) - projected
-    });
-    let gram = (gram + gram.transpose()) * 0.5;
-    // Pi u c = u c - a^T (y c).
-    let project = |coef: &Vector3<f64>, extra: Option<&DVector<f64>>| -> DVector<f64> {
-        let mut w = DVector::from_iterator(
-            y.len(),
-            y.iter()
-                .map(|v| v[0] * coef[0] + v[1] * coef[1] + v[2] * coef[2]),
-        );
-        if let Some(e) = extra {
-            w += e;
+    let mut u_norms = [0.0; 3];
+    for (a, n) in u_norms.iter_mut().enumerate() {
+        *n = u.column(a).norm();
+        if *n == 0.0 {
+            return None;
         }
-        &u * coef - f.a.tr_mul(&w)
-    };
-    let want = Vector3::new(-r0[1], -r0[2], -r0[3]);
-    let mut dt = project(&solve3(&gram, &want), None);
-    let mut x: Vec<(usize, f64)> = Vec::new();
+        u.column_mut(a).scale_mut(1.0 / *n);
+    }
+    let rank = f.gram.rank();
+    let mut y = x0.clone();
+    // The template residual of the row on the survivors; the basis rows are met by x0 itself.
+    let mut want = Vector3::new(
+        -r0[1] / u_norms[0],
+        -r0[2] / u_norms[1],
+        -r0[3] / u_norms[2],
+    );
+    let mut rho = DVector::<f64>::zeros(rank);
+    let mut values = lost_values;
+    let mut row = row0;
     for round in 0..3 {
-        let mut w: Vec<(usize, f64)> = cur
-            .iter()
-            .enumerate()
-            .map(|(j, &i)| (i, f.sqrt_w[j] * dt[j]))
-            .collect();
-        for (e, &(_, b)) in w.iter_mut().zip(base0) {
-            e.1 += b;
+        let d = correction(f, &rho, &lost, &values, &u, &want)?;
+        for (j, yj) in y.iter_mut().enumerate() {
+            *yj += f.sqrt_w[j] * d[j];
         }
-        w.retain(|e| e.1 != 0.0);
-        let res = max_abs(&c.residual(&w, &t));
+        for &j in &lost {
+            y[j] = 0.0;
+        }
+        row = placed(&y);
+        let res = c.residual(&row, &t);
         fit.solves = round + 1;
-        fit.residual = res;
-        x = w;
-        if res <= params.tolerance {
+        fit.residual = max_abs(&res);
+        if fit.residual <= params.tolerance {
             break;
         }
-        // Refine: project the rounding left in the basis rows out again (dt - a^T g), then
-        // restore the template rows along Pi u.
-        let g = f.solve_one(&dt);
-        let ag: Vec<f64> = (0..3)
-            .map(|i| rows.iter().zip(g.iter()).map(|(a, b)| a[i] * b).sum())
+        // Refine: the same system for what is left, with the lost entries kept at zero. The
+        // scaled rows' residual, in the factor's whitened coordinates, is `L^-1 (-r_P / n_P)`.
+        let scaled: Vec<f64> = (0..f.row_norms.len())
+            .map(|i| {
+                let ci = if i == 0 { 0 } else { i + 3 };
+                if f.row_norms[i] > 0.0 {
+                    -res[ci] / f.row_norms[i]
+                } else {
+                    0.0
+                }
+            })
             .collect();
-        let got = u.tr_mul(&dt);
-        let miss = Vector3::new(
-            want[0] - (got[0] - ag[0]),
-            want[1] - (got[1] - ag[1]),
-            want[2] - (got[2] - ag[2]),
+        rho = DVector::from_vec(f.gram.forward(&scaled));
+        values = vec![0.0; lost.len()];
+        want = Vector3::new(
+            -res[1] / u_norms[0],
+            -res[2] / u_norms[1],
+            -res[3] / u_norms[2],
         );
-        let step = project(&solve3(&gram, &miss), Some(&g));
-        // dt - a^T g + Pi u c2 = dt + u c2 - a^T (g + y c2).
-        dt += step;
     }
     fit.support = s;
     fit.exact = fit.residual <= params.tolerance;
-    fit.dependent_constraints = f.a.nrows() - f.gram.rank();
+    fit.dependent_constraints = f.row_norms.len() - rank;
     if !fit.exact {
         return None;
     }
-    Some(finish(x, fit))
+    Some(finish(row, fit))
 }
 
 /// [`super::fit_regressor`] for a rig carried from `original` by the composed `provenance`
@@ -314,8 +371,9 @@ pub fn fit_regressor_cached(
                 .collect()
         })
         .collect();
-    // Joints whose original support survives and whose base row is moved: factor them.
+    // Joints whose carried base row misses a constraint need a fit: factor them.
     cache.prepare(original);
+    let carried = base.to_csr();
     let need: Vec<bool> = base0
         .iter()
         .enumerate()
@@ -323,14 +381,11 @@ pub fn fit_regressor_cached(
             if row.is_empty() || cache.joints[k].is_some() {
                 return false;
             }
-            let Some(x0) = row
-                .iter()
-                .map(|&(v, w)| survivor[v].map(|i| (i, w)))
-                .collect::<Option<Vec<_>>>()
-            else {
-                return false;
-            };
-            max_abs(&c.residual(&x0, &c.target(k))) > params.tolerance
+            let x: Vec<(usize, f64)> = carried
+                .outer_view(k)
+                .map(|r| r.iter().map(|(i, &w)| (i, w)).collect())
+                .unwrap_or_default();
+            max_abs(&c.residual(&x, &c.target(k))) > params.tolerance
         })
         .collect();
     let built: Vec<(usize, JointFactor)> = (0..base0.len())

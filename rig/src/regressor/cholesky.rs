@@ -131,6 +131,37 @@ impl PivotedCholesky {
         y
     }
 
+    /// `L^-1 A_P`: the rows of `a` at the pivots, in pivot order, whitened by the factor, so
+    /// the result `R` (`rank x a.ncols()`) has orthonormal rows spanning the kept rows of `a`
+    /// when `a a^T` is the factored matrix.
+    pub(crate) fn whiten_rows(&self, a: &DMatrix<f64>) -> DMatrix<f64> {
+        let r = self.rank();
+        let mut l = DMatrix::<f64>::zeros(r, r);
+        for k in 0..r {
+            for (j, &x) in self.row(k).iter().enumerate() {
+                l[(k, j)] = x;
+            }
+        }
+        let mut rows = DMatrix::<f64>::zeros(r, a.ncols());
+        for (k, &p) in self.pivots.iter().enumerate() {
+            rows.row_mut(k).copy_from(&a.row(p));
+        }
+        // Every diagonal entry of `l` is a positive pivot, so the solve cannot fail.
+        l.solve_lower_triangular_mut(&mut rows);
+        rows
+    }
+
+    /// `L^-1 b_P`: the forward half of a solve, in pivot order (length: the rank).
+    pub(crate) fn forward(&self, b: &[f64]) -> Vec<f64> {
+        let mut z: Vec<f64> = Vec::with_capacity(self.rank());
+        for (k, &p) in self.pivots.iter().enumerate() {
+            let row = self.row(k);
+            let s: f64 = row[..k].iter().zip(&z).map(|(l, zj)| l * zj).sum();
+            z.push((b[p] - s) / row[k]);
+        }
+        z
+    }
+
     /// [`Self::solve_many`] for one right-hand side.
     pub(crate) fn solve(&self, b: &[f64]) -> Vec<f64> {
         let wrapped: Vec<[f64; 1]> = b.iter().map(|&x| [x]).collect();
@@ -160,6 +191,23 @@ mod tests {
         for i in 0..3 {
             assert!((gy[i] - b[i]).abs() < 1e-12, "{i}: {}", gy[i]);
         }
+    }
+
+    #[test]
+    fn whitened_rows_are_orthonormal_and_span_the_kept_rows() {
+        let a = DMatrix::from_row_slice(
+            3,
+            4,
+            &[1.0, 2.0, 0.0, 1.0, 0.0, 1.0, 3.0, 1.0, 1.0, 3.0, 3.0, 2.0],
+        );
+        let f = PivotedCholesky::new(&(&a * a.transpose()), 1e-13);
+        let r = f.whiten_rows(&a);
+        assert_eq!(r.shape(), (2, 4));
+        let rrt = &r * r.transpose();
+        assert!((rrt - DMatrix::<f64>::identity(2, 2)).abs().max() < 1e-12);
+        // Every row of `a` (the third is the sum of the first two) lies in the span of `r`.
+        let back = &a - (&a * r.transpose()) * &r;
+        assert!(back.abs().max() < 1e-12, "{back}");
     }
 
     #[test]
