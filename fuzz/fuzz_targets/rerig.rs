@@ -152,12 +152,14 @@ fuzz_target!(|input: Input| {
             LimitGroup {
                 name: "a".into(),
                 regions: vec!["a".into()],
+                vertices: Vec::new(),
                 limit: limit_a,
                 locked: false,
             },
             LimitGroup {
                 name: "b".into(),
                 regions: vec!["b".into()],
+                vertices: Vec::new(),
                 limit: 0.0,
                 locked: true,
             },

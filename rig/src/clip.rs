@@ -42,6 +42,8 @@ pub struct LimitGroup {
     pub name: String,
     /// The model regions that make up the part (regions the model lacks are skipped).
     pub regions: Vec<String>,
+    /// Vertices of the part given by index, besides its regions (for models without regions).
+    pub vertices: Vec<u32>,
     /// The largest offset allowed, model units (non-negative).
     pub limit: f64,
     /// Whether the part's vertices are locked in the topology correction.
@@ -67,6 +69,7 @@ impl OffsetLimits {
         let group = |name: &str, regions: &[&str], limit: f64, locked: bool| LimitGroup {
             name: name.to_string(),
             regions: regions.iter().map(|r| r.to_string()).collect(),
+            vertices: Vec::new(),
             limit,
             locked,
         };
@@ -82,8 +85,47 @@ impl OffsetLimits {
         }
     }
 
+    /// One limit for every vertex, no parts and nothing locked: what a model without regions
+    /// gets when the user asks for it explicitly.
+    ///
+    /// ```
+    /// let l = rig::clip::OffsetLimits::uniform(0.05);
+    /// assert!(l.groups.is_empty());
+    /// assert_eq!(l.default_limit, 0.05);
+    /// ```
+    pub fn uniform(limit: f64) -> Self {
+        OffsetLimits {
+            groups: Vec::new(),
+            default_limit: limit,
+            mode: ClipMode::PerAxis,
+        }
+    }
+
     /// The name reported for vertices in no group.
     pub const DEFAULT_GROUP: &'static str = "face";
+
+    /// Checks the limits against `model`: every vertex index in range, and parts that name
+    /// regions only on a model that has regions (on one without, every vertex would silently
+    /// fall to [`Self::default_limit`]).
+    pub fn check_model(&self, model: &HeadModel) -> Result<(), ClipError> {
+        let n = model.n_vertices();
+        for g in &self.groups {
+            if let Some(&v) = g.vertices.iter().find(|&&v| v as usize >= n) {
+                return Err(ClipError::VertexOutOfRange {
+                    group: g.name.clone(),
+                    vertex: v as usize,
+                    vertices: n,
+                });
+            }
+        }
+        let names_regions = self.groups.iter().any(|g| !g.regions.is_empty());
+        if names_regions && model.regions().is_empty() {
+            return Err(ClipError::NoRegions {
+                default_limit: self.default_limit,
+            });
+        }
+        Ok(())
+    }
 
     /// Checks that every limit is finite and non-negative.
     pub fn check(&self) -> Result<(), ClipError> {
@@ -110,10 +152,13 @@ impl OffsetLimits {
         let mut group: Vec<Option<usize>> = vec![None; n];
         let mut locked = vec![false; n];
         for (gi, g) in self.groups.iter().enumerate() {
-            for r in &g.regions {
-                let Some(vs) = model.region(r) else { continue };
+            let from_regions = g.regions.iter().filter_map(|r| model.region(r));
+            for vs in from_regions.chain(std::iter::once(g.vertices.as_slice())) {
                 for &v in vs {
                     let v = v as usize;
+                    if v >= n {
+                        continue;
+                    }
                     if g.locked {
                         locked[v] = true;
                     }
@@ -179,6 +224,59 @@ pub struct ClipReport {
     pub locked: usize,
 }
 
+/// A part where clipping changed more than a given fraction of the vertices
+/// ([`ClipReport::warnings`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ClipWarning {
+    /// The part's name.
+    pub part: String,
+    /// Its limit.
+    pub limit: f64,
+    /// Vertices clipped.
+    pub clipped: usize,
+    /// Vertices in the part.
+    pub vertices: usize,
+    /// The longest offset given to a clipped vertex, before clipping.
+    pub max_input: f64,
+}
+
+impl std::fmt::Display for ClipWarning {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "part {:?}: {} of {} vertices clipped at {} (largest offset given {:.4})",
+            self.part, self.clipped, self.vertices, self.limit, self.max_input
+        )
+    }
+}
+
+impl ClipReport {
+    /// The parts where more than `fraction` of the vertices were clipped (`0.01`: more than
+    /// 1 %), in report order.
+    ///
+    /// ```
+    /// use rig::clip::{clip_offsets, OffsetLimits};
+    /// let head = rig::procedural::builtin_head();
+    /// let d = vec![[0.0, 0.01, 0.0]; head.n_vertices()];
+    /// let r = clip_offsets(head, &d, &OffsetLimits::meshlam()).unwrap().report;
+    /// let parts: Vec<String> = r.warnings(0.01).into_iter().map(|w| w.part).collect();
+    /// assert!(parts.contains(&"face".to_string()) && !parts.contains(&"hair".to_string()));
+    /// ```
+    pub fn warnings(&self, fraction: f64) -> Vec<ClipWarning> {
+        self.groups
+            .iter()
+            .filter(|g| g.clipped > 0 && g.clipped as f64 > fraction * g.vertices as f64)
+            .map(|g| ClipWarning {
+                part: g.name.clone(),
+                limit: g.limit,
+                clipped: g.clipped,
+                vertices: g.vertices,
+                max_input: g.max_clipped_input,
+            })
+            .collect()
+    }
+}
+
 /// Clipped offsets, the lock flags for the correction and the report.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ClippedOffsets {
@@ -206,6 +304,26 @@ pub enum ClipError {
     NonFinite {
         /// The vertex.
         vertex: usize,
+    },
+    /// The limits name regions but the model has none (a FLAME file without its masks).
+    #[error(
+        "the model has no part regions, so every vertex would be clipped at the face limit \
+         {default_limit}: give the model's regions (FLAME_masks.pkl), limits that name vertex \
+         sets, or one uniform limit"
+    )]
+    NoRegions {
+        /// The limit every vertex would get.
+        default_limit: f64,
+    },
+    /// A part names a vertex the model does not have.
+    #[error("part {group:?} names vertex {vertex}, the model has {vertices} vertices")]
+    VertexOutOfRange {
+        /// The part.
+        group: String,
+        /// The vertex.
+        vertex: usize,
+        /// The model's vertex count.
+        vertices: usize,
     },
     /// A limit is negative or not finite.
     #[error("limit of group {group:?} is {limit}; limits must be finite and non-negative")]
@@ -240,6 +358,7 @@ pub fn clip_offsets<T: Copy + Into<f64>>(
         });
     }
     limits.check()?;
+    limits.check_model(model)?;
     let a = limits.assign(model);
     let n_groups = limits.groups.len() + 1;
     let mut reports: Vec<GroupClipReport> = limits
@@ -321,6 +440,82 @@ mod tests {
             .collect()
     }
 
+    fn without_regions() -> HeadModel {
+        let mut parts = builtin_head().parts().clone();
+        parts.regions.clear();
+        HeadModel::new(parts).unwrap()
+    }
+
+    #[test]
+    fn a_model_without_regions_is_refused_unless_the_limits_need_none() {
+        let m = without_regions();
+        let d = vec![[0.0, 0.05, 0.0]; m.n_vertices()];
+        let e = clip_offsets(&m, &d, &OffsetLimits::meshlam()).unwrap_err();
+        assert_eq!(
+            e,
+            ClipError::NoRegions {
+                default_limit: 0.003
+            }
+        );
+        assert!(e.to_string().contains("no part regions"), "{e}");
+        // One uniform limit: nothing is refused, every vertex is in the default part.
+        let c = clip_offsets(&m, &d, &OffsetLimits::uniform(0.08)).unwrap();
+        assert_eq!(c.offsets, d);
+        assert_eq!(c.report.groups.len(), 1);
+        assert_eq!(c.report.groups[0].vertices, m.n_vertices());
+        // Parts given as vertex sets work without regions.
+        let mut limits = OffsetLimits::uniform(0.003);
+        limits.groups.push(LimitGroup {
+            name: "hair".into(),
+            regions: Vec::new(),
+            vertices: vec![0, 1, 2],
+            limit: 0.08,
+            locked: false,
+        });
+        let c = clip_offsets(&m, &d, &limits).unwrap();
+        assert_eq!(c.offsets[1], [0.0, 0.05, 0.0]);
+        assert_eq!(c.offsets[3], [0.0, 0.003, 0.0]);
+        assert_eq!(c.report.groups[0].vertices, 3);
+        limits.groups[0].vertices.push(m.n_vertices() as u32);
+        assert!(matches!(
+            clip_offsets(&m, &d, &limits),
+            Err(ClipError::VertexOutOfRange { vertex, .. }) if vertex == m.n_vertices()
+        ));
+    }
+
+    #[test]
+    fn warnings_name_the_parts_clipped_past_the_fraction() {
+        let head = builtin_head();
+        let n = head.n_vertices();
+        let hair = region("scalp");
+        // 6 cm everywhere: the face (3 mm) and the neck (2 cm) clip, the hair (8 cm) does not.
+        let d = vec![[0.0, 0.06, 0.0]; n];
+        let r = clip_offsets(head, &d, &OffsetLimits::meshlam())
+            .unwrap()
+            .report;
+        let w = r.warnings(0.01);
+        let parts: Vec<&str> = w.iter().map(|w| w.part.as_str()).collect();
+        assert!(
+            parts.contains(&"face") && parts.contains(&"neck"),
+            "{parts:?}"
+        );
+        assert!(!parts.contains(&"hair"), "{parts:?}");
+        for x in &w {
+            assert!(x.clipped as f64 > 0.01 * x.vertices as f64);
+            assert!((x.max_input - 0.06).abs() < 1e-12);
+            assert!(x.to_string().contains(&x.part));
+        }
+        // One hair vertex over its limit is under 1 % of the part: no warning for it.
+        let mut d = vec![[0.0; 3]; n];
+        d[hair[0]] = [0.0, 0.1, 0.0];
+        let r = clip_offsets(head, &d, &OffsetLimits::meshlam())
+            .unwrap()
+            .report;
+        assert_eq!(r.groups[0].clipped, 1);
+        assert!(r.warnings(0.01).is_empty());
+        assert_eq!(r.warnings(0.0).len(), 1);
+    }
+
     #[test]
     fn every_vertex_stays_within_its_parts_smallest_limit() {
         let head = builtin_head();
@@ -398,6 +593,7 @@ mod tests {
         limits.groups.push(LimitGroup {
             name: "tight".into(),
             regions: vec!["scalp".into()],
+            vertices: Vec::new(),
             limit: 0.01,
             locked: false,
         });

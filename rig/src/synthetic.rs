@@ -280,3 +280,57 @@ pub fn flame_size_head(seed: u64, extra: ExtraBases) -> HeadModel {
     parts.expression_basis = grow(head.expression_basis(), 100);
     HeadModel::new(parts).expect("the built-in head's parts with larger bases stay valid")
 }
+
+/// [`flame_size_head`] with noise components and a joint regressor as sparse as the published
+/// FLAME files': each joint is the mean of the twelve vertices nearest its rest position in the
+/// built-in head (ties to the lower index).
+///
+/// ```
+/// let m = rig::synthetic::flame_like_head(1);
+/// assert!(m.joint_regressor().outer_iterator().all(|r| r.nnz() == 12));
+/// assert_eq!((m.n_shape(), m.n_expression()), (300, 100));
+/// ```
+pub fn flame_like_head(seed: u64) -> HeadModel {
+    let model = flame_size_head(seed, ExtraBases::Noise);
+    let t = model.template();
+    let mut reg = TriMat::new((model.n_joints(), model.n_vertices()));
+    for (k, j) in model.rest_joints().iter().enumerate() {
+        let mut near: Vec<(f64, usize)> = t
+            .iter()
+            .enumerate()
+            .map(|(v, p)| {
+                let d = (p[0] - j[0]).powi(2) + (p[1] - j[1]).powi(2) + (p[2] - j[2]).powi(2);
+                (d, v)
+            })
+            .collect();
+        near.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        for &(_, v) in near.iter().take(12) {
+            reg.add_triplet(k, v, 1.0 / 12.0);
+        }
+    }
+    let mut parts = model.into_parts();
+    parts.joint_regressor = reg.to_csr();
+    HeadModel::new(parts).expect("a regressor over existing vertices keeps the model valid")
+}
+
+/// Offsets like a network's: [`hair_offsets`] of `amplitude` plus independent noise uniform in
+/// `+-noise` on every coordinate of every vertex (a seeded stream). Noise of a few millimetres
+/// folds faces all over the head, so the correction collapses hundreds of them.
+///
+/// ```
+/// let head = rig::procedural::builtin_head();
+/// let d = rig::synthetic::network_offsets(head, 0.06, 0.004, 3);
+/// let h = rig::synthetic::hair_offsets(head, 0.06);
+/// let gap = d.iter().zip(&h).flat_map(|(a, b)| (0..3).map(move |i| (a[i] - b[i]).abs()));
+/// assert!(gap.fold(0.0, f64::max) <= 0.004);
+/// ```
+pub fn network_offsets(model: &HeadModel, amplitude: f64, noise: f64, seed: u64) -> Vec<[f64; 3]> {
+    let mut d = hair_offsets(model, amplitude);
+    let mut rng = SplitMix64::new(seed);
+    for v in &mut d {
+        for x in v.iter_mut() {
+            *x += rng.symmetric(noise);
+        }
+    }
+    d
+}

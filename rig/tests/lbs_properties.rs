@@ -157,9 +157,15 @@ fn results_do_not_depend_on_the_thread_count() {
             .unwrap();
         pool.install(|| {
             let id = PreparedIdentity::new(m, &[0.3; 4]).unwrap();
+            // A single frame of a model this size runs its vertex ranges in parallel.
+            let single: Vec<_> = frames[..4]
+                .iter()
+                .map(|f| id.frame::<f64>(f).unwrap())
+                .collect();
             (
                 id.frames::<f64>(&frames).unwrap(),
                 forward_batch::<f32>(m, &params).unwrap(),
+                single,
             )
         })
     };

@@ -19,7 +19,8 @@
 //! The limits file (JSON; every key optional, unknown keys refused):
 //! `{"mode": "per-axis" | "norm", "default": 0.003, "groups": [{"name": "hair", "regions":
 //! ["scalp"], "limit": 0.08, "locked": false}, ...]}`; without `groups`, the paper's groups of
-//! [`rig::clip::OffsetLimits::meshlam`].
+//! [`rig::clip::OffsetLimits::meshlam`]. A group may name vertex indices (`"vertices": [0, 1,
+//! ...]`) besides or instead of regions, which is how a model without regions gets parts.
 //!
 //! The output is the open npz layout of [`crate::model_io`] (so `meshlam pose` and FLAME code
 //! animate it) plus `provenance_data`, `provenance_indices`, `provenance_indptr`,
@@ -185,7 +186,10 @@ struct LimitsFile {
 #[serde(deny_unknown_fields)]
 struct GroupFile {
     name: String,
+    #[serde(default)]
     regions: Vec<String>,
+    #[serde(default)]
+    vertices: Vec<u32>,
     limit: f64,
     #[serde(default)]
     locked: bool,
@@ -221,6 +225,7 @@ pub fn read_limits(path: &Path) -> Result<OffsetLimits, CliError> {
             .map(|g| LimitGroup {
                 name: g.name,
                 regions: g.regions,
+                vertices: g.vertices,
                 limit: g.limit,
                 locked: g.locked,
             })

@@ -25,6 +25,12 @@ use blocks::{block_offsets, skin_block, BlockData, Elem, FrameBlocks, SkinInputs
 use nalgebra::{Matrix3, Matrix4, Vector3};
 use rayon::prelude::*;
 
+/// Models with at least this many vertices pose a single frame on all of rayon's threads.
+const PARALLEL_FRAME_VERTICES: usize = 2048;
+
+/// Vertices per parallel task of a single frame (a whole number of blocks).
+const PARALLEL_FRAME_CHUNK: usize = 64 * LANES;
+
 /// Why a parameter set cannot be posed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum LbsError {
@@ -473,14 +479,16 @@ impl<'m> PreparedIdentity<'m> {
         Ok(())
     }
 
-    /// Poses one frame, single-threaded.
+    /// Poses one frame (vertex ranges on all of rayon's threads for models of 2048 vertices
+    /// or more; the same bits for any thread count).
     pub fn frame<T: Real>(&self, frame: &Frame) -> Result<Posed<T>, LbsError> {
         let mut vertices = vec![[T::default(); 3]; self.model.n_vertices()];
         let joints = self.frame_into(frame, &mut vertices)?;
         Ok(Posed { vertices, joints })
     }
 
-    /// Poses one frame into a caller's buffer of `N` vertices, single-threaded.
+    /// Poses one frame into a caller's buffer of `N` vertices (threads as in
+    /// [`PreparedIdentity::frame`]).
     ///
     /// ```
     /// use rig::lbs::{Frame, PreparedIdentity};
@@ -500,7 +508,7 @@ impl<'m> PreparedIdentity<'m> {
     }
 
     /// Poses one frame into a caller's buffer of `N` vertices with a reusable workspace (which
-    /// then holds the posed joints), single-threaded: no allocation once the workspace has been
+    /// then holds the posed joints): no allocation once the workspace has been
     /// used with this model. The vertices are exactly [`PreparedIdentity::frame`]'s.
     ///
     /// ```
@@ -534,12 +542,29 @@ impl<'m> PreparedIdentity<'m> {
         self.check_output(out)?;
         self.setup(frame, ws)?;
         let fb = self.model.frame_blocks();
-        arch.dispatch(FramePass {
-            id: self,
-            fb,
-            ws,
-            out,
-        });
+        let ws = &*ws;
+        if out.len() >= PARALLEL_FRAME_VERTICES && rayon::current_num_threads() > 1 {
+            // Vertex ranges in parallel: every vertex is computed exactly as in one pass.
+            out.par_chunks_mut(PARALLEL_FRAME_CHUNK)
+                .enumerate()
+                .for_each(|(c, chunk)| {
+                    arch.dispatch(FramePass {
+                        id: self,
+                        fb,
+                        ws,
+                        out: chunk,
+                        first_block: c * PARALLEL_FRAME_CHUNK / LANES,
+                    })
+                });
+        } else {
+            arch.dispatch(FramePass {
+                id: self,
+                fb,
+                ws,
+                out,
+                first_block: 0,
+            });
+        }
         check_posed(0, out)
     }
 
@@ -553,10 +578,12 @@ impl<'m> PreparedIdentity<'m> {
         fb: &FrameBlocks,
         ws: &FrameWorkspace,
         out: &mut [[T; 3]],
+        first_block: usize,
     ) {
         let l = fb.n_components();
         let inputs = ws.skin_inputs(self.model);
-        for (b, o) in out.chunks_mut(LANES).enumerate() {
+        for (i, o) in out.chunks_mut(LANES).enumerate() {
+            let b = first_block + i;
             let offsets = block_offsets(&data[b * l * ROWS..(b + 1) * l * ROWS], &ws.coef);
             let shaped = &self.shaped_blocks[b * ROWS..(b + 1) * ROWS];
             skin_block(shaped, &offsets, fb.block_weights(b), &inputs, b * LANES, o);
@@ -573,6 +600,8 @@ struct FramePass<'a, 'm, T> {
     fb: &'a FrameBlocks,
     ws: &'a FrameWorkspace,
     out: &'a mut [[T; 3]],
+    /// The block of `out[0]`.
+    first_block: usize,
 }
 
 impl<T: Real> pulp::WithSimd for FramePass<'_, '_, T> {
@@ -581,8 +610,14 @@ impl<T: Real> pulp::WithSimd for FramePass<'_, '_, T> {
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, _simd: S) {
         match self.fb.data() {
-            BlockData::F32(d) => self.id.vertex_pass(d, self.fb, self.ws, self.out),
-            BlockData::F64(d) => self.id.vertex_pass(d, self.fb, self.ws, self.out),
+            BlockData::F32(d) => {
+                self.id
+                    .vertex_pass(d, self.fb, self.ws, self.out, self.first_block)
+            }
+            BlockData::F64(d) => {
+                self.id
+                    .vertex_pass(d, self.fb, self.ws, self.out, self.first_block)
+            }
         }
     }
 }
@@ -609,7 +644,7 @@ fn add_matvec(y: &mut [f64], m: &[f64], c: &[f64]) {
 }
 
 /// The full forward pass for one parameter set (identity, expression, pose, translation,
-/// eyelids), single-threaded.
+/// eyelids) (threads as in [`PreparedIdentity::frame`]).
 ///
 /// ```
 /// use rig::lbs::{forward, Params};
