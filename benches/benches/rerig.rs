@@ -6,6 +6,10 @@
 //!   calls (a training loop's steady state), on the built-in head and on the same head with
 //!   FLAME's 300 + 100 components (`rig::synthetic::flame_size_head`, noise components);
 //! - `rerig_step/flame_size`: the first call's cost at FLAME size (the factorisation included);
+//! - `rerig_step_cached/flame_like_noisy`: FLAME's counts with a 12-vertex regressor per joint
+//!   (`rig::synthetic::flame_like_head`) and a network-like field (6 cm of hair plus 4 mm of
+//!   per-vertex noise, `rig::synthetic::network_offsets`), whose correction collapses hundreds
+//!   of folds, so the cached fit works around lost vertices;
 //! - `rerig_step_cached/flame_template`: when `FLAME_TEMPLATE_OBJ` names the FLAME template OBJ,
 //!   a synthetic rig on its 5023 vertices (400 noise components, 36 correctives, joints at
 //!   eight template vertices each, no regions: one limit of 0.08 everywhere); skipped without it.
@@ -18,7 +22,9 @@ use rig::clip::OffsetLimits;
 use rig::model::{Basis, HeadModel, HeadModelParts};
 use rig::regressor::{JointTargets, RegressorCache};
 use rig::rerig::{rerig_step, rerig_step_in, Lineage, RerigParams};
-use rig::synthetic::{flame_size_head, hair_offsets, ExtraBases, SplitMix64};
+use rig::synthetic::{
+    flame_like_head, flame_size_head, hair_offsets, network_offsets, ExtraBases, SplitMix64,
+};
 use sprs::TriMat;
 use std::hint::black_box;
 
@@ -65,7 +71,16 @@ fn flame_template_rig(path: &str) -> Option<HeadModel> {
 }
 
 fn cached(c: &mut Criterion, name: &str, model: &HeadModel, params: &RerigParams) {
-    let d = hair_offsets(model, 0.05);
+    cached_with(c, name, model, &hair_offsets(model, 0.05), params);
+}
+
+fn cached_with(
+    c: &mut Criterion,
+    name: &str,
+    model: &HeadModel,
+    d: &[[f64; 3]],
+    params: &RerigParams,
+) {
     let targets = JointTargets::of(model);
     let identity = rig::carry::identity(model.n_vertices());
     let mut cache = RegressorCache::new();
@@ -78,7 +93,7 @@ fn cached(c: &mut Criterion, name: &str, model: &HeadModel, params: &RerigParams
                 provenance: &identity,
                 cache: &mut cache,
             };
-            black_box(rerig_step_in(model, &d, &targets, params, lineage).expect("step"))
+            black_box(rerig_step_in(model, d, &targets, params, lineage).expect("step"))
         })
     });
     group.finish();
@@ -104,6 +119,9 @@ fn rerig(c: &mut Criterion) {
     group.finish();
     cached(c, "builtin", head, &params);
     cached(c, "flame_size", &big, &params);
+    let like = flame_like_head(1);
+    let noisy = network_offsets(&like, 0.06, 0.004, 7);
+    cached_with(c, "flame_like_noisy", &like, &noisy, &params);
     match std::env::var("FLAME_TEMPLATE_OBJ") {
         Ok(path) => match flame_template_rig(&path) {
             Some(m) => {

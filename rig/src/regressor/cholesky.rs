@@ -146,8 +146,21 @@ impl PivotedCholesky {
         for (k, &p) in self.pivots.iter().enumerate() {
             rows.row_mut(k).copy_from(&a.row(p));
         }
-        // Every diagonal entry of `l` is a positive pivot, so the solve cannot fail.
-        l.solve_lower_triangular_mut(&mut rows);
+        // Blocked forward substitution: each block of rows first takes the product with the
+        // rows already solved (a matrix product), then a small triangular solve.
+        const BLOCK: usize = 64;
+        let mut b0 = 0;
+        while b0 < r {
+            let nb = BLOCK.min(r - b0);
+            let (done, mut todo) = rows.rows_range_pair_mut(0..b0, b0..b0 + nb);
+            if b0 > 0 {
+                todo.gemm(-1.0, &l.view((b0, 0), (nb, b0)), &done, 1.0);
+            }
+            // Every diagonal entry of `l` is a positive pivot, so the solve cannot fail.
+            l.view((b0, b0), (nb, nb))
+                .solve_lower_triangular_mut(&mut todo);
+            b0 += nb;
+        }
         rows
     }
 
@@ -208,6 +221,19 @@ mod tests {
         // Every row of `a` (the third is the sum of the first two) lies in the span of `r`.
         let back = &a - (&a * r.transpose()) * &r;
         assert!(back.abs().max() < 1e-12, "{back}");
+    }
+
+    #[test]
+    fn whitened_rows_are_orthonormal_over_several_blocks() {
+        let mut rng = meshcore::random::SplitMix64::new(3);
+        let a = DMatrix::from_fn(150, 230, |_, _| rng.symmetric(1.0));
+        let f = PivotedCholesky::new(&(&a * a.transpose()), 1e-13);
+        assert_eq!(f.rank(), 150);
+        let r = f.whiten_rows(&a);
+        let rrt = &r * r.transpose();
+        assert!((rrt - DMatrix::<f64>::identity(150, 150)).abs().max() < 1e-9);
+        let back = &a - (&a * r.transpose()) * &r;
+        assert!(back.abs().max() < 1e-9);
     }
 
     #[test]
