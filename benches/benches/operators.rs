@@ -37,7 +37,7 @@ fn operators(c: &mut Criterion) {
         })
     });
     // The query points `meshlam bench closest` draws by default.
-    let q = netbridge::cli::closest::bench_points(&v, 100_000);
+    let q = netbridge::pipeline::bench_points(&v, 100_000);
     g.bench_function("closest_100K_with_build", |b| {
         b.iter(|| {
             FaceBvh::new(black_box(&v), &f)

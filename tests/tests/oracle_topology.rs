@@ -384,7 +384,7 @@ fn clean_for(fx: &Fixture, unseen: &str) -> bool {
 fn inspect_json_matches_the_oracles() {
     let mut problems = Vec::new();
     for fx in load_fixtures() {
-        let v = match netbridge::cli::inspect::report_json(&fx.obj) {
+        let v = match netbridge::pipeline::inspect_file(&fx.obj) {
             Ok(v) => v,
             Err(e) => {
                 problems.push(format!("{}: inspect --json failed: {e}", fx.name));

@@ -1,6 +1,6 @@
 //! NumPy arrays in and out: borrowed float64 points, widened float32, integer faces, CSR parts.
 
-use crate::MeshlamError;
+use crate::{InputError, MeshError, RigError};
 use numpy::ndarray::{Array1, Array2, Array3};
 use numpy::{PyArray1, PyArray2, PyArray3, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
@@ -248,7 +248,18 @@ pub(crate) fn bounded(name: &str, count: Option<usize>) -> PyResult<usize> {
     }
 }
 
-/// An engine error as `MeshlamError`.
-pub(crate) fn engine(e: impl std::fmt::Display) -> PyErr {
-    MeshlamError::new_err(e.to_string())
+/// An engine error as the `MeshlamError` subclass of its kind: `MeshError` for a refused mesh,
+/// `RigError` for a refused rig, `InputError` for a file, tensor or argument (see
+/// [`netbridge::pipeline::Error`]).
+pub(crate) fn engine(e: impl Into<netbridge::pipeline::Error>) -> PyErr {
+    use netbridge::pipeline::Error;
+    let e = e.into();
+    let message = e.to_string();
+    match e {
+        Error::Mesh { .. } => MeshError::new_err(message),
+        Error::Rig { .. } => RigError::new_err(message),
+        Error::Io { .. } | Error::Tensor { .. } | Error::File { .. } | Error::Input(_) => {
+            InputError::new_err(message)
+        }
+    }
 }

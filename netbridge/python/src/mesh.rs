@@ -57,7 +57,7 @@ fn correct_topology<'py>(
     let ref_rows = r.as_ref().map(|r| r.rows()).transpose()?;
     let (v, f, r, l) = (&*rows, &f, ref_rows.as_deref(), l.as_deref());
     let c = py
-        .detach(|| netbridge::cli::correct::correct_arrays(v, f, max_edge, r, l))
+        .detach(|| netbridge::pipeline::correct_arrays(v, f, max_edge, r, l))
         .map_err(engine)?;
     let (pos, tri) = c.mesh.to_triangles();
     let faces_py = faces_out(py, &tri);
@@ -83,7 +83,7 @@ fn inspect<'py>(
     let f = raw_faces(faces_in, "faces")?;
     let rows = v.rows()?;
     let report = py
-        .detach(|| netbridge::cli::inspect::inspect_arrays(&rows, &f))
+        .detach(|| netbridge::pipeline::inspect_arrays(&rows, &f))
         .map_err(engine)?;
     Ok(report.to_string())
 }
@@ -108,7 +108,7 @@ fn repair<'py>(
     let f = raw_faces(faces_in, "faces")?;
     let rows = v.rows()?;
     let (r, report) = py
-        .detach(|| netbridge::cli::repair::repair_arrays(&rows, &f))
+        .detach(|| netbridge::pipeline::repair_arrays(&rows, &f))
         .map_err(engine)?;
     let (pos, tri) = r.mesh.to_triangles();
     let widen = |m: &[u32]| m.iter().map(|&x| i64::from(x)).collect::<Vec<_>>();
@@ -146,13 +146,13 @@ fn isotropic_remesh<'py>(
     let v = points(vertices, "vertices")?;
     let f = faces(faces_in, "faces")?;
     let rows = v.rows()?;
-    let mut options = netbridge::cli::remesh::RemeshOptions::new(target_edge);
+    let mut options = netbridge::pipeline::RemeshOptions::new(target_edge);
     options.params.iterations = iterations;
     options.params.feature_angle_deg = feature_angle;
     options.params.surface_tolerance = Some(surface_tolerance);
     options.params.keep_seams = keep_seams;
     let (mesh, p, report) = py
-        .detach(|| netbridge::cli::remesh::remesh_arrays(&rows, &f, &options))
+        .detach(|| netbridge::pipeline::remesh_arrays(&rows, &f, &options))
         .map_err(engine)?;
     let (pos, tri) = mesh.to_triangles();
     Ok((
@@ -191,7 +191,7 @@ fn continuous_remesh_step<'py>(
     let rows = v.rows()?;
     let s = py
         .detach(|| {
-            netbridge::cli::remesh::continuous_step_arrays(&rows, &f, lengths, l.as_deref(), flip)
+            netbridge::pipeline::continuous_step_arrays(&rows, &f, lengths, l.as_deref(), flip)
         })
         .map_err(engine)?;
     let (pos, tri) = s.mesh.to_triangles();
@@ -377,12 +377,12 @@ fn bench_correct_topology<'py>(
         (0..repeat)
             .map(|_| {
                 let t = std::time::Instant::now();
-                let c = netbridge::cli::correct::correct_arrays(v, f, max_edge, r, None)?;
+                let c = netbridge::pipeline::correct_arrays(v, f, max_edge, r, None)?;
                 let out = c.mesh.to_triangles();
                 std::hint::black_box((out, c.provenance, c.corner_provenance));
                 Ok(t.elapsed().as_secs_f64())
             })
-            .collect::<Result<Vec<f64>, netbridge::cli::CliError>>()
+            .collect::<Result<Vec<f64>, netbridge::pipeline::Error>>()
     })
     .map_err(engine)
 }

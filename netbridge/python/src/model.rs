@@ -5,7 +5,7 @@ use crate::convert::{
     batch_out, bounded, csr_out, engine, faces_out, points, points_out, vec_out, CsrParts,
 };
 use netbridge::avatar::{build_avatar, AvatarOptions, Clip, Texture};
-use netbridge::cli::rerig::{run_loop_cached, step_json, RerigOptions};
+use netbridge::pipeline::{run_loop_cached, step_json, RerigOptions};
 use numpy::{PyArray2, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;

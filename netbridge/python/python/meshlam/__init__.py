@@ -4,7 +4,9 @@ Vertex-like arguments are ``(N, 3)`` float64 arrays (read in place, no copy) or 
 arrays (widened exactly); face arguments are ``(F, 3)`` integer arrays. Objects that are not NumPy
 arrays but implement ``__dlpack__`` (torch, JAX, CuPy host arrays) are viewed through
 ``numpy.from_dlpack`` without a copy. Wrong shapes and dtypes raise ``ValueError`` naming the
-argument; what the engine refuses raises :class:`MeshlamError` (a ``ValueError``). Outputs are
+argument; what the engine refuses raises a subclass of :class:`MeshlamError` (a ``ValueError``):
+:class:`InputError` for a file, tensor or argument it cannot use, :class:`MeshError` for a refused
+mesh, :class:`RigError` for a refused rig or a rig operation that failed. Outputs are
 NumPy arrays that own the engine's buffers; sparse outputs are ``scipy.sparse.csr_matrix``.
 The work runs with the GIL released, on float64 inputs read in place: do not modify an input
 array from another thread while a call that reads it runs.
@@ -27,10 +29,13 @@ import numpy as np
 import scipy.sparse as sp
 
 from . import _native
-from ._native import MeshlamError
+from ._native import InputError, MeshError, MeshlamError, RigError
 
 __all__ = [
     "MeshlamError",
+    "InputError",
+    "MeshError",
+    "RigError",
     "Correction",
     "correct_topology",
     "inspect",

@@ -6,7 +6,18 @@ import numpy as np
 
 CsrParts = tuple[np.ndarray, np.ndarray, np.ndarray, tuple[int, int]]
 
-class MeshlamError(ValueError): ...
+class MeshlamError(ValueError):
+    """An input the engine refused, or an operation that could not complete."""
+
+class InputError(MeshlamError):
+    """A file, tensor or argument the engine cannot use (unreadable, wrong format, shape or value)."""
+
+class MeshError(MeshlamError):
+    """A mesh the engine refused, or a mesh operation that could not complete."""
+
+class RigError(MeshlamError):
+    """A rig the engine refused, or a rig operation (posing, the refinement loop, the transfer,
+    the glTF export) that could not complete."""
 
 def correct_topology(
     vertices: np.ndarray,

@@ -1,27 +1,27 @@
 //! `meshlam bench OP ...`: times one operation in-process and prints
 //! `{"op", "repeat", "median_seconds", "min_seconds"}` as JSON.
 
-use super::CliError;
+use crate::output::CliError;
 use std::time::Instant;
 
 /// The timing result printed by every `meshlam bench` op.
 #[derive(Debug, Clone, serde::Serialize)]
-pub struct BenchReport {
+pub(crate) struct BenchReport {
     /// The op's name, e.g. `build`.
-    pub op: String,
+    pub(crate) op: String,
     /// How many timed repetitions were run.
-    pub repeat: usize,
+    pub(crate) repeat: usize,
     /// Median wall time of one repetition.
-    pub median_seconds: f64,
+    pub(crate) median_seconds: f64,
     /// Fastest repetition.
-    pub min_seconds: f64,
+    pub(crate) min_seconds: f64,
 }
 
 /// Runs `f` once to warm up, then `repeat` times, and returns the timing report.
-pub fn time_op<T>(
+pub(crate) fn time_op<T, E: Into<CliError>>(
     op: &str,
     repeat: usize,
-    mut f: impl FnMut() -> Result<T, CliError>,
+    mut f: impl FnMut() -> Result<T, E>,
 ) -> Result<BenchReport, CliError> {
     /// More repetitions than anyone waits for: refused instead of allocated.
     const MAX_REPEAT: usize = 1_000_000;
@@ -33,11 +33,11 @@ pub fn time_op<T>(
     if repeat == 0 {
         return Err(CliError::Invalid("--repeat must be at least 1".into()));
     }
-    std::hint::black_box(f()?);
+    std::hint::black_box(f().map_err(Into::into)?);
     let mut times = Vec::with_capacity(repeat);
     for _ in 0..repeat {
         let start = Instant::now();
-        let out = f()?;
+        let out = f().map_err(Into::into)?;
         times.push(start.elapsed().as_secs_f64());
         std::hint::black_box(out);
     }
@@ -65,7 +65,7 @@ pub(crate) fn median_and_min(mut times: Vec<f64>) -> (f64, f64) {
 
 /// Arguments of `meshlam bench`.
 #[derive(Debug, clap::Args)]
-pub struct BenchArgs {
+pub(crate) struct BenchArgs {
     #[command(subcommand)]
     op: BenchOp,
 }
@@ -90,7 +90,7 @@ enum BenchOp {
     /// Rasterization of a mesh or posed model through a camera (loading not timed).
     Rasterize(super::rasterize::BenchRasterizeArgs),
     /// The unwrap of a photo into a UV atlas (loading, raster and texel map not timed).
-    Unwrap(super::texture::BenchUnwrapArgs),
+    Unwrap(super::unwrap::BenchUnwrapArgs),
     /// Isotropic remeshing (import not timed).
     Remesh(super::remesh::BenchRemeshArgs),
     /// The refinement loop on a rig: clip, correct, carry, refit the regressor.
@@ -99,7 +99,7 @@ enum BenchOp {
 
 /// Arguments of `meshlam bench build`.
 #[derive(Debug, clap::Args)]
-pub struct BuildArgs {
+pub(crate) struct BuildArgs {
     /// The mesh file (OBJ).
     mesh: std::path::PathBuf,
     /// Timed repetitions.
@@ -108,7 +108,7 @@ pub struct BuildArgs {
 }
 
 /// Runs `meshlam bench`.
-pub fn run(args: BenchArgs) -> Result<(), CliError> {
+pub(crate) fn run(args: BenchArgs) -> Result<(), CliError> {
     let report = match args.op {
         // Dispatch: one line each.
         BenchOp::Build(a) => bench_build(a)?,
@@ -119,15 +119,11 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
         BenchOp::Lbs(a) => super::pose::bench_lbs(a)?,
         BenchOp::Mass(a) => super::operator::bench_mass(a)?,
         BenchOp::Rasterize(a) => super::rasterize::bench_rasterize(a)?,
-        BenchOp::Unwrap(a) => super::texture::bench_unwrap(a)?,
+        BenchOp::Unwrap(a) => super::unwrap::bench(a)?,
         BenchOp::Remesh(a) => super::remesh::bench_remesh(a)?,
         BenchOp::Rerig(a) => super::rerig::bench_rerig(a)?,
     };
-    crate::cli::out!(
-        "{}",
-        serde_json::to_string(&report).map_err(CliError::other)?
-    )?;
-    Ok(())
+    crate::output::print_json(&report)
 }
 
 fn bench_build(args: BuildArgs) -> Result<BenchReport, CliError> {

@@ -1,10 +1,11 @@
 //! `meshlam convert-model MODEL OUT.npz|OUT.safetensors [--masks M.pkl] [--texture T.npz]
 //! [--eyelids L.npy R.npy]`: writes a model (`builtin`, a FLAME pickle or the open layout) in the
-//! open layout of [`crate::model_io`], which numpy and FLAME code read directly (as an npz, or
+//! open layout of [`netbridge::model_io`], which numpy and FLAME code read directly (as an npz, or
 //! as a safetensors file with the same keys).
 
-use super::CliError;
-use crate::model_io::{load_model_with, write_model_file, SideFiles};
+use crate::output::CliError;
+use netbridge::model_io::{load_model_with, write_model_file, SideFiles};
+use netbridge::pipeline;
 use std::path::PathBuf;
 
 /// Arguments of `meshlam convert-model`.
@@ -37,9 +38,9 @@ pub fn run(args: ConvertModelArgs) -> Result<(), CliError> {
         texture: args.texture,
         eyelids,
     };
-    let model = load_model_with(&args.model, &side).map_err(CliError::other)?;
-    write_model_file(&args.out, &model).map_err(CliError::other)?;
-    crate::cli::out!(
+    let model = load_model_with(&args.model, &side).map_err(pipeline::Error::from)?;
+    write_model_file(&args.out, &model).map_err(pipeline::Error::from)?;
+    out!(
         "wrote {}: {} vertices, {} faces, {} shape + {} expression components, {} joints, {} regions{}{}",
         args.out.display(),
         model.n_vertices(),

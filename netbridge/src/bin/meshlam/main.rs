@@ -1,8 +1,30 @@
-//! The `meshlam` command line. Each subcommand's arguments and logic live in
-//! `netbridge::cli::<name>`; this file only dispatches and turns errors into exit codes.
+//! The `meshlam` command line. Each subcommand has a module here with its arguments, what it
+//! prints and its `bench` op; the work itself is [`netbridge::pipeline`]'s. This file only
+//! dispatches and turns errors into exit codes.
+
+#[macro_use]
+mod output;
+
+mod avatar;
+mod bench;
+mod closest;
+mod convert_model;
+mod correct;
+mod demo;
+mod inspect;
+mod operator;
+mod pose;
+mod progress;
+mod rasterize;
+mod remesh;
+mod render;
+mod repair;
+mod rerig;
+mod transfer;
+mod unwrap;
 
 use clap::{Parser, Subcommand};
-use netbridge::cli::{self, CliError};
+use output::CliError;
 use std::process::ExitCode;
 
 /// Every subcommand allocates and frees arrays of megabytes per call (a corrected mesh, its
@@ -42,58 +64,58 @@ struct Cli {
 enum Command {
     // Subcommands: one line each, in alphabetical order.
     /// Offsets in, animatable glTF avatar out: clip, correct, carry the rig, export.
-    Avatar(cli::avatar::AvatarArgs),
+    Avatar(avatar::AvatarArgs),
     /// Times one operation in-process and prints JSON.
-    Bench(cli::bench::BenchArgs),
+    Bench(bench::BenchArgs),
     /// Closest points of a mesh to query points (.npy) into an .npz.
-    Closest(cli::closest::ClosestArgs),
+    Closest(closest::ClosestArgs),
     /// Writes a model (builtin, FLAME .pkl or .npz) in the open npz layout numpy/FLAME code reads.
-    ConvertModel(cli::convert_model::ConvertModelArgs),
+    ConvertModel(convert_model::ConvertModelArgs),
     /// The paper's topology correction: splits long edges, resolves folds and tiny faces.
-    Correct(cli::correct::CorrectArgs),
+    Correct(correct::CorrectArgs),
     /// The main job on the built-in head: a hair-like field, 2 iterations, a painted, animated glTF.
-    Demo(cli::demo::DemoArgs),
+    Demo(demo::DemoArgs),
     /// Prints the defect report of a mesh file (OBJ), computed on the raw face list.
-    Inspect(cli::inspect::InspectArgs),
+    Inspect(inspect::InspectArgs),
     /// Writes a differential operator (Laplacian or mass matrix) as a scipy CSR .npz.
-    Operator(cli::operator::OperatorArgs),
+    Operator(operator::OperatorArgs),
     /// Poses a head model (builtin, FLAME .pkl or .npz) and writes an OBJ with UVs or an .npy.
-    Pose(cli::pose::PoseArgs),
+    Pose(pose::PoseArgs),
     /// Face id, barycentrics and depth per pixel of a mesh or posed model seen by a camera.
-    Rasterize(cli::rasterize::RasterizeArgs),
+    Rasterize(rasterize::RasterizeArgs),
     /// Isotropic remeshing (Botsch & Kobbelt) with the provenance of every output vertex.
-    Remesh(cli::remesh::RemeshArgs),
+    Remesh(remesh::RemeshArgs),
     /// Repairs a mesh file (OBJ) into a valid mesh and reports every repair.
-    Repair(cli::repair::RepairArgs),
+    Repair(repair::RepairArgs),
     /// Offsets in, rig out: clip, deform, correct the topology, carry the rig, refit the joints.
-    Rerig(cli::rerig::RerigArgs),
+    Rerig(rerig::RerigArgs),
     /// Renders a mesh or posed model through a camera to a PNG: textured, or flat-shaded.
-    Render(cli::texture::RenderArgs),
+    Render(render::RenderArgs),
     /// Carries a rig onto a mesh of any topology (robust skin-weight transfer of every channel).
-    Transfer(cli::transfer::TransferArgs),
+    Transfer(transfer::TransferArgs),
     /// Bakes a photo into the UV atlas of a mesh or posed model seen by the photo's camera.
-    Unwrap(cli::texture::UnwrapArgs),
+    Unwrap(unwrap::UnwrapArgs),
 }
 
 fn run(cli: Cli) -> Result<(), CliError> {
     match cli.command {
         // Dispatch: one line each, in the same order as above.
-        Command::Avatar(args) => cli::avatar::run(args),
-        Command::Bench(args) => cli::bench::run(args),
-        Command::Closest(args) => cli::closest::run(args),
-        Command::ConvertModel(args) => cli::convert_model::run(args),
-        Command::Correct(args) => cli::correct::run(args),
-        Command::Demo(args) => cli::demo::run(args),
-        Command::Inspect(args) => cli::inspect::run(args),
-        Command::Operator(args) => cli::operator::run(args),
-        Command::Pose(args) => cli::pose::run(args),
-        Command::Remesh(args) => cli::remesh::run(args),
-        Command::Repair(args) => cli::repair::run(args),
-        Command::Rasterize(args) => cli::rasterize::run(args),
-        Command::Rerig(args) => cli::rerig::run(args),
-        Command::Render(args) => cli::texture::run_render(args),
-        Command::Transfer(args) => cli::transfer::run(args),
-        Command::Unwrap(args) => cli::texture::run_unwrap(args),
+        Command::Avatar(args) => avatar::run(args),
+        Command::Bench(args) => bench::run(args),
+        Command::Closest(args) => closest::run(args),
+        Command::ConvertModel(args) => convert_model::run(args),
+        Command::Correct(args) => correct::run(args),
+        Command::Demo(args) => demo::run(args),
+        Command::Inspect(args) => inspect::run(args),
+        Command::Operator(args) => operator::run(args),
+        Command::Pose(args) => pose::run(args),
+        Command::Remesh(args) => remesh::run(args),
+        Command::Repair(args) => repair::run(args),
+        Command::Rasterize(args) => rasterize::run(args),
+        Command::Rerig(args) => rerig::run(args),
+        Command::Render(args) => render::run(args),
+        Command::Transfer(args) => transfer::run(args),
+        Command::Unwrap(args) => unwrap::run(args),
     }
 }
 

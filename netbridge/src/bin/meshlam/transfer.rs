@@ -1,25 +1,10 @@
 //! `meshlam transfer SOURCE TARGET.obj --out RIG.npz [--smoothing-passes N] [--json]`: carries
-//! the rig of `SOURCE` (`builtin`, a FLAME `.pkl`, or an open-layout `.npz` such as a
-//! `meshlam rerig` output) onto a mesh of any topology by robust skin-weight transfer of every
-//! channel (see [`rig::transfer`]), and writes the new rig in the open npz layout. The target's
-//! positions become the template; its UVs, when every face corner has one, become the rig's.
-//!
-//! ```no_run
-//! use std::path::Path;
-//! let report = netbridge::cli::transfer::transfer_files(
-//!     "builtin", Path::new("scan.obj"), Path::new("rig.npz"), &Default::default(),
-//! ).unwrap();
-//! println!("{} of {} vertices matched", report["matched"], report["vertices"]);
-//! ```
+//! the rig of `SOURCE` onto a mesh of any topology ([`netbridge::pipeline::transfer_files`]).
 
-use super::inspect::obj_error;
-use super::CliError;
-use crate::model_io::{load_model, write_model_npz};
-use rig::model::UvLayout;
-use rig::transfer::{transfer_rig, TransferParams};
-use serde_json::{json, Value};
-use std::path::{Path, PathBuf};
-use std::time::Instant;
+use crate::output::{print_json, CliError};
+use netbridge::pipeline;
+use rig::transfer::TransferParams;
+use std::path::PathBuf;
 
 /// Arguments of `meshlam transfer`.
 #[derive(Debug, clap::Args)]
@@ -39,118 +24,17 @@ pub struct TransferArgs {
     json: bool,
 }
 
-/// A target mesh as read from an OBJ.
-#[derive(Debug, Clone)]
-pub struct Target {
-    /// One position per `v` line.
-    pub positions: Vec<[f64; 3]>,
-    /// Triangles.
-    pub faces: Vec<[u32; 3]>,
-    /// Per-corner UVs, when every face corner has one.
-    pub uvs: Option<UvLayout>,
-}
-
-/// Reads a target OBJ: positions, faces (indices checked) and per-corner UVs when every corner
-/// has one.
-pub fn read_target(path: &Path) -> Result<Target, CliError> {
-    let data = meshcore::import::read_obj(path).map_err(|e| obj_error(path, e))?;
-    let n = data.positions.len();
-    let name = path.display().to_string();
-    let index = |f: usize, x: i64, bound: usize, what: &str| -> Result<u32, CliError> {
-        if x >= 0 && (x as usize) < bound {
-            Ok(x as u32)
-        } else {
-            Err(CliError::Invalid(format!(
-                "{name}: face {} (line {}) refers to {what} {} but there are {bound}",
-                f,
-                data.face_lines.get(f).copied().unwrap_or(0),
-                x + 1
-            )))
-        }
-    };
-    let mut faces = Vec::with_capacity(data.faces.len());
-    for (f, t) in data.faces.iter().enumerate() {
-        faces.push([
-            index(f, t[0], n, "vertex")?,
-            index(f, t[1], n, "vertex")?,
-            index(f, t[2], n, "vertex")?,
-        ]);
-    }
-    if faces.is_empty() {
-        return Err(CliError::Invalid(format!("{name}: the mesh has no faces")));
-    }
-    let uvs = match &data.texcoord_faces {
-        Some(tf) if !data.texcoords.is_empty() => {
-            let m = data.texcoords.len();
-            let mut ft = Vec::with_capacity(tf.len());
-            for (f, t) in tf.iter().enumerate() {
-                ft.push([
-                    index(f, t[0], m, "texture coordinate")?,
-                    index(f, t[1], m, "texture coordinate")?,
-                    index(f, t[2], m, "texture coordinate")?,
-                ]);
-            }
-            Some(UvLayout {
-                coords: data.texcoords.clone(),
-                faces: ft,
-            })
-        }
-        _ => None,
-    };
-    Ok(Target {
-        positions: data.positions,
-        faces,
-        uvs,
-    })
-}
-
-/// Runs the transfer on files and returns the JSON report.
-pub fn transfer_files(
-    source: &str,
-    target: &Path,
-    out: &Path,
-    params: &TransferParams,
-) -> Result<Value, CliError> {
-    let model = load_model(source).map_err(|e| CliError::Invalid(e.to_string()))?;
-    let t = read_target(target)?;
-    let start = Instant::now();
-    let (rig, r) = transfer_rig(&model, t.positions, t.faces, t.uvs, params)
-        .map_err(|e| CliError::Invalid(format!("{}: {e}", target.display())))?;
-    let seconds = start.elapsed().as_secs_f64();
-    write_model_npz(out, &rig).map_err(|e| CliError::Invalid(e.to_string()))?;
-    let fit = r.regressor.as_ref();
-    Ok(json!({
-        "source": source,
-        "vertices": r.vertices,
-        "faces": rig.faces().len(),
-        "matched": r.matched,
-        "inpainted": r.inpainted,
-        "nearest_filled": r.nearest_filled,
-        "components": r.components,
-        "components_without_match": r.components_without_match,
-        "max_distance": r.max_distance,
-        "max_cg_iterations": r.max_cg_iterations,
-        "cg_unconverged": r.cg_unconverged,
-        "clamped_weights": r.clamped_weights,
-        "regressor_exact": fit.map(|f| f.exact),
-        "regressor_max_residual": fit.map(|f| f.max_residual),
-        "regressor_negative_entries": fit.map(|f| f.negative_entries),
-        "has_uvs": rig.uvs().is_some(),
-        "seconds": seconds,
-    }))
-}
-
 /// Runs `meshlam transfer`.
 pub fn run(args: TransferArgs) -> Result<(), CliError> {
     let params = TransferParams {
         smoothing_passes: args.smoothing_passes,
         ..TransferParams::default()
     };
-    let v = transfer_files(&args.source, &args.target, &args.out, &params)?;
+    let v = pipeline::transfer_files(&args.source, &args.target, &args.out, &params)?;
     if args.json {
-        crate::cli::out!("{}", serde_json::to_string(&v).map_err(CliError::other)?)?;
+        print_json(&v)?;
     } else {
-        crate::cli::out!(
+        out!(
             "{} -> {}: {} vertices, {} matched, {} inpainted, {} nearest-filled, regressor \
              residual {:.3e} m ({:.3} s)",
             args.target.display(),
@@ -164,47 +48,4 @@ pub fn run(args: TransferArgs) -> Result<(), CliError> {
         )?;
     }
     Ok(())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::model_io::read_model_npz;
-
-    fn temp(name: &str) -> PathBuf {
-        let dir = crate::cli::test_support::test_dir("transfer");
-        dir.join(name)
-    }
-
-    #[test]
-    fn the_builtin_rig_transfers_onto_an_isotropically_remeshed_head() {
-        let head = rig::procedural::builtin_head();
-        let mesh = meshcore::Mesh::from_triangles(head.template().to_vec(), head.faces()).unwrap();
-        let params = meshcore::remesh::IsotropicParams::new(0.008);
-        let re = meshcore::remesh::isotropic_remesh(&mesh, &params).unwrap();
-        let target = temp("remeshed.obj");
-        meshcore::import::save_obj(&re.mesh, &target).unwrap();
-        let out = temp("rig.npz");
-        let v = transfer_files("builtin", &target, &out, &TransferParams::default()).unwrap();
-        let rig = read_model_npz(&out).unwrap();
-        assert_eq!(rig.n_vertices(), re.mesh.n_vertices());
-        assert_eq!(v["vertices"].as_u64().unwrap() as usize, rig.n_vertices());
-        // A remeshing of the same surface: (almost) everything matches.
-        assert!(v["matched"].as_u64().unwrap() as f64 > 0.95 * rig.n_vertices() as f64);
-        assert_eq!(v["regressor_exact"], true);
-        // The skeleton is the source's.
-        for (a, b) in rig.rest_joints().iter().zip(head.rest_joints()) {
-            for k in 0..3 {
-                assert!((a[k] - b[k]).abs() < 1e-9);
-            }
-        }
-    }
-
-    #[test]
-    fn a_target_with_bad_indices_is_an_error_naming_the_line() {
-        let target = temp("bad.obj");
-        std::fs::write(&target, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 7\n").unwrap();
-        let e = read_target(&target).unwrap_err().to_string();
-        assert!(e.contains("line 4") && e.contains("vertex 7"), "{e}");
-    }
 }

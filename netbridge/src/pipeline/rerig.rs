@@ -1,0 +1,526 @@
+//! What `meshlam rerig` runs: the paper's refinement loop on a rig (clip the offsets per part,
+//! deform, correct the topology, carry every rig channel, refit the joint regressor; see
+//! [`rig::rerig`]) with its offsets, limits and output files.
+//!
+//! The offsets:
+//! - an `.npy` of shape `(N, 3)`: one field; with `--iterations N` it is applied in `N` equal
+//!   steps on the original vertices (each step's share clipped on its own), so the total is the
+//!   field wherever no limit binds;
+//! - an `.npy` of shape `(I, N, 3)`: one field per iteration, on the original vertices;
+//! - an `.npz` or `.safetensors` file with `offsets` (one field), or `offsets_1`,
+//!   `offsets_2`, ... (one per iteration), or a single entry of any name. A field of iteration `t > 1` may instead have one
+//!   row per vertex of that iteration's input mesh; a field with as many rows as the original
+//!   model is read as on the original vertices (carried by the composed provenance).
+//!
+//! Any float dtype (f16, bf16, f32, f64) is accepted and widened to f64 exactly. `--iterations` defaults to the number of
+//! fields given.
+//!
+//! The limits file (JSON; every key optional, unknown keys refused):
+//! `{"mode": "per-axis" | "norm", "default": 0.003, "groups": [{"name": "hair", "regions":
+//! ["scalp"], "limit": 0.08, "locked": false}, ...]}`; without `groups`, the paper's groups of
+//! [`rig::clip::OffsetLimits::meshlam`].
+//!
+//! The output is the open npz layout of [`crate::model_io`] (so `meshlam pose` and FLAME code
+//! animate it) plus `provenance_data`, `provenance_indices`, `provenance_indptr`,
+//! `provenance_shape` (the composed `P`, scipy CSR parts, `N_out x N_in` over the input model's
+//! vertices) and `clipped_offsets` (`N_in x 3`, the offsets applied in iteration 1),
+//! `clipped_offsets_2`, ... (later iterations, on that iteration's input mesh).
+//!
+//! ```no_run
+//! use netbridge::pipeline::{rerig_files, RerigOptions};
+//! use std::path::Path;
+//! let opts = RerigOptions::default();
+//! let report = rerig_files("builtin", Path::new("d.npy"), Path::new("rig.npz"), None, &opts).unwrap();
+//! assert!(report["regressor_exact"].as_bool().unwrap());
+//! ```
+
+use super::pose::write_posed_obj;
+use super::Error;
+use crate::model_io::{load_model, model_to_npz, npz_compression_for};
+use crate::tensor::{csr_to_npz, read_tensors, write_npz, Array, Tensors};
+use rig::clip::{ClipMode, LimitGroup, OffsetLimits};
+use rig::model::HeadModel;
+use rig::regressor::RegressorCache;
+use rig::rerig::{rerig_loop_cached, IterationOffsets, Rerig, RerigParams, StepReport};
+use serde_json::{json, Value};
+use std::path::Path;
+use std::time::Instant;
+
+/// What `rerig` needs besides the files.
+#[derive(Debug, Clone, Default)]
+pub struct RerigOptions {
+    /// Iterations (`None`: one per offset field).
+    pub iterations: Option<usize>,
+    /// Loop parameters (eps, limits, pruning, regressor).
+    pub params: RerigParams,
+}
+
+/// The offset fields of a file, in iteration order.
+pub fn read_offsets(path: &Path) -> Result<Vec<Vec<[f64; 3]>>, Error> {
+    let name = path.display().to_string();
+    let bad = |m: String| Error::Input(format!("{name}: {m}"));
+    let rows3 = |key: &str, a: &Array| -> Result<Vec<Vec<[f64; 3]>>, Error> {
+        let what = if key.is_empty() {
+            String::new()
+        } else {
+            format!("key {key:?}: ")
+        };
+        let s = a.shape().to_vec();
+        let fields = match s.as_slice() {
+            [_, 3] => 1,
+            [i, _, 3] => *i,
+            _ => {
+                return Err(bad(format!(
+                    "{what}expected an (N, 3) or (I, N, 3) array, got shape {s:?}"
+                )));
+            }
+        };
+        let v = a.to_f64_vec().map_err(|e| bad(format!("{what}{e}")))?;
+        if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+            return Err(bad(format!(
+                "{what}the offset of vertex {} is not finite",
+                (i / 3) % s[s.len() - 2].max(1)
+            )));
+        }
+        let n = s[s.len() - 2];
+        if n == 0 || fields == 0 {
+            return Err(bad(format!(
+                "{what}the array of shape {s:?} holds no offsets"
+            )));
+        }
+        Ok(v.chunks_exact(3 * n)
+            .map(|f| f.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect())
+            .collect())
+    };
+    let z = read_tensors(path)?;
+    if let Some(a) = z.get("offsets") {
+        return rows3("offsets", a);
+    }
+    let mut numbered = Vec::new();
+    for t in 1.. {
+        match z.get(&format!("offsets_{t}")) {
+            Some(a) => {
+                let mut f = rows3(&format!("offsets_{t}"), a)?;
+                if f.len() != 1 {
+                    return Err(bad(format!(
+                        "key \"offsets_{t}\" must hold one (N, 3) field"
+                    )));
+                }
+                numbered.push(f.remove(0));
+            }
+            None => break,
+        }
+    }
+    if !numbered.is_empty() {
+        return Ok(numbered);
+    }
+    let (key, a) = z.pick(&["offsets", "offsets_1"])?;
+    rows3(if z.len() == 1 { "" } else { key }, a)
+}
+
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct LimitsFile {
+    mode: Option<String>,
+    default: Option<f64>,
+    groups: Option<Vec<GroupFile>>,
+}
+
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct GroupFile {
+    name: String,
+    regions: Vec<String>,
+    limit: f64,
+    #[serde(default)]
+    locked: bool,
+}
+
+/// Reads a limits file (see the module docs).
+pub fn read_limits(path: &Path) -> Result<OffsetLimits, Error> {
+    let name = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|source| Error::io(&name, source))?;
+    let f: LimitsFile = serde_json::from_str(&text).map_err(super::within(&name))?;
+    let mut l = OffsetLimits::meshlam();
+    if let Some(m) = f.mode {
+        l.mode = match m.as_str() {
+            "per-axis" => ClipMode::PerAxis,
+            "norm" => ClipMode::Norm,
+            other => {
+                return Err(Error::Input(format!(
+                    "{name}: mode {other:?}: expected \"per-axis\" or \"norm\""
+                )));
+            }
+        };
+    }
+    if let Some(d) = f.default {
+        l.default_limit = d;
+    }
+    if let Some(g) = f.groups {
+        l.groups = g
+            .into_iter()
+            .map(|g| LimitGroup {
+                name: g.name,
+                regions: g.regions,
+                limit: g.limit,
+                locked: g.locked,
+            })
+            .collect();
+    }
+    l.check().map_err(super::within(&name))?;
+    Ok(l)
+}
+
+/// Runs the loop on `model` with the fields of an offsets file (see the module docs).
+pub fn run_loop(
+    model: &HeadModel,
+    fields: &[Vec<[f64; 3]>],
+    opts: &RerigOptions,
+) -> Result<Rerig, Error> {
+    run_loop_cached(model, fields, opts, &mut RegressorCache::new())
+}
+
+/// [`run_loop`] keeping `model`'s regressor factorisations in `cache` across calls.
+pub fn run_loop_cached(
+    model: &HeadModel,
+    fields: &[Vec<[f64; 3]>],
+    opts: &RerigOptions,
+    cache: &mut RegressorCache,
+) -> Result<Rerig, Error> {
+    if fields.is_empty() {
+        return Err(Error::rig_refused("the offsets file holds no field"));
+    }
+    let iterations = opts.iterations.unwrap_or(fields.len());
+    /// More refinement iterations than any pipeline runs (the paper uses 2).
+    const MAX_ITERATIONS: usize = 1000;
+    if iterations > MAX_ITERATIONS {
+        return Err(Error::Input(format!(
+            "--iterations {iterations} exceeds {MAX_ITERATIONS}"
+        )));
+    }
+    if iterations == 0 {
+        return Err(Error::Input("--iterations must be at least 1".into()));
+    }
+    let split = fields.len() == 1 && iterations > 1;
+    if !split && fields.len() != iterations {
+        return Err(Error::rig_refused(format!(
+            "{iterations} iterations asked for, but the offsets file holds {} fields",
+            fields.len()
+        )));
+    }
+    let n0 = model.n_vertices();
+    if fields[0].len() != n0 {
+        return Err(Error::rig_refused(format!(
+            "the offsets of iteration 1 have {} rows, the model has {n0} vertices",
+            fields[0].len()
+        )));
+    }
+    let share = 1.0 / iterations as f64;
+    rerig_loop_cached(model, iterations, &opts.params, cache, |input| {
+        let t = input.iteration;
+        if split {
+            let d = fields[0].iter().map(|v| v.map(|x| x * share)).collect();
+            return Ok::<_, String>(IterationOffsets::Original(d));
+        }
+        let d = fields[t - 1].clone();
+        Ok(if d.len() == n0 {
+            IterationOffsets::Original(d)
+        } else {
+            IterationOffsets::Current(d)
+        })
+    })
+    .map_err(Error::from)
+}
+
+/// One step's report as `meshlam rerig --json` prints it.
+pub fn step_json(s: &StepReport) -> Value {
+    let c = &s.correction;
+    let r = &s.regressor;
+    json!({
+        "iteration": s.iteration,
+        "vertices_in": s.vertices_in,
+        "faces_in": s.faces_in,
+        "vertices_out": s.vertices_out,
+        "faces_out": s.faces_out,
+        "clipped": s.clip.clipped,
+        "locked": s.clip.locked,
+        "clip": s.clip.groups.iter().map(|g| json!({
+            "name": g.name,
+            "limit": g.limit,
+            "vertices": g.vertices,
+            "clipped": g.clipped,
+            "max_clipped_input": g.max_clipped_input,
+            "max_removed": g.max_removed,
+        })).collect::<Vec<_>>(),
+        "correction": {
+            "splits": c.splits,
+            "folds_fixed_by_flip": c.folds_fixed_by_flip,
+            "folds_fixed_by_collapse": c.folds_fixed_by_collapse,
+            "folds_remaining": c.folds_remaining,
+            "removed_faces": c.removed_faces,
+            "tiny_faces_remaining": c.tiny_faces_remaining,
+            "holes_filled": c.holes_filled,
+            "pinned_long_edges": c.pinned_long_edges,
+            "max_edge_out": c.max_edge_out,
+            "max_unpinned_edge_out": c.max_unlocked_edge_out,
+        },
+        "weights": {
+            "max_influences": s.weights.max_influences,
+            "pruned_vertices": s.weights.pruned_vertices,
+            "max_prune_deviation": s.weights.max_prune_deviation,
+        },
+        "regressor": {
+            "exact": r.exact,
+            "cached_joints": r.joints.iter().filter(|j| j.cached).count(),
+            "max_residual": r.max_residual,
+            "nonzeros": r.nonzeros,
+            "negative_entries": r.negative_entries,
+            "joints": r.joints.iter().map(|j| json!({
+                "joint": j.joint,
+                "base_residual": j.base_residual,
+                "residual": j.residual,
+                "exact": j.exact,
+                "support": j.support,
+                "nonzeros": j.nonzeros,
+                "negative": j.negative,
+                "min_entry": j.min_entry,
+                "dependent_constraints": j.dependent_constraints,
+                "cached": j.cached,
+            })).collect::<Vec<_>>(),
+        },
+        "seconds": {
+            "clip": s.seconds.clip,
+            "correct": s.seconds.correct,
+            "carry": s.seconds.carry,
+            "regressor": s.seconds.regressor,
+            "assemble": s.seconds.assemble,
+            "total": s.seconds.total,
+        },
+    })
+}
+
+/// The archive `meshlam rerig` writes: the open layout of the final model, the composed
+/// provenance under `provenance_*` and the clipped offsets of every iteration.
+pub fn rerig_npz(out: &Rerig, name: &str) -> Tensors {
+    let mut z = model_to_npz(&out.model, name);
+    for (key, a) in csr_to_npz(&out.provenance, name).iter() {
+        if key != "format" {
+            z.insert(&format!("provenance_{key}"), a.clone());
+        }
+    }
+    for (t, d) in out.clipped_offsets.iter().enumerate() {
+        let key = if t == 0 {
+            "clipped_offsets".to_string()
+        } else {
+            format!("clipped_offsets_{}", t + 1)
+        };
+        let flat: Vec<f64> = d.iter().flatten().copied().collect();
+        if let Ok(a) = Array::from_vec(&[d.len(), 3], flat) {
+            z.insert(&key, a);
+        }
+    }
+    z
+}
+
+/// Runs `rerig` on files and returns the JSON report.
+pub fn rerig_files(
+    model_spec: &str,
+    offsets: &Path,
+    out: &Path,
+    mesh: Option<&Path>,
+    opts: &RerigOptions,
+) -> Result<Value, Error> {
+    let model = load_model(model_spec)?;
+    let fields = read_offsets(offsets)?;
+    let start = Instant::now();
+    let result = run_loop(&model, &fields, opts)?;
+    let seconds = start.elapsed().as_secs_f64();
+    let name = out.display().to_string();
+    let z = rerig_npz(&result, &name);
+    write_npz(out, &z, npz_compression_for(&result.model)).map_err(super::within(&name))?;
+    if let Some(m) = mesh {
+        write_posed_obj(&result.model, result.model.template(), m)?;
+    }
+    let last = result.steps.last();
+    Ok(json!({
+        "model": model_spec,
+        "vertices_in": model.n_vertices(),
+        "faces_in": model.faces().len(),
+        "vertices_out": result.model.n_vertices(),
+        "faces_out": result.model.faces().len(),
+        "iterations": result.steps.len(),
+        "clipped": result.steps.iter().map(|s| s.clip.clipped).sum::<usize>(),
+        "regressor_exact": result.steps.iter().all(|s| s.regressor.exact),
+        "regressor_max_residual": result.steps.iter().map(|s| s.regressor.max_residual).fold(0.0, f64::max),
+        "max_edge_out": last.map(|s| s.correction.max_edge_out),
+        "steps": result.steps.iter().map(step_json).collect::<Vec<_>>(),
+        "seconds": seconds,
+    }))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model_io::read_model_npz;
+    use crate::tensor::{
+        bf16, f16, read_csr_npz, read_npz, write_npy, write_npz, write_safetensors, Compression,
+    };
+    use std::path::PathBuf;
+
+    fn temp(name: &str) -> PathBuf {
+        let dir = super::super::test_support::test_dir("rerig");
+        dir.join(name)
+    }
+
+    #[test]
+    fn the_builtin_head_is_rerigged_into_a_model_meshlam_can_read_back() {
+        let head = rig::procedural::builtin_head();
+        let d = rig::synthetic::hair_offsets(head, 0.04);
+        let offsets = temp("d.npy");
+        let flat: Vec<f32> = d.iter().flatten().map(|&x| x as f32).collect();
+        write_npy(&offsets, &Array::from_vec(&[d.len(), 3], flat).unwrap()).unwrap();
+        let out = temp("rig.npz");
+        let mesh = temp("rig.obj");
+        let opts = RerigOptions {
+            iterations: Some(2),
+            ..Default::default()
+        };
+        let v = rerig_files("builtin", &offsets, &out, Some(&mesh), &opts).unwrap();
+        assert_eq!(v["iterations"], 2);
+        assert_eq!(v["regressor_exact"], true);
+        let back = read_model_npz(&out).unwrap();
+        assert_eq!(
+            back.n_vertices(),
+            v["vertices_out"].as_u64().unwrap() as usize
+        );
+        assert!(back.n_vertices() > head.n_vertices());
+        assert_eq!(back.n_joints(), 5);
+        // The provenance parts read as a scipy CSR matrix over the input model's vertices.
+        let z = read_npz(&out).unwrap();
+        let mut pz = Tensors::new("p");
+        for k in ["data", "indices", "indptr", "shape"] {
+            pz.insert(k, z.require(&format!("provenance_{k}")).unwrap().clone());
+        }
+        pz.insert("format", Array::bytes_scalar(b"csr"));
+        let pfile = temp("p.npz");
+        write_npz(&pfile, &pz, Compression::Stored).unwrap();
+        let p = read_csr_npz(&pfile).unwrap();
+        assert_eq!((p.rows(), p.cols()), (back.n_vertices(), head.n_vertices()));
+        assert_eq!(
+            z.require("clipped_offsets").unwrap().shape(),
+            &[head.n_vertices(), 3]
+        );
+        let second = z.require("clipped_offsets_2").unwrap().shape().to_vec();
+        assert_eq!(second[1], 3);
+        assert!(second[0] > head.n_vertices());
+        // The OBJ holds the final template with UVs.
+        let data = meshcore::import::read_obj(&mesh).unwrap();
+        assert_eq!(data.positions.len(), back.n_vertices());
+        assert!(data.texcoord_faces.is_some() && !data.texcoords.is_empty());
+    }
+
+    #[test]
+    fn offsets_read_alike_from_npy_npz_and_safetensors_in_every_float_dtype() {
+        let head = rig::procedural::builtin_head();
+        let d = rig::synthetic::hair_offsets(head, 0.04);
+        let n = d.len();
+        // Values a half float holds exactly, so every dtype gives the same f64 field.
+        let flat: Vec<f64> = d
+            .iter()
+            .flatten()
+            .map(|&x| bf16::from_f64(x).to_f64())
+            .collect();
+        let arrays = [
+            Array::from_vec(&[n, 3], flat.clone()).unwrap(),
+            Array::from_vec(&[n, 3], flat.iter().map(|&x| x as f32).collect()).unwrap(),
+            Array::from_vec(&[n, 3], flat.iter().map(|&x| f16::from_f64(x)).collect()).unwrap(),
+            Array::from_vec(&[n, 3], flat.iter().map(|&x| bf16::from_f64(x)).collect()).unwrap(),
+        ];
+        let want: Vec<[f64; 3]> = flat.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
+        for (i, a) in arrays.iter().enumerate() {
+            let mut t = Tensors::new("d");
+            t.insert("offsets", a.clone());
+            t.insert("unrelated", Array::scalar(1u8));
+            let st = temp(&format!("d{i}.safetensors"));
+            write_safetensors(&st, &t).unwrap();
+            let got = read_offsets(&st).unwrap();
+            // f16 cannot hold every bf16 value: compare with the f16-rounded field there.
+            let expect: Vec<[f64; 3]> = if a.dtype() == crate::tensor::DType::F16 {
+                want.iter()
+                    .map(|p| p.map(|x| f16::from_f64(x).to_f64()))
+                    .collect()
+            } else {
+                want.clone()
+            };
+            assert_eq!(got, vec![expect.clone()], "{}", a.dtype());
+            if a.dtype() != crate::tensor::DType::BF16 {
+                let npy = temp(&format!("d{i}.npy"));
+                write_npy(&npy, a).unwrap();
+                assert_eq!(read_offsets(&npy).unwrap(), vec![expect.clone()]);
+                let npz = temp(&format!("d{i}.npz"));
+                write_npz(&npz, &t, Compression::Stored).unwrap();
+                assert_eq!(read_offsets(&npz).unwrap(), vec![expect]);
+            }
+        }
+        // Several entries and none named `offsets`: the error lists them.
+        let mut t = Tensors::new("d");
+        t.insert("a", arrays[0].clone());
+        t.insert("b", arrays[1].clone());
+        let st = temp("ambiguous.safetensors");
+        write_safetensors(&st, &t).unwrap();
+        let e = read_offsets(&st).unwrap_err().to_string();
+        assert!(
+            e.contains("ambiguous.safetensors") && e.contains("a, b"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn offsets_and_limits_that_do_not_fit_are_errors_naming_the_problem() {
+        let head = rig::procedural::builtin_head();
+        let n = head.n_vertices();
+        let bad = temp("bad.npy");
+        write_npy(
+            &bad,
+            &Array::from_vec(&[n, 2], vec![0.0f64; 2 * n]).unwrap(),
+        )
+        .unwrap();
+        let e = read_offsets(&bad).unwrap_err().to_string();
+        assert!(e.contains("(N, 3)") && e.contains("bad.npy"), "{e}");
+        let short = temp("short.npy");
+        write_npy(&short, &Array::from_vec(&[5, 3], vec![0.0f64; 15]).unwrap()).unwrap();
+        let fields = read_offsets(&short).unwrap();
+        let e = run_loop(head, &fields, &RerigOptions::default())
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("5 rows"), "{e}");
+        let mut nan = vec![0.0f64; 3 * n];
+        nan[3 * 7 + 1] = f64::NAN;
+        let nanf = temp("nan.npy");
+        write_npy(&nanf, &Array::from_vec(&[n, 3], nan).unwrap()).unwrap();
+        let e = read_offsets(&nanf).unwrap_err().to_string();
+        assert!(e.contains("vertex 7"), "{e}");
+        let lim = temp("limits.json");
+        std::fs::write(
+            &lim,
+            r#"{"groups": [{"name": "hair", "regions": ["scalp"], "limit": -1}]}"#,
+        )
+        .unwrap();
+        let e = read_limits(&lim).unwrap_err().to_string();
+        assert!(e.contains("hair"), "{e}");
+        std::fs::write(&lim, r#"{"defualt": 0.01}"#).unwrap();
+        let e = read_limits(&lim).unwrap_err().to_string();
+        assert!(e.contains("defualt"), "{e}");
+        std::fs::write(&lim, r#"{"mode": "norm", "default": 0.01}"#).unwrap();
+        let l = read_limits(&lim).unwrap();
+        assert_eq!((l.mode, l.default_limit), (ClipMode::Norm, 0.01));
+        assert_eq!(l.groups, OffsetLimits::meshlam().groups);
+        let two = vec![vec![[0.0; 3]; n], vec![[0.0; 3]; n]];
+        let opts = RerigOptions {
+            iterations: Some(3),
+            ..Default::default()
+        };
+        let e = run_loop(head, &two, &opts).unwrap_err().to_string();
+        assert!(e.contains("2 fields"), "{e}");
+    }
+}
