@@ -152,6 +152,7 @@ pub struct Assignment {
 
 /// What clipping did to one part.
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct GroupClipReport {
     /// The part's name ([`OffsetLimits::DEFAULT_GROUP`] for vertices in no group).
     pub name: String,

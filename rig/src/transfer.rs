@@ -89,8 +89,9 @@ pub struct SourcePoint {
     pub matched: bool,
 }
 
-/// What the transfer did.
+/// What the transfer did (serialized without `regressor`).
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct TransferReport {
     /// Target vertices.
     pub vertices: usize,
@@ -113,6 +114,7 @@ pub struct TransferReport {
     /// Negative skin weights clamped to zero.
     pub clamped_weights: usize,
     /// The regressor fit (absent for [`transfer_weights`]).
+    #[cfg_attr(feature = "serde", serde(skip))]
     pub regressor: Option<RegressorReport>,
 }
 

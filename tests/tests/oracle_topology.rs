@@ -384,8 +384,12 @@ fn clean_for(fx: &Fixture, unseen: &str) -> bool {
 fn inspect_json_matches_the_oracles() {
     let mut problems = Vec::new();
     for fx in load_fixtures() {
-        let v = match netbridge::pipeline::inspect_file(&fx.obj) {
-            Ok(v) => v,
+        let v = match netbridge::pipeline::inspect_file(&fx.obj).map(serde_json::to_value) {
+            Ok(Ok(v)) => v,
+            Ok(Err(e)) => {
+                problems.push(format!("{}: inspect --json failed: {e}", fx.name));
+                continue;
+            }
             Err(e) => {
                 problems.push(format!("{}: inspect --json failed: {e}", fx.name));
                 continue;

@@ -49,6 +49,7 @@ use std::fmt;
 
 /// A face index that does not name a vertex (negative or `>=` the vertex count).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct OutOfRangeIndex {
     /// The face.
     pub face: u32,
@@ -60,6 +61,7 @@ pub struct OutOfRangeIndex {
 
 /// A face that names the same vertex twice.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct RepeatedVertexFace {
     /// The face.
     pub face: u32,
@@ -69,17 +71,20 @@ pub struct RepeatedVertexFace {
 
 /// A face whose area is at most the tolerance.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct DegenerateFace {
     /// The face.
     pub face: u32,
     /// Its area.
     pub area: f64,
     /// Its area over its longest edge squared (what the default, relative test compares).
+    #[cfg_attr(feature = "serde", serde(skip))]
     pub ratio: f64,
 }
 
 /// A vertex pair shared by more than two faces.
 #[derive(Debug, Clone, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct NonManifoldEdge {
     /// The two vertices, smaller first.
     pub vertices: [u32; 2],
@@ -89,6 +94,7 @@ pub struct NonManifoldEdge {
 
 /// A vertex whose faces form more than one fan.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct NonManifoldVertex {
     /// The vertex.
     pub vertex: u32,
@@ -98,8 +104,10 @@ pub struct NonManifoldVertex {
 
 /// Two faces traversing their shared edge in the same direction.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct OrientationConflict {
     /// The directed edge `from -> to` that both faces traverse.
+    #[cfg_attr(feature = "serde", serde(rename = "edge"))]
     pub vertices: [u32; 2],
     /// The two faces, ascending.
     pub faces: [u32; 2],

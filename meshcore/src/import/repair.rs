@@ -49,8 +49,11 @@ use crate::union_find::UnionFind;
 
 /// Why a face was dropped.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
+#[cfg_attr(feature = "serde", serde(tag = "reason", rename_all = "snake_case"))]
 pub enum DropReason {
     /// Corner `corner` holds the out-of-range index `value`.
+    #[cfg_attr(feature = "serde", serde(rename = "out_of_range_index"))]
     OutOfRange {
         /// The corner.
         corner: u8,
@@ -63,11 +66,13 @@ pub enum DropReason {
         vertex: u32,
     },
     /// The face uses `vertex`, which has a non-finite coordinate.
+    #[cfg_attr(feature = "serde", serde(rename = "nonfinite_vertex"))]
     NonFiniteVertex {
         /// The vertex.
         vertex: u32,
     },
     /// Corner `corner` uses the texture coordinate `texcoord`, which is not finite.
+    #[cfg_attr(feature = "serde", serde(rename = "nonfinite_texcoord"))]
     NonFiniteTexcoord {
         /// The corner.
         corner: u8,
@@ -88,15 +93,18 @@ pub enum DropReason {
 
 /// A dropped input face.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct DroppedFace {
     /// The input face.
     pub face: u32,
-    /// Why.
+    /// Why (serialized as `reason` and the reason's fields beside `face`).
+    #[cfg_attr(feature = "serde", serde(flatten))]
     pub reason: DropReason,
 }
 
 /// An input vertex that became several output vertices.
 #[derive(Debug, Clone, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct SplitVertex {
     /// The input vertex.
     pub vertex: u32,
@@ -106,6 +114,7 @@ pub struct SplitVertex {
 
 /// An edge cut to make a non-orientable component orientable.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct CutEdge {
     /// The edge's input vertices, smaller first.
     pub vertices: [u32; 2],

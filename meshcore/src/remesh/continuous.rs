@@ -76,6 +76,7 @@ impl ContinuousParams {
 
 /// What [`continuous_remesh_step`] did.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct ContinuousReport {
     /// Input vertex count.
     pub vertices_in: usize,

@@ -68,7 +68,7 @@ fn correct_topology<'py>(
         csr_out(py, c.provenance),
         vec_out(py, face_prov),
         csr_out(py, c.corner_provenance),
-        c.report.to_string(),
+        serde_json::to_string(&c.report).map_err(engine)?,
     ))
 }
 
@@ -85,7 +85,7 @@ fn inspect<'py>(
     let report = py
         .detach(|| netbridge::pipeline::inspect_arrays(&rows, &f))
         .map_err(engine)?;
-    Ok(report.to_string())
+    serde_json::to_string(&report).map_err(engine)
 }
 
 /// The repaired mesh, the maps to the input (`vertex_map`, `face_map`) and the report JSON.
@@ -117,7 +117,7 @@ fn repair<'py>(
         faces_out(py, &tri),
         vec_out(py, widen(&r.vertex_map)),
         vec_out(py, widen(&r.face_map)),
-        report.to_string(),
+        serde_json::to_string(&report).map_err(engine)?,
     ))
 }
 
@@ -159,7 +159,7 @@ fn isotropic_remesh<'py>(
         points_out(py, pos),
         faces_out(py, &tri),
         csr_out(py, p),
-        report.to_string(),
+        serde_json::to_string(&report).map_err(engine)?,
     ))
 }
 
@@ -202,7 +202,7 @@ fn continuous_remesh_step<'py>(
         csr_out(py, s.provenance),
         vec_out(py, fp),
         vec_out(py, s.edge_length),
-        s.report.to_string(),
+        serde_json::to_string(&s.report).map_err(engine)?,
     ))
 }
 

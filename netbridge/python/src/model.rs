@@ -5,7 +5,7 @@ use crate::convert::{
     batch_out, bounded, csr_out, engine, faces_out, points, points_out, vec_out, CsrParts,
 };
 use netbridge::avatar::{build_avatar, AvatarOptions, Clip, Texture};
-use netbridge::pipeline::{run_loop_cached, step_json, RerigOptions};
+use netbridge::pipeline::{loop_summary, run_loop_cached, RerigOptions};
 use numpy::{PyArray2, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -421,13 +421,7 @@ impl Model {
 type RerigOut<'py> = (Model, CsrParts<'py>, Vec<Bound<'py, PyArray2<f64>>>, String);
 
 fn rerig_out(py: Python<'_>, r: rig::rerig::Rerig) -> PyResult<RerigOut<'_>> {
-    let report = serde_json::json!({
-        "vertices_out": r.model.n_vertices(),
-        "faces_out": r.model.faces().len(),
-        "iterations": r.steps.len(),
-        "regressor_exact": r.steps.iter().all(|s| s.regressor.exact),
-        "steps": r.steps.iter().map(step_json).collect::<Vec<_>>(),
-    });
+    let report = serde_json::to_string(&loop_summary(&r)).map_err(engine)?;
     let clipped = r
         .clipped_offsets
         .into_iter()
@@ -437,6 +431,6 @@ fn rerig_out(py: Python<'_>, r: rig::rerig::Rerig) -> PyResult<RerigOut<'_>> {
         Model::new(r.model),
         csr_out(py, r.provenance),
         clipped,
-        report.to_string(),
+        report,
     ))
 }

@@ -405,6 +405,23 @@ def test_wrong_shapes_and_dtypes_raise_value_errors_naming_the_argument(head):
         head.pose(shape=np.zeros((2, 3)), expression=np.zeros((3, 3)))
 
 
+def test_engine_errors_are_meshlam_error_subclasses_by_kind(head):
+    for kind in (meshlam.InputError, meshlam.MeshError, meshlam.RigError):
+        assert issubclass(kind, meshlam.MeshlamError) and issubclass(kind, ValueError)
+    v, f = head.template, head.faces
+    # A refused mesh, a refused rig, an unreadable file: one subclass each, not another.
+    with pytest.raises(meshlam.MeshError, match="max_edge"):
+        meshlam.correct_topology(v, f, -1.0)
+    with pytest.raises(meshlam.RigError, match="5 rows"):
+        head.rerig(np.zeros((5, 3)))
+    with pytest.raises(meshlam.InputError, match="no_such_model"):
+        meshlam.load_model("no_such_model.npz")
+    bad = f.copy()
+    bad[7, 1] = len(v) + 5
+    with pytest.raises(meshlam.MeshError):
+        meshlam.cotan_laplacian(v, bad)
+
+
 def test_engine_refusals_raise_meshlam_errors(head):
     v, f = head.template, head.faces
     bad = f.copy()

@@ -19,7 +19,6 @@ use crate::model_io::npz_compression_for;
 use crate::tensor::write_npz;
 use rig::model::HeadModel;
 use rig::rerig::RerigParams;
-use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -59,8 +58,8 @@ pub fn read_texture(path: &Path) -> Result<Texture, Error> {
     Texture::from_bytes(bytes).map_err(super::within(path.display()))
 }
 
-/// Runs a job, telling `progress` what it is doing at each stage; returns the JSON summary.
-pub fn run_job(job: AvatarJob<'_>, progress: &mut dyn FnMut(&str)) -> Result<Value, Error> {
+/// Runs a job, telling `progress` what it is doing at each stage; returns its summary.
+pub fn run_job(job: AvatarJob<'_>, progress: &mut dyn FnMut(&str)) -> Result<AvatarSummary, Error> {
     let start = Instant::now();
     let iterations = job.rerig.iterations.unwrap_or(job.fields.len());
     progress(&format!(
@@ -121,37 +120,126 @@ pub fn run_job(job: AvatarJob<'_>, progress: &mut dyn FnMut(&str)) -> Result<Val
             0
         };
     let report: &AvatarReport = &avatar.report;
-    Ok(json!({
-        "model": job.model_name,
-        "out": job.out.display().to_string(),
-        "file_bytes": file_bytes,
-        "iterations": result.steps.iter().map(|s| json!({
-            "iteration": s.iteration,
-            "vertices_in": s.vertices_in,
-            "faces_in": s.faces_in,
-            "vertices_out": s.vertices_out,
-            "faces_out": s.faces_out,
-            "clipped": s.clip.groups.iter().map(|g| json!({
-                "part": g.name, "limit": g.limit, "vertices": g.vertices, "clipped": g.clipped,
-                "max_clipped_input": g.max_clipped_input,
-            })).collect::<Vec<_>>(),
-            "splits": s.correction.splits,
-            "folds_fixed": s.correction.folds_fixed_by_flip + s.correction.folds_fixed_by_collapse,
-            "folds_remaining": s.correction.folds_remaining,
-            "removed_faces": s.correction.removed_faces,
-            "max_edge_out": s.correction.max_edge_out,
-            "regressor_residual_m": s.regressor.max_residual,
-            "regressor_exact": s.regressor.exact,
-            "seconds": s.seconds.total,
-        })).collect::<Vec<_>>(),
-        "gltf": report,
-        "seconds": {
-            "rerig": rerig_seconds,
-            "texture": paint_seconds,
-            "export": export_seconds,
-            "total": start.elapsed().as_secs_f64(),
+    Ok(AvatarSummary {
+        model: job.model_name.to_string(),
+        out: job.out.display().to_string(),
+        file_bytes,
+        iterations: result.steps.iter().map(iteration_summary).collect(),
+        gltf: report.clone(),
+        seconds: AvatarSeconds {
+            rerig: rerig_seconds,
+            texture: paint_seconds,
+            export: export_seconds,
+            total: start.elapsed().as_secs_f64(),
         },
-    }))
+    })
+}
+
+/// What `meshlam avatar --json` and `meshlam demo --json` print.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct AvatarSummary {
+    /// The model as given.
+    pub model: String,
+    /// The avatar file.
+    pub out: String,
+    /// Bytes written (a `.gltf` with its `.bin`).
+    pub file_bytes: u64,
+    /// One entry per refinement iteration.
+    pub iterations: Vec<IterationSummary>,
+    /// The export's report.
+    pub gltf: AvatarReport,
+    /// Where the time went.
+    pub seconds: AvatarSeconds,
+}
+
+/// One refinement iteration of an [`AvatarSummary`].
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct IterationSummary {
+    /// The iteration, from 1.
+    pub iteration: usize,
+    /// Vertices before the iteration.
+    pub vertices_in: usize,
+    /// Faces before the iteration.
+    pub faces_in: usize,
+    /// Vertices after the iteration.
+    pub vertices_out: usize,
+    /// Faces after the iteration.
+    pub faces_out: usize,
+    /// Clipping, per part.
+    pub clipped: Vec<PartClip>,
+    /// Edge splits of the correction.
+    pub splits: usize,
+    /// Folds fixed by a flip or a collapse.
+    pub folds_fixed: usize,
+    /// Folds left.
+    pub folds_remaining: usize,
+    /// Invalid faces removed.
+    pub removed_faces: usize,
+    /// The longest edge after the correction.
+    pub max_edge_out: f64,
+    /// The largest residual of the regressor fit, metres.
+    pub regressor_residual_m: f64,
+    /// Whether every joint was fitted within the tolerance.
+    pub regressor_exact: bool,
+    /// Seconds of the iteration.
+    pub seconds: f64,
+}
+
+/// What clipping did to one part, in an [`IterationSummary`] (see
+/// [`rig::clip::GroupClipReport`]).
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct PartClip {
+    /// The part's name.
+    pub part: String,
+    /// Its limit.
+    pub limit: f64,
+    /// Vertices in the part.
+    pub vertices: usize,
+    /// Vertices clipped.
+    pub clipped: usize,
+    /// The longest offset given to a clipped vertex, before clipping.
+    pub max_clipped_input: f64,
+}
+
+/// The seconds of an avatar run: the loop, the texture, the export, in all.
+#[derive(Debug, Clone, serde::Serialize)]
+#[allow(missing_docs)]
+pub struct AvatarSeconds {
+    pub rerig: f64,
+    pub texture: f64,
+    pub export: f64,
+    pub total: f64,
+}
+
+fn iteration_summary(s: &rig::rerig::StepReport) -> IterationSummary {
+    let c = &s.correction;
+    IterationSummary {
+        iteration: s.iteration,
+        vertices_in: s.vertices_in,
+        faces_in: s.faces_in,
+        vertices_out: s.vertices_out,
+        faces_out: s.faces_out,
+        clipped: s
+            .clip
+            .groups
+            .iter()
+            .map(|g| PartClip {
+                part: g.name.clone(),
+                limit: g.limit,
+                vertices: g.vertices,
+                clipped: g.clipped,
+                max_clipped_input: g.max_clipped_input,
+            })
+            .collect(),
+        splits: c.splits,
+        folds_fixed: c.folds_fixed_by_flip + c.folds_fixed_by_collapse,
+        folds_remaining: c.folds_remaining,
+        removed_faces: c.removed_faces,
+        max_edge_out: c.max_edge_out,
+        regressor_residual_m: s.regressor.max_residual,
+        regressor_exact: s.regressor.exact,
+        seconds: s.seconds.total,
+    }
 }
 
 /// The demo's offset amplitude: the paper's hair limit.
@@ -193,9 +281,9 @@ mod tests {
         let out = dir.join("demo.glb");
         let head = rig::procedural::builtin_head();
         let v = run_job(demo_job(&out, 64, None, None), &mut |_| {}).unwrap();
-        assert_eq!(v["iterations"].as_array().unwrap().len(), 2);
-        assert_eq!(v["gltf"]["frames"], 120);
-        assert!(v["iterations"][1]["vertices_out"].as_u64().unwrap() > head.n_vertices() as u64);
+        assert_eq!(v.iterations.len(), 2);
+        assert_eq!(v.gltf.frames, 120);
+        assert!(v.iterations[1].vertices_out > head.n_vertices());
         let glb = std::fs::read(&out).unwrap();
         let doc = gltf::Gltf::from_slice(&glb).unwrap();
         assert_eq!(doc.images().count(), 1);
@@ -224,6 +312,6 @@ mod tests {
         assert!(dir.join("demo.bin").is_file() && dir.join("rig.npz").is_file());
         let json_len = std::fs::metadata(&gltf_out).unwrap().len();
         let bin_len = std::fs::metadata(dir.join("demo.bin")).unwrap().len();
-        assert_eq!(v["file_bytes"].as_u64().unwrap(), json_len + bin_len);
+        assert_eq!(v.file_bytes, json_len + bin_len);
     }
 }

@@ -12,7 +12,6 @@ use super::mesh_input::load_triangles;
 use super::Error;
 use crate::tensor::{read_tensors, write_npz, Array, Compression, Tensors};
 use meshcore::spatial::FaceBvh;
-use serde_json::Value;
 use std::path::Path;
 
 /// Builds the BVH, runs the queries and packs the results.
@@ -83,13 +82,25 @@ pub fn read_points(path: &std::path::Path) -> Result<Vec<[f64; 3]>, Error> {
 
 /// Closest points of the mesh file `mesh` to the points of the tensor file `points`, written to
 /// `out` (see the module docs); returns the summary (`queries`, `faces`).
-pub fn closest_file(mesh: &Path, points: &Path, out: &Path) -> Result<Value, Error> {
+pub fn closest_file(mesh: &Path, points: &Path, out: &Path) -> Result<ClosestSummary, Error> {
     let (v, f) = load_triangles(mesh)?;
     let queries = read_points(points)?;
     let names = [mesh.display(), points.display()].map(|n| n.to_string());
     let z = closest_named(&v, &f, &queries, [&names[0], &names[1]])?;
     write_npz(out, &z, Compression::Stored)?;
-    Ok(serde_json::json!({ "queries": queries.len(), "faces": f.len() }))
+    Ok(ClosestSummary {
+        queries: queries.len(),
+        faces: f.len(),
+    })
+}
+
+/// What `meshlam closest` prints.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct ClosestSummary {
+    /// Query points.
+    pub queries: usize,
+    /// Faces of the mesh.
+    pub faces: usize,
 }
 
 /// Deterministic query points in the bounding box of `v` padded by 10%.

@@ -14,7 +14,7 @@
 //!     Path::new("deformed.obj"), Path::new("corrected.obj"), 0.01, None, None, None,
 //!     meshcore::remesh::DEFAULT_MAX_FACES,
 //! ).unwrap();
-//! assert!(report["max_edge_out"].as_f64().unwrap() <= 0.01);
+//! assert!(report.correction.max_edge_out <= 0.01);
 //! ```
 
 use super::mesh_input::{
@@ -22,8 +22,7 @@ use super::mesh_input::{
 };
 use super::Error;
 use meshcore::import::{self, Repaired};
-use meshcore::remesh::{correct_topology, CorrectionParams};
-use serde_json::{json, Value};
+use meshcore::remesh::{correct_topology, CorrectionParams, CorrectionReport};
 use std::path::Path;
 use std::time::Instant;
 
@@ -156,7 +155,7 @@ pub struct CorrectedArrays {
     /// `3 F_out x 3 F_in` over the input corners.
     pub corner_provenance: sprs::CsMat<f64>,
     /// The report, as `meshlam correct --json` prints it.
-    pub report: Value,
+    pub report: CorrectReport,
 }
 
 /// Runs what `meshlam correct` runs (repair-mode import, then the correction) on parsed mesh
@@ -166,7 +165,7 @@ pub struct CorrectedArrays {
 /// let (v, f) = meshcore::generate::icosphere(1);
 /// let c = netbridge::pipeline::correct_arrays(&v, &f, 0.3, None, None).unwrap();
 /// assert_eq!(c.provenance.cols(), v.len());
-/// assert!(c.report["max_edge_out"].as_f64().unwrap() <= 0.3 + 1e-12);
+/// assert!(c.report.correction.max_edge_out <= 0.3 + 1e-12);
 /// ```
 pub fn correct_arrays(
     positions: &[[f64; 3]],
@@ -200,47 +199,54 @@ pub fn correct_arrays(
     })
 }
 
-/// The correction and its JSON report.
+/// What `meshlam correct --json` prints: the engine's report, with `vertices_in` and `faces_in`
+/// counting the input's own vertices and faces (before the import repair) and `rewound_faces`
+/// the faces the import re-wound too, plus the counts of the import.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct CorrectReport {
+    /// The correction's report.
+    #[serde(flatten)]
+    pub correction: CorrectionReport,
+    /// Faces the import re-wound against their neighbours.
+    pub import_rewound_faces: usize,
+    /// Faces the correction re-wound because their closed component faced inward.
+    pub outward_rewound_faces: usize,
+    /// Folds fixed by a flip or a collapse.
+    pub folds_fixed: usize,
+    /// Faces the import dropped.
+    pub import_dropped_faces: usize,
+    /// Seconds of the correction (the import not counted).
+    pub seconds: f64,
+}
+
+/// The correction and its report.
 fn run_correction(
     repaired: &Repaired,
     params: &CorrectionParams,
     n_file: usize,
-) -> Result<(meshcore::remesh::Correction, Value), Error> {
+) -> Result<(meshcore::remesh::Correction, CorrectReport), Error> {
     let start = Instant::now();
     let c = correct_topology(&repaired.mesh, params)?;
     let seconds = start.elapsed().as_secs_f64();
     let r = &c.report;
-    let report = json!({
-        "vertices_in": n_file,
-        "faces_in": repaired.report.before.faces,
-        "vertices_out": r.vertices_out,
-        "faces_out": r.faces_out,
-        "splits": r.splits,
-        "rewound_faces": repaired.report.flipped_faces.len() + r.rewound_faces,
-        "import_rewound_faces": repaired.report.flipped_faces.len(),
-        "outward_rewound_faces": r.rewound_faces,
-        "folds_fixed": r.folds_fixed_by_flip + r.folds_fixed_by_collapse,
-        "folds_fixed_by_flip": r.folds_fixed_by_flip,
-        "folds_fixed_by_collapse": r.folds_fixed_by_collapse,
-        "folds_remaining": r.folds_remaining,
-        "removed_faces": r.removed_faces,
-        "tiny_faces_remaining": r.tiny_faces_remaining,
-        "holes_filled": r.holes_filled,
-        "holes_unfilled": r.holes_unfilled,
-        "deleted_faces": r.deleted_faces,
-        "refine_flips": r.refine_flips,
-        "locked_long_edges": r.locked_long_edges,
-        "pinned_long_edges": r.pinned_long_edges,
-        "max_edge_out": r.max_edge_out,
-        "max_unpinned_edge_out": r.max_unlocked_edge_out,
-        "rounds": r.rounds,
-        "import_dropped_faces": repaired.report.dropped_faces.len(),
-        "seconds": seconds,
-    });
+    let import_rewound = repaired.report.flipped_faces.len();
+    let report = CorrectReport {
+        correction: CorrectionReport {
+            vertices_in: n_file,
+            faces_in: repaired.report.before.faces,
+            rewound_faces: import_rewound + r.rewound_faces,
+            ..r.clone()
+        },
+        import_rewound_faces: import_rewound,
+        outward_rewound_faces: r.rewound_faces,
+        folds_fixed: r.folds_fixed_by_flip + r.folds_fixed_by_collapse,
+        import_dropped_faces: repaired.report.dropped_faces.len(),
+        seconds,
+    };
     Ok((c, report))
 }
 
-/// Runs the correction on files and returns the JSON report (see the module docs).
+/// Runs the correction on files and returns its report (see the module docs).
 pub fn correct_file(
     input: &Path,
     output: &Path,
@@ -249,7 +255,7 @@ pub fn correct_file(
     lock: Option<&Path>,
     provenance: Option<&Path>,
     max_faces: usize,
-) -> Result<Value, Error> {
+) -> Result<CorrectReport, Error> {
     let (repaired, mut params, n_file) = prepare_correction(input, max_edge, reference, lock)?;
     params.max_faces = max_faces;
     let (c, report) = run_correction(&repaired, &params, n_file)?;

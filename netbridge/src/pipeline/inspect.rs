@@ -12,13 +12,12 @@
 //!
 //! ```no_run
 //! let v = netbridge::pipeline::inspect_file(std::path::Path::new("head.obj")).unwrap();
-//! assert!(v["edges"].as_u64().is_some());
+//! println!("{} edges, clean: {}", v.edges, v.clean);
 //! ```
 
 use super::mesh_input::{obj_data, read_mesh};
 use super::Error;
 use meshcore::import::{self, DefectReport, ImportOptions, ObjData};
-use serde_json::{json, Value};
 use std::path::Path;
 
 /// The texture coordinates (0-based) with a NaN or infinite component.
@@ -28,16 +27,14 @@ pub fn nonfinite_texcoords(data: &ObjData) -> Vec<u32> {
         .collect()
 }
 
-/// Adds the texture coordinate counts of `data` to a report object: `texcoords`,
+/// Adds the texture coordinate counts of `data` to a summary: `texcoords`,
 /// `nonfinite_texcoords` (also listed in `details`), and `clean` false when some are non-finite.
-fn with_texcoords(mut v: Value, data: &ObjData) -> Value {
+fn with_texcoords(mut v: DefectSummary, data: &ObjData) -> DefectSummary {
     let bad = nonfinite_texcoords(data);
-    v["texcoords"] = json!(data.texcoords.len());
-    v["nonfinite_texcoords"] = json!(bad.len());
-    if !bad.is_empty() {
-        v["clean"] = json!(false);
-    }
-    v["details"]["nonfinite_texcoords"] = json!(bad);
+    v.texcoords = Some(data.texcoords.len());
+    v.nonfinite_texcoords = Some(bad.len());
+    v.clean &= bad.is_empty();
+    v.details.nonfinite_texcoords = Some(bad);
     v
 }
 
@@ -53,18 +50,18 @@ pub fn read_and_inspect(
     Ok((data, report))
 }
 
-/// The `--json` object of a report of `data`: the counts, the texture coordinates, the details.
-pub fn inspect_json(report: &DefectReport, data: &ObjData) -> Value {
-    with_texcoords(report_to_json(report), data)
+/// The `--json` summary of a report of `data`: the counts, the texture coordinates, the details.
+pub fn inspect_json(report: &DefectReport, data: &ObjData) -> DefectSummary {
+    with_texcoords(defect_summary(report), data)
 }
 
-/// The `--json` output of `meshlam inspect PATH` with the default options, as a value.
+/// The `--json` output of `meshlam inspect PATH` with the default options.
 ///
 /// ```no_run
 /// let v = netbridge::pipeline::inspect_file(std::path::Path::new("head.obj")).unwrap();
-/// println!("{} non-manifold edges", v["non_manifold_edges"]);
+/// println!("{} non-manifold edges", v.non_manifold_edges);
 /// ```
-pub fn inspect_file(path: &Path) -> Result<Value, Error> {
+pub fn inspect_file(path: &Path) -> Result<DefectSummary, Error> {
     let (data, report) = read_and_inspect(path, &ImportOptions::default())?;
     Ok(inspect_json(&report, &data))
 }
@@ -75,58 +72,125 @@ pub fn inspect_file(path: &Path) -> Result<Value, Error> {
 /// ```
 /// let p = [[0.0; 3], [1.0, 0.0, 0.0]];
 /// let v = netbridge::pipeline::inspect_arrays(&p, &[[0, 1, 1], [0, 1, -4]]).unwrap();
-/// assert_eq!(v["repeated_vertex_faces"], 1);
-/// assert_eq!(v["out_of_range_indices"], 1);
+/// assert_eq!(v.repeated_vertex_faces, 1);
+/// assert_eq!(v.out_of_range_indices, 1);
 /// ```
-pub fn inspect_arrays(positions: &[[f64; 3]], faces: &[[i64; 3]]) -> Result<Value, Error> {
+pub fn inspect_arrays(positions: &[[f64; 3]], faces: &[[i64; 3]]) -> Result<DefectSummary, Error> {
     let data = obj_data(positions, faces);
     let report = import::inspect(&data.positions, &data.faces, &ImportOptions::default())
         .map_err(Error::from)?;
-    Ok(with_texcoords(report_to_json(&report), &data))
+    Ok(with_texcoords(defect_summary(&report), &data))
 }
 
-/// The JSON object of a defect report: counts under the documented keys, indices in `details`.
-pub(crate) fn report_to_json(r: &DefectReport) -> Value {
-    let duplicates: usize = r.duplicate_faces.iter().map(|g| g.len() - 1).sum();
-    json!({
-        "vertices": r.vertices,
-        "faces": r.faces,
-        "valid_faces": r.valid_faces,
-        "edges": r.edges,
-        "boundary_edges": r.boundary_edges,
-        "components": r.components,
-        "boundary_loops": r.boundary_loops,
-        "euler_characteristic": r.euler_characteristic,
-        "non_manifold_edges": r.non_manifold_edges.len(),
-        "non_manifold_vertices": r.non_manifold_vertices.len(),
-        "degenerate_faces": r.degenerate_faces.len(),
-        "duplicate_faces": duplicates,
-        "orientation_conflicts": r.orientation_conflicts.len(),
-        "unreferenced_vertices": r.unreferenced_vertices.len(),
-        "nonfinite_vertices": r.nonfinite_vertices.len(),
-        "out_of_range_vertices": r.out_of_range_vertices.len(),
-        "out_of_range_indices": r.out_of_range_indices.len(),
-        "repeated_vertex_faces": r.repeated_vertex_faces.len(),
-        "clean": r.is_clean(),
-        "details": {
-            "out_of_range_indices": r.out_of_range_indices.iter()
-                .map(|d| json!({"face": d.face, "corner": d.corner, "value": d.value})).collect::<Vec<_>>(),
-            "nonfinite_vertices": r.nonfinite_vertices,
-            "out_of_range_vertices": r.out_of_range_vertices,
-            "repeated_vertex_faces": r.repeated_vertex_faces.iter()
-                .map(|d| json!({"face": d.face, "vertex": d.vertex})).collect::<Vec<_>>(),
-            "degenerate_faces": r.degenerate_faces.iter()
-                .map(|d| json!({"face": d.face, "area": d.area})).collect::<Vec<_>>(),
-            "duplicate_faces": r.duplicate_faces,
-            "non_manifold_edges": r.non_manifold_edges.iter()
-                .map(|d| json!({"vertices": d.vertices, "faces": d.faces})).collect::<Vec<_>>(),
-            "non_manifold_vertices": r.non_manifold_vertices.iter()
-                .map(|d| json!({"vertex": d.vertex, "fans": d.fans})).collect::<Vec<_>>(),
-            "orientation_conflicts": r.orientation_conflicts.iter()
-                .map(|d| json!({"edge": d.vertices, "faces": d.faces})).collect::<Vec<_>>(),
-            "unreferenced_vertices": r.unreferenced_vertices,
-        }
-    })
+/// A defect report as the JSON of `meshlam inspect` shows it: counts, with the offending
+/// indices in `details`; `texcoords` and `nonfinite_texcoords` only for parsed data.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct DefectSummary {
+    /// Vertices.
+    pub vertices: usize,
+    /// Faces.
+    pub faces: usize,
+    /// Faces whose three indices are in range and distinct.
+    pub valid_faces: usize,
+    /// Edges.
+    pub edges: usize,
+    /// Edges with one face.
+    pub boundary_edges: usize,
+    /// Connected components.
+    pub components: usize,
+    /// Boundary loops.
+    pub boundary_loops: usize,
+    /// `V - E + F`.
+    pub euler_characteristic: i64,
+    /// Edges with more than two faces.
+    pub non_manifold_edges: usize,
+    /// Vertices whose faces form more than one fan.
+    pub non_manifold_vertices: usize,
+    /// Flat faces.
+    pub degenerate_faces: usize,
+    /// Faces beyond the first of each group with the same vertices.
+    pub duplicate_faces: usize,
+    /// Pairs of faces wound against each other.
+    pub orientation_conflicts: usize,
+    /// Vertices no face uses.
+    pub unreferenced_vertices: usize,
+    /// Vertices with a NaN or infinite coordinate.
+    pub nonfinite_vertices: usize,
+    /// Vertices past the supported coordinate range.
+    pub out_of_range_vertices: usize,
+    /// Face indices naming no vertex.
+    pub out_of_range_indices: usize,
+    /// Faces naming a vertex twice.
+    pub repeated_vertex_faces: usize,
+    /// Texture coordinates of the data.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub texcoords: Option<usize>,
+    /// Of those, the ones with a NaN or infinite component.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub nonfinite_texcoords: Option<usize>,
+    /// Whether no defect was found.
+    pub clean: bool,
+    /// The offending indices of every class (0-based).
+    pub details: DefectDetails,
+}
+
+/// The offending indices of a [`DefectSummary`] (see [`DefectReport`]).
+#[derive(Debug, Clone, serde::Serialize)]
+#[allow(missing_docs)]
+pub struct DefectDetails {
+    pub out_of_range_indices: Vec<import::OutOfRangeIndex>,
+    pub nonfinite_vertices: Vec<u32>,
+    pub out_of_range_vertices: Vec<u32>,
+    pub repeated_vertex_faces: Vec<import::RepeatedVertexFace>,
+    pub degenerate_faces: Vec<import::DegenerateFace>,
+    pub duplicate_faces: Vec<Vec<u32>>,
+    pub non_manifold_edges: Vec<import::NonManifoldEdge>,
+    pub non_manifold_vertices: Vec<import::NonManifoldVertex>,
+    pub orientation_conflicts: Vec<import::OrientationConflict>,
+    pub unreferenced_vertices: Vec<u32>,
+    /// Texture coordinates with a NaN or infinite component (parsed data only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub nonfinite_texcoords: Option<Vec<u32>>,
+}
+
+/// The summary of a defect report.
+pub(crate) fn defect_summary(r: &DefectReport) -> DefectSummary {
+    DefectSummary {
+        vertices: r.vertices,
+        faces: r.faces,
+        valid_faces: r.valid_faces,
+        edges: r.edges,
+        boundary_edges: r.boundary_edges,
+        components: r.components,
+        boundary_loops: r.boundary_loops,
+        euler_characteristic: r.euler_characteristic,
+        non_manifold_edges: r.non_manifold_edges.len(),
+        non_manifold_vertices: r.non_manifold_vertices.len(),
+        degenerate_faces: r.degenerate_faces.len(),
+        duplicate_faces: r.duplicate_faces.iter().map(|g| g.len() - 1).sum(),
+        orientation_conflicts: r.orientation_conflicts.len(),
+        unreferenced_vertices: r.unreferenced_vertices.len(),
+        nonfinite_vertices: r.nonfinite_vertices.len(),
+        out_of_range_vertices: r.out_of_range_vertices.len(),
+        out_of_range_indices: r.out_of_range_indices.len(),
+        repeated_vertex_faces: r.repeated_vertex_faces.len(),
+        texcoords: None,
+        nonfinite_texcoords: None,
+        clean: r.is_clean(),
+        details: DefectDetails {
+            out_of_range_indices: r.out_of_range_indices.clone(),
+            nonfinite_vertices: r.nonfinite_vertices.clone(),
+            out_of_range_vertices: r.out_of_range_vertices.clone(),
+            repeated_vertex_faces: r.repeated_vertex_faces.clone(),
+            degenerate_faces: r.degenerate_faces.clone(),
+            duplicate_faces: r.duplicate_faces.clone(),
+            non_manifold_edges: r.non_manifold_edges.clone(),
+            non_manifold_vertices: r.non_manifold_vertices.clone(),
+            orientation_conflicts: r.orientation_conflicts.clone(),
+            unreferenced_vertices: r.unreferenced_vertices.clone(),
+            nonfinite_texcoords: None,
+        },
+    }
 }
 
 #[cfg(test)]
@@ -149,7 +213,7 @@ mod tests {
             "a.obj",
             "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nv 9 9 9\nf 1 2 3\nf 2 3 4\nf 3 2 1\n",
         );
-        let v = inspect_file(&p).unwrap();
+        let v = serde_json::to_value(inspect_file(&p).unwrap()).unwrap();
         for key in [
             "vertices",
             "faces",

@@ -32,28 +32,37 @@ mod unwrap;
 #[cfg(test)]
 mod test_support;
 
-pub use avatar::{demo_job, read_texture, run_job, AvatarJob, ClipSource, DEMO_HAIR};
-pub use closest::{bench_points, closest_file, closest_npz, read_points};
-pub use correct::{correct_arrays, correct_file, prepare_correction, CorrectedArrays};
+pub use avatar::{
+    demo_job, read_texture, run_job, AvatarJob, AvatarSeconds, AvatarSummary, ClipSource,
+    IterationSummary, PartClip, DEMO_HAIR,
+};
+pub use closest::{bench_points, closest_file, closest_npz, read_points, ClosestSummary};
+pub use correct::{
+    correct_arrays, correct_file, prepare_correction, CorrectReport, CorrectedArrays,
+};
 pub(crate) use error::within;
 pub use error::{Error, FileError, MeshFailure, RigFailure};
 pub use inspect::{
     inspect_arrays, inspect_file, inspect_json, nonfinite_texcoords, read_and_inspect,
+    DefectDetails, DefectSummary,
 };
 pub use mesh_input::{import_repaired, load_triangles, obj_error, read_mesh, Triangles};
-pub use operator::{operator_matrix, Kind as OperatorKind};
+pub use operator::{operator_matrix, Kind as OperatorKind, OperatorSummary};
 pub use pose::{apply_named, pose_all, pose_file, read_params, write_posed_obj};
-pub use rasterize::{raster_npz, rasterize_file};
+pub use rasterize::{raster_npz, rasterize_file, RasterizeReport};
 pub use remesh::{
-    continuous_step_arrays, remesh_arrays, remesh_file, remesh_mesh, ContinuousArrays, Progress,
-    RemeshOptions,
+    continuous_step_arrays, remesh_arrays, remesh_file, remesh_mesh, ContinuousArrays,
+    ContinuousStepReport, Progress, RemeshOptions, RemeshReport,
 };
-pub use render::render_file;
-pub use repair::{repair_arrays, repair_file};
+pub use render::{render_file, RenderReport};
+pub use repair::{
+    repair_arrays, repair_file, DropCounts, RepairCounts, RepairDetails, RepairSummary,
+};
 pub use rerig::{
-    read_limits, read_offsets, rerig_files, rerig_npz, run_loop, run_loop_cached, step_json,
-    RerigOptions,
+    loop_summary, read_limits, read_offsets, rerig_files, rerig_npz, run_loop, run_loop_cached,
+    step_summary, JointSummary, LoopSummary, RerigOptions, RerigSummary, StepCorrection,
+    StepRegressor, StepSeconds, StepSummary, StepWeights,
 };
 pub use scene::{input_triangles, load_textured, read_camera, TexturedMesh};
-pub use transfer::{read_target, transfer_files, Target};
-pub use unwrap::{prepare_unwrap, unwrap_file, UnwrapJob};
+pub use transfer::{read_target, transfer_files, Target, TransferSummary};
+pub use unwrap::{prepare_unwrap, unwrap_file, UnwrapJob, UnwrapReport, UnwrapSeconds};

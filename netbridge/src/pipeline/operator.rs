@@ -7,7 +7,6 @@
 
 use super::Error;
 use meshcore::ops::{self, CsMat, MassKind};
-use serde_json::{json, Value};
 
 /// Which operator to write.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -47,13 +46,13 @@ impl Kind {
 /// let v = [[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
 /// let (m, s) = operator_matrix(&v, &[[0, 1, 2]], Kind::MassVoronoi).unwrap();
 /// assert_eq!(m.nnz(), 3);
-/// assert_eq!(s["kind"], "mass-voronoi");
+/// assert_eq!(s.kind, "mass-voronoi");
 /// ```
 pub fn operator_matrix(
     positions: &[[f64; 3]],
     faces: &[[u32; 3]],
     kind: Kind,
-) -> Result<(CsMat<f64>, Value), Error> {
+) -> Result<(CsMat<f64>, OperatorSummary), Error> {
     let e = Error::from;
     let (m, degenerate, clamped, flips) = match kind {
         Kind::Uniform => (
@@ -94,14 +93,30 @@ pub fn operator_matrix(
             0,
         ),
     };
-    let name = kind.name();
-    let summary = json!({
-        "kind": name,
-        "rows": m.rows(),
-        "nnz": m.nnz(),
-        "degenerate_faces": degenerate,
-        "clamped_entries": clamped,
-        "flips": flips,
-    });
+    let summary = OperatorSummary {
+        kind: kind.name(),
+        rows: m.rows(),
+        nnz: m.nnz(),
+        degenerate_faces: degenerate,
+        clamped_entries: clamped,
+        flips,
+    };
     Ok((m, summary))
+}
+
+/// What `meshlam operator` prints.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct OperatorSummary {
+    /// The operator's name (see [`Kind::name`]).
+    pub kind: &'static str,
+    /// Rows (the vertices).
+    pub rows: usize,
+    /// Stored entries.
+    pub nnz: usize,
+    /// Faces the cotangent weights skipped as degenerate.
+    pub degenerate_faces: usize,
+    /// Cotangent entries clamped.
+    pub clamped_entries: usize,
+    /// Edge flips of the intrinsic Delaunay triangulation.
+    pub flips: usize,
 }

@@ -11,7 +11,6 @@ use super::scene::{input_triangles, read_camera};
 use super::Error;
 use crate::tensor::{write_npz, Array, Compression, Tensors};
 use meshcore::raster::{rasterize, Raster, RasterOptions};
-use serde_json::{json, Value};
 use std::path::Path;
 use std::time::Instant;
 
@@ -55,7 +54,7 @@ pub fn rasterize_file(
     params: Option<&Path>,
     options: &RasterOptions,
     out: &Path,
-) -> Result<Value, Error> {
+) -> Result<RasterizeReport, Error> {
     let cam = read_camera(camera)?;
     let (v, f) = input_triangles(input, params)?;
     let start = Instant::now();
@@ -63,13 +62,28 @@ pub fn rasterize_file(
     let seconds = start.elapsed().as_secs_f64();
     let name = out.display().to_string();
     write_npz(out, &raster_npz(&r, &f, &name)?, Compression::Stored)?;
-    Ok(json!({
-        "width": r.width,
-        "height": r.height,
-        "faces": f.len(),
-        "covered_pixels": r.covered(),
-        "seconds": seconds,
-    }))
+    Ok(RasterizeReport {
+        width: r.width,
+        height: r.height,
+        faces: f.len(),
+        covered_pixels: r.covered(),
+        seconds,
+    })
+}
+
+/// What `meshlam rasterize --json` prints.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct RasterizeReport {
+    /// Pixels per row.
+    pub width: usize,
+    /// Rows.
+    pub height: usize,
+    /// Faces rasterized.
+    pub faces: usize,
+    /// Pixels with a face.
+    pub covered_pixels: usize,
+    /// Seconds of the rasterization.
+    pub seconds: f64,
 }
 
 #[cfg(test)]
@@ -86,7 +100,7 @@ mod tests {
         let out = dir.join("r.npz");
         let report =
             rasterize_file("builtin", &cam_path, None, &RasterOptions::default(), &out).unwrap();
-        assert_eq!(report["width"], 128);
+        assert_eq!(report.width, 128);
         let z = read_npz(&out).unwrap();
         let ids = z.require("face_id").unwrap();
         assert_eq!(ids.shape(), &[96, 128]);

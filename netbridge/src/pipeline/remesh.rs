@@ -11,7 +11,7 @@
 //! let report = remesh_file(
 //!     Path::new("in.obj"), Path::new("out.obj"), &RemeshOptions::new(0.01), None, &mut |_| {},
 //! ).unwrap();
-//! assert!(report["band_fraction"].as_f64().unwrap() > 0.5);
+//! assert!(report.remesh.band_fraction > 0.5);
 //! ```
 
 use super::mesh_input::{
@@ -19,9 +19,9 @@ use super::mesh_input::{
 };
 use super::Error;
 use meshcore::import;
-use meshcore::remesh::isotropic::IsotropicRemesh;
+use meshcore::remesh::continuous::ContinuousReport;
+use meshcore::remesh::isotropic::{IsotropicRemesh, IsotropicReport};
 use meshcore::remesh::{isotropic_remesh_with_progress, IsotropicParams, IsotropicProgress};
-use serde_json::{json, Value};
 use std::path::Path;
 use std::time::Instant;
 
@@ -79,7 +79,7 @@ pub fn remesh_file(
     options: &RemeshOptions,
     provenance: Option<&Path>,
     progress: Progress<'_>,
-) -> Result<Value, Error> {
+) -> Result<RemeshReport, Error> {
     let (repaired, n_file) = import_repaired(input)?;
     let (out, report) = remesh_repaired(&repaired, n_file, options, progress)?;
     import::save_obj(&out.mesh, output).map_err(|e| obj_error(output, e))?;
@@ -98,13 +98,13 @@ pub fn remesh_file(
 /// let (v, f) = meshcore::generate::icosphere(2);
 /// let (mesh, p, report) = remesh_arrays(&v, &f, &RemeshOptions::new(0.2)).unwrap();
 /// assert_eq!((p.rows(), p.cols()), (mesh.n_vertices(), v.len()));
-/// assert!(report["edge_mean"].as_f64().unwrap() > 0.1);
+/// assert!(report.remesh.edge_mean > 0.1);
 /// ```
 pub fn remesh_arrays(
     positions: &[[f64; 3]],
     faces: &[[u32; 3]],
     options: &RemeshOptions,
-) -> Result<(meshcore::Mesh, sprs::CsMat<f64>, Value), Error> {
+) -> Result<(meshcore::Mesh, sprs::CsMat<f64>, RemeshReport), Error> {
     let repaired = repair_surface(positions, &wide_faces(faces))?;
     let (out, report) = remesh_repaired(&repaired, positions.len(), options, &mut |_| {})?;
     let p = provenance_over_file(&out.provenance, &repaired.vertex_map, positions.len());
@@ -159,18 +159,15 @@ pub fn continuous_step_arrays(
     }
     let start = Instant::now();
     let step = continuous_remesh_step(&repaired.mesh, &params)?;
-    let r = &step.report;
-    let report = json!({
-        "vertices_in": n,
-        "faces_in": faces.len(),
-        "vertices_out": r.vertices_out,
-        "faces_out": r.faces_out,
-        "collapses": r.collapses,
-        "splits": r.splits,
-        "flips": r.flips,
-        "import_dropped_faces": repaired.report.dropped_faces.len(),
-        "seconds": start.elapsed().as_secs_f64(),
-    });
+    let report = ContinuousStepReport {
+        step: ContinuousReport {
+            vertices_in: n,
+            faces_in: faces.len(),
+            ..step.report.clone()
+        },
+        import_dropped_faces: repaired.report.dropped_faces.len(),
+        seconds: start.elapsed().as_secs_f64(),
+    };
     Ok(ContinuousArrays {
         provenance: provenance_over_file(&step.provenance, map, n),
         face_provenance: step
@@ -196,7 +193,37 @@ pub struct ContinuousArrays {
     /// The reference edge length per output vertex.
     pub edge_length: Vec<f64>,
     /// What was done.
-    pub report: Value,
+    pub report: ContinuousStepReport,
+}
+
+/// The report of one continuous remeshing step: the engine's, with `vertices_in` and `faces_in`
+/// counting the input's own vertices and faces, plus the import's dropped faces.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct ContinuousStepReport {
+    /// The step's report.
+    #[serde(flatten)]
+    pub step: ContinuousReport,
+    /// Faces the import dropped.
+    pub import_dropped_faces: usize,
+    /// Seconds of the step.
+    pub seconds: f64,
+}
+
+/// What `meshlam remesh --json` prints: the engine's report, with `vertices_in` and `faces_in`
+/// counting the input's own vertices and faces (before the import repair), plus the options.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct RemeshReport {
+    /// The remesher's report.
+    #[serde(flatten)]
+    pub remesh: IsotropicReport,
+    /// The target edge length.
+    pub target_edge: f64,
+    /// Whether the sizing was curvature-adaptive.
+    pub adaptive: bool,
+    /// Faces the import dropped.
+    pub import_dropped_faces: usize,
+    /// Seconds of the remeshing (the import not counted).
+    pub seconds: f64,
 }
 
 fn remesh_repaired(
@@ -204,35 +231,20 @@ fn remesh_repaired(
     n_file: usize,
     options: &RemeshOptions,
     progress: Progress<'_>,
-) -> Result<(IsotropicRemesh, Value), Error> {
+) -> Result<(IsotropicRemesh, RemeshReport), Error> {
     let start = Instant::now();
     let out = remesh_mesh(&repaired.mesh, options, progress)?;
     let seconds = start.elapsed().as_secs_f64();
-    let r = &out.report;
-    let report = json!({
-        "vertices_in": n_file,
-        "faces_in": repaired.report.before.faces,
-        "vertices_out": r.vertices_out,
-        "faces_out": r.faces_out,
-        "target_edge": options.params.target_edge,
-        "iterations": r.iterations,
-        "adaptive": options.params.adaptive.is_some(),
-        "splits": r.splits,
-        "collapses": r.collapses,
-        "flips": r.flips,
-        "cap_flips": r.cap_flips,
-        "flat_removals": r.flat_removals,
-        "flat_faces": r.flat_faces,
-        "feature_edges": r.feature_edges,
-        "seam_edges": r.seam_edges,
-        "edge_min": r.edge_min,
-        "edge_mean": r.edge_mean,
-        "edge_max": r.edge_max,
-        "band_fraction": r.band_fraction,
-        "min_angle_deg": r.min_angle_deg,
-        "max_angle_deg": r.max_angle_deg,
-        "import_dropped_faces": repaired.report.dropped_faces.len(),
-        "seconds": seconds,
-    });
+    let report = RemeshReport {
+        remesh: IsotropicReport {
+            vertices_in: n_file,
+            faces_in: repaired.report.before.faces,
+            ..out.report.clone()
+        },
+        target_edge: options.params.target_edge,
+        adaptive: options.params.adaptive.is_some(),
+        import_dropped_faces: repaired.report.dropped_faces.len(),
+        seconds,
+    };
     Ok((out, report))
 }

@@ -6,7 +6,6 @@ use super::scene::{load_textured, read_camera};
 use super::Error;
 use crate::image_io::{read_image, write_image};
 use meshcore::raster::{rasterize, render, Image, RasterOptions, Shading};
-use serde_json::{json, Value};
 use std::path::Path;
 use std::time::Instant;
 
@@ -19,7 +18,7 @@ pub fn render_file(
     texture: Option<&Path>,
     params: Option<&Path>,
     out: &Path,
-) -> Result<Value, Error> {
+) -> Result<RenderReport, Error> {
     let cam = read_camera(camera)?;
     let mesh = load_textured(input, params, texture.is_some())?;
     let texture = texture.map(read_image).transpose()?;
@@ -41,13 +40,28 @@ pub fn render_file(
     let seconds = start.elapsed().as_secs_f64();
     let covered: Vec<bool> = raster.face_id.iter().map(|&f| f >= 0).collect();
     write_image(out, &rgba(&img, &covered))?;
-    Ok(json!({
-        "width": img.width,
-        "height": img.height,
-        "covered_pixels": raster.covered(),
-        "shading": if texture.is_some() { "texture" } else { "flat" },
-        "seconds": seconds,
-    }))
+    Ok(RenderReport {
+        width: img.width,
+        height: img.height,
+        covered_pixels: raster.covered(),
+        shading: if texture.is_some() { "texture" } else { "flat" },
+        seconds,
+    })
+}
+
+/// What `meshlam render --json` prints.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct RenderReport {
+    /// Pixels per row.
+    pub width: usize,
+    /// Rows.
+    pub height: usize,
+    /// Pixels with a face.
+    pub covered_pixels: usize,
+    /// `texture` or `flat`.
+    pub shading: &'static str,
+    /// Seconds of the rasterization and the shading.
+    pub seconds: f64,
 }
 
 /// An image of 1 to 4 channels as RGBA, alpha multiplied by `covered`.

@@ -10,23 +10,26 @@
 //! ```no_run
 //! use std::path::Path;
 //! let v = netbridge::pipeline::repair_file(Path::new("in.obj"), Path::new("out.obj"), &Default::default()).unwrap();
-//! assert_eq!(v["after"]["clean"], true);
+//! assert!(v.after.clean);
 //! ```
 
-use super::inspect::report_to_json;
+use super::inspect::{defect_summary, DefectSummary};
 use super::mesh_input::{obj_error, read_mesh};
 use super::Error;
 use meshcore::import::{self, DropReason, ImportMode, ImportOptions, RepairReport};
-use serde_json::{json, Value};
 use std::path::Path;
 
 /// Repairs `input` into `output` with `opts` and returns the `--json` report.
-pub fn repair_file(input: &Path, output: &Path, opts: &ImportOptions) -> Result<Value, Error> {
+pub fn repair_file(
+    input: &Path,
+    output: &Path,
+    opts: &ImportOptions,
+) -> Result<RepairSummary, Error> {
     let data = read_mesh(input)?;
     let r = import::obj_to_mesh(&data, ImportMode::Repair, opts)
         .map_err(super::within(input.display()))?;
     import::save_obj(&r.mesh, output).map_err(|e| obj_error(output, e))?;
-    Ok(repair_report_json(&r.report))
+    Ok(repair_summary(&r.report))
 }
 
 /// What `meshlam repair` does, on mesh arrays (indices may be negative or out of range: such
@@ -37,92 +40,105 @@ pub fn repair_file(input: &Path, output: &Path, opts: &ImportOptions) -> Result<
 /// let p = [[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
 /// let (r, report) = netbridge::pipeline::repair_arrays(&p, &[[0, 1, 2], [0, 1, 2]]).unwrap();
 /// assert_eq!(r.mesh.n_faces(), 1);
-/// assert_eq!(report["repaired"]["dropped_faces"], 1);
+/// assert_eq!(report.repaired.dropped_faces, 1);
 /// ```
 pub fn repair_arrays(
     positions: &[[f64; 3]],
     faces: &[[i64; 3]],
-) -> Result<(meshcore::import::Repaired, Value), Error> {
+) -> Result<(meshcore::import::Repaired, RepairSummary), Error> {
     let r = super::mesh_input::repair_import(positions, faces)?;
-    let report = repair_report_json(&r.report);
+    let report = repair_summary(&r.report);
     Ok((r, report))
 }
 
-fn reason_name(r: &DropReason) -> &'static str {
-    match r {
-        DropReason::OutOfRange { .. } => "out_of_range_index",
-        DropReason::RepeatedVertex { .. } => "repeated_vertex",
-        DropReason::NonFiniteVertex { .. } => "nonfinite_vertex",
-        DropReason::NonFiniteTexcoord { .. } => "nonfinite_texcoord",
-        DropReason::Degenerate { .. } => "degenerate",
-        DropReason::Duplicate { .. } => "duplicate",
-    }
+/// What `meshlam repair --json` prints (see the module docs).
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct RepairSummary {
+    /// The number of repairs of each kind.
+    pub repaired: RepairCounts,
+    /// The input indices involved.
+    pub details: RepairDetails,
+    /// The defects of the input.
+    pub before: DefectSummary,
+    /// The defects of the output.
+    pub after: DefectSummary,
 }
 
-/// The JSON object of a repair report (see the module doc).
-pub(crate) fn repair_report_json(r: &RepairReport) -> Value {
-    let mut by_reason = serde_json::Map::new();
-    for name in [
-        "out_of_range_index",
-        "repeated_vertex",
-        "nonfinite_vertex",
-        "nonfinite_texcoord",
-        "degenerate",
-        "duplicate",
-    ] {
-        by_reason.insert(name.into(), json!(0));
-    }
+/// The repairs of each kind (see [`RepairReport`]).
+#[derive(Debug, Clone, serde::Serialize)]
+#[allow(missing_docs)]
+pub struct RepairCounts {
+    pub dropped_faces: usize,
+    pub dropped_by_reason: DropCounts,
+    pub split_vertices: usize,
+    pub cut_edges: usize,
+    pub flipped_faces: usize,
+    pub outward_flipped_components: usize,
+    pub dropped_vertices: usize,
+    pub detached_faces: usize,
+}
+
+/// Dropped faces per [`DropReason`].
+#[derive(Debug, Clone, Default, serde::Serialize)]
+#[allow(missing_docs)]
+pub struct DropCounts {
+    pub out_of_range_index: usize,
+    pub repeated_vertex: usize,
+    pub nonfinite_vertex: usize,
+    pub nonfinite_texcoord: usize,
+    pub degenerate: usize,
+    pub duplicate: usize,
+}
+
+/// The input indices of every repair (see [`RepairReport`]).
+#[derive(Debug, Clone, serde::Serialize)]
+#[allow(missing_docs)]
+pub struct RepairDetails {
+    pub dropped_faces: Vec<import::DroppedFace>,
+    pub split_vertices: Vec<import::SplitVertex>,
+    pub cut_edges: Vec<import::CutEdge>,
+    pub flipped_faces: Vec<u32>,
+    pub outward_flipped_components: Vec<u32>,
+    pub dropped_vertices: Vec<u32>,
+    pub detached_faces: Vec<u32>,
+}
+
+/// The summary of a repair report.
+pub(crate) fn repair_summary(r: &RepairReport) -> RepairSummary {
+    let mut by_reason = DropCounts::default();
     for d in &r.dropped_faces {
-        let k = reason_name(&d.reason);
-        by_reason[k] = json!(by_reason[k].as_u64().unwrap_or(0) + 1);
+        *match d.reason {
+            DropReason::OutOfRange { .. } => &mut by_reason.out_of_range_index,
+            DropReason::RepeatedVertex { .. } => &mut by_reason.repeated_vertex,
+            DropReason::NonFiniteVertex { .. } => &mut by_reason.nonfinite_vertex,
+            DropReason::NonFiniteTexcoord { .. } => &mut by_reason.nonfinite_texcoord,
+            DropReason::Degenerate { .. } => &mut by_reason.degenerate,
+            DropReason::Duplicate { .. } => &mut by_reason.duplicate,
+        } += 1;
     }
-    let dropped: Vec<Value> =
-        r.dropped_faces
-            .iter()
-            .map(|d| {
-                let mut v = json!({"face": d.face, "reason": reason_name(&d.reason)});
-                match d.reason {
-                    DropReason::OutOfRange { corner, value } => {
-                        v["corner"] = json!(corner);
-                        v["value"] = json!(value);
-                    }
-                    DropReason::RepeatedVertex { vertex }
-                    | DropReason::NonFiniteVertex { vertex } => v["vertex"] = json!(vertex),
-                    DropReason::NonFiniteTexcoord { corner, texcoord } => {
-                        v["corner"] = json!(corner);
-                        v["texcoord"] = json!(texcoord);
-                    }
-                    DropReason::Degenerate { area } => v["area"] = json!(area),
-                    DropReason::Duplicate { of } => v["of"] = json!(of),
-                }
-                v
-            })
-            .collect();
-    json!({
-        "repaired": {
-            "dropped_faces": r.dropped_faces.len(),
-            "dropped_by_reason": by_reason,
-            "split_vertices": r.split_vertices.len(),
-            "cut_edges": r.cut_edges.len(),
-            "flipped_faces": r.flipped_faces.len(),
-            "outward_flipped_components": r.outward_flipped_components.len(),
-            "dropped_vertices": r.dropped_vertices.len(),
-            "detached_faces": r.detached_faces.len(),
+    RepairSummary {
+        repaired: RepairCounts {
+            dropped_faces: r.dropped_faces.len(),
+            dropped_by_reason: by_reason,
+            split_vertices: r.split_vertices.len(),
+            cut_edges: r.cut_edges.len(),
+            flipped_faces: r.flipped_faces.len(),
+            outward_flipped_components: r.outward_flipped_components.len(),
+            dropped_vertices: r.dropped_vertices.len(),
+            detached_faces: r.detached_faces.len(),
         },
-        "details": {
-            "dropped_faces": dropped,
-            "split_vertices": r.split_vertices.iter()
-                .map(|s| json!({"vertex": s.vertex, "copies": s.copies})).collect::<Vec<_>>(),
-            "cut_edges": r.cut_edges.iter()
-                .map(|c| json!({"vertices": c.vertices, "faces": c.faces})).collect::<Vec<_>>(),
-            "flipped_faces": r.flipped_faces,
-            "outward_flipped_components": r.outward_flipped_components,
-            "dropped_vertices": r.dropped_vertices,
-            "detached_faces": r.detached_faces,
+        details: RepairDetails {
+            dropped_faces: r.dropped_faces.clone(),
+            split_vertices: r.split_vertices.clone(),
+            cut_edges: r.cut_edges.clone(),
+            flipped_faces: r.flipped_faces.clone(),
+            outward_flipped_components: r.outward_flipped_components.clone(),
+            dropped_vertices: r.dropped_vertices.clone(),
+            detached_faces: r.detached_faces.clone(),
         },
-        "before": report_to_json(&r.before),
-        "after": report_to_json(&r.after),
-    })
+        before: defect_summary(&r.before),
+        after: defect_summary(&r.after),
+    }
 }
 
 #[cfg(test)]
@@ -141,12 +157,12 @@ mod tests {
         )
         .unwrap();
         let v = repair_file(&input, &output, &ImportOptions::default()).unwrap();
-        assert_eq!(v["before"]["orientation_conflicts"], 1);
-        assert_eq!(v["repaired"]["flipped_faces"], 1);
-        assert_eq!(v["repaired"]["dropped_vertices"], 1);
-        assert_eq!(v["after"]["clean"], true);
+        assert_eq!(v.before.orientation_conflicts, 1);
+        assert_eq!(v.repaired.flipped_faces, 1);
+        assert_eq!(v.repaired.dropped_vertices, 1);
+        assert!(v.after.clean);
         let again = super::super::inspect::inspect_file(&output).unwrap();
-        assert_eq!(again["clean"], true);
-        assert_eq!(again["faces"], v["after"]["faces"]);
+        assert!(again.clean);
+        assert_eq!(again.faces, v.after.faces);
     }
 }

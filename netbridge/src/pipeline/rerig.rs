@@ -31,18 +31,17 @@
 //! use std::path::Path;
 //! let opts = RerigOptions::default();
 //! let report = rerig_files("builtin", Path::new("d.npy"), Path::new("rig.npz"), None, &opts).unwrap();
-//! assert!(report["regressor_exact"].as_bool().unwrap());
+//! assert!(report.result.regressor_exact);
 //! ```
 
 use super::pose::write_posed_obj;
 use super::Error;
 use crate::model_io::{load_model, model_to_npz, npz_compression_for};
 use crate::tensor::{csr_to_npz, read_tensors, write_npz, Array, Tensors};
-use rig::clip::{ClipMode, LimitGroup, OffsetLimits};
+use rig::clip::{ClipMode, GroupClipReport, LimitGroup, OffsetLimits};
 use rig::model::HeadModel;
 use rig::regressor::RegressorCache;
 use rig::rerig::{rerig_loop_cached, IterationOffsets, Rerig, RerigParams, StepReport};
-use serde_json::{json, Value};
 use std::path::Path;
 use std::time::Instant;
 
@@ -232,71 +231,213 @@ pub fn run_loop_cached(
     .map_err(Error::from)
 }
 
-/// One step's report as `meshlam rerig --json` prints it.
-pub fn step_json(s: &StepReport) -> Value {
+/// One step's report as `meshlam rerig --json` prints it (see [`step_summary`]).
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct StepSummary {
+    /// The iteration, from 1.
+    pub iteration: usize,
+    /// Vertices before the step.
+    pub vertices_in: usize,
+    /// Faces before the step.
+    pub faces_in: usize,
+    /// Vertices after the step.
+    pub vertices_out: usize,
+    /// Faces after the step.
+    pub faces_out: usize,
+    /// Vertices clipped, over all parts.
+    pub clipped: usize,
+    /// Locked vertices.
+    pub locked: usize,
+    /// Clipping, per part.
+    pub clip: Vec<GroupClipReport>,
+    /// The topology correction.
+    pub correction: StepCorrection,
+    /// The skin weights.
+    pub weights: StepWeights,
+    /// The regressor fit.
+    pub regressor: StepRegressor,
+    /// Where the time went, seconds.
+    pub seconds: StepSeconds,
+}
+
+/// The correction counts of a step's summary (fields as in [`meshcore::remesh::CorrectionReport`],
+/// `max_unpinned_edge_out` its `max_unlocked_edge_out`).
+#[derive(Debug, Clone, serde::Serialize)]
+#[allow(missing_docs)]
+pub struct StepCorrection {
+    pub splits: usize,
+    pub folds_fixed_by_flip: usize,
+    pub folds_fixed_by_collapse: usize,
+    pub folds_remaining: usize,
+    pub removed_faces: usize,
+    pub tiny_faces_remaining: usize,
+    pub holes_filled: usize,
+    pub pinned_long_edges: usize,
+    pub max_edge_out: f64,
+    pub max_unpinned_edge_out: f64,
+}
+
+/// The skin-weight counts of a step's summary (fields as in [`rig::carry::WeightReport`]).
+#[derive(Debug, Clone, serde::Serialize)]
+#[allow(missing_docs)]
+pub struct StepWeights {
+    pub max_influences: usize,
+    pub pruned_vertices: usize,
+    pub max_prune_deviation: f64,
+}
+
+/// The regressor fit of a step's summary (fields as in [`rig::regressor::RegressorReport`]);
+/// `cached_joints` counts the joints whose row came from the regressor cache.
+#[derive(Debug, Clone, serde::Serialize)]
+#[allow(missing_docs)]
+pub struct StepRegressor {
+    pub exact: bool,
+    pub cached_joints: usize,
+    pub max_residual: f64,
+    pub nonzeros: usize,
+    pub negative_entries: usize,
+    pub joints: Vec<JointSummary>,
+}
+
+/// One joint's fit in a step's summary (fields as in [`rig::regressor::JointFit`]).
+#[derive(Debug, Clone, serde::Serialize)]
+#[allow(missing_docs)]
+pub struct JointSummary {
+    pub joint: usize,
+    pub base_residual: f64,
+    pub residual: f64,
+    pub exact: bool,
+    pub support: usize,
+    pub nonzeros: usize,
+    pub negative: usize,
+    pub min_entry: f64,
+    pub dependent_constraints: usize,
+    pub cached: bool,
+}
+
+/// The timings of a step's summary, seconds (fields as in [`rig::rerig::StepTimings`]).
+#[derive(Debug, Clone, serde::Serialize)]
+#[allow(missing_docs)]
+pub struct StepSeconds {
+    pub clip: f64,
+    pub correct: f64,
+    pub carry: f64,
+    pub regressor: f64,
+    pub assemble: f64,
+    pub total: f64,
+}
+
+/// The summary of one step's report.
+pub fn step_summary(s: &StepReport) -> StepSummary {
     let c = &s.correction;
     let r = &s.regressor;
-    json!({
-        "iteration": s.iteration,
-        "vertices_in": s.vertices_in,
-        "faces_in": s.faces_in,
-        "vertices_out": s.vertices_out,
-        "faces_out": s.faces_out,
-        "clipped": s.clip.clipped,
-        "locked": s.clip.locked,
-        "clip": s.clip.groups.iter().map(|g| json!({
-            "name": g.name,
-            "limit": g.limit,
-            "vertices": g.vertices,
-            "clipped": g.clipped,
-            "max_clipped_input": g.max_clipped_input,
-            "max_removed": g.max_removed,
-        })).collect::<Vec<_>>(),
-        "correction": {
-            "splits": c.splits,
-            "folds_fixed_by_flip": c.folds_fixed_by_flip,
-            "folds_fixed_by_collapse": c.folds_fixed_by_collapse,
-            "folds_remaining": c.folds_remaining,
-            "removed_faces": c.removed_faces,
-            "tiny_faces_remaining": c.tiny_faces_remaining,
-            "holes_filled": c.holes_filled,
-            "pinned_long_edges": c.pinned_long_edges,
-            "max_edge_out": c.max_edge_out,
-            "max_unpinned_edge_out": c.max_unlocked_edge_out,
+    StepSummary {
+        iteration: s.iteration,
+        vertices_in: s.vertices_in,
+        faces_in: s.faces_in,
+        vertices_out: s.vertices_out,
+        faces_out: s.faces_out,
+        clipped: s.clip.clipped,
+        locked: s.clip.locked,
+        clip: s.clip.groups.clone(),
+        correction: StepCorrection {
+            splits: c.splits,
+            folds_fixed_by_flip: c.folds_fixed_by_flip,
+            folds_fixed_by_collapse: c.folds_fixed_by_collapse,
+            folds_remaining: c.folds_remaining,
+            removed_faces: c.removed_faces,
+            tiny_faces_remaining: c.tiny_faces_remaining,
+            holes_filled: c.holes_filled,
+            pinned_long_edges: c.pinned_long_edges,
+            max_edge_out: c.max_edge_out,
+            max_unpinned_edge_out: c.max_unlocked_edge_out,
         },
-        "weights": {
-            "max_influences": s.weights.max_influences,
-            "pruned_vertices": s.weights.pruned_vertices,
-            "max_prune_deviation": s.weights.max_prune_deviation,
+        weights: StepWeights {
+            max_influences: s.weights.max_influences,
+            pruned_vertices: s.weights.pruned_vertices,
+            max_prune_deviation: s.weights.max_prune_deviation,
         },
-        "regressor": {
-            "exact": r.exact,
-            "cached_joints": r.joints.iter().filter(|j| j.cached).count(),
-            "max_residual": r.max_residual,
-            "nonzeros": r.nonzeros,
-            "negative_entries": r.negative_entries,
-            "joints": r.joints.iter().map(|j| json!({
-                "joint": j.joint,
-                "base_residual": j.base_residual,
-                "residual": j.residual,
-                "exact": j.exact,
-                "support": j.support,
-                "nonzeros": j.nonzeros,
-                "negative": j.negative,
-                "min_entry": j.min_entry,
-                "dependent_constraints": j.dependent_constraints,
-                "cached": j.cached,
-            })).collect::<Vec<_>>(),
+        regressor: StepRegressor {
+            exact: r.exact,
+            cached_joints: r.joints.iter().filter(|j| j.cached).count(),
+            max_residual: r.max_residual,
+            nonzeros: r.nonzeros,
+            negative_entries: r.negative_entries,
+            joints: r
+                .joints
+                .iter()
+                .map(|j| JointSummary {
+                    joint: j.joint,
+                    base_residual: j.base_residual,
+                    residual: j.residual,
+                    exact: j.exact,
+                    support: j.support,
+                    nonzeros: j.nonzeros,
+                    negative: j.negative,
+                    min_entry: j.min_entry,
+                    dependent_constraints: j.dependent_constraints,
+                    cached: j.cached,
+                })
+                .collect(),
         },
-        "seconds": {
-            "clip": s.seconds.clip,
-            "correct": s.seconds.correct,
-            "carry": s.seconds.carry,
-            "regressor": s.seconds.regressor,
-            "assemble": s.seconds.assemble,
-            "total": s.seconds.total,
+        seconds: StepSeconds {
+            clip: s.seconds.clip,
+            correct: s.seconds.correct,
+            carry: s.seconds.carry,
+            regressor: s.seconds.regressor,
+            assemble: s.seconds.assemble,
+            total: s.seconds.total,
         },
-    })
+    }
+}
+
+/// What a refinement loop did: the final mesh, whether every refit was exact, and each step
+/// (the report of `Model.rerig` in the Python package).
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct LoopSummary {
+    /// Vertices of the final rig.
+    pub vertices_out: usize,
+    /// Faces of the final rig.
+    pub faces_out: usize,
+    /// Iterations run.
+    pub iterations: usize,
+    /// Whether every step's regressor fit was exact.
+    pub regressor_exact: bool,
+    /// The steps.
+    pub steps: Vec<StepSummary>,
+}
+
+/// The summary of a loop's result.
+pub fn loop_summary(r: &Rerig) -> LoopSummary {
+    LoopSummary {
+        vertices_out: r.model.n_vertices(),
+        faces_out: r.model.faces().len(),
+        iterations: r.steps.len(),
+        regressor_exact: r.steps.iter().all(|s| s.regressor.exact),
+        steps: r.steps.iter().map(step_summary).collect(),
+    }
+}
+
+/// What `meshlam rerig --json` prints: the loop's summary with the input model and totals.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct RerigSummary {
+    /// The model as given.
+    pub model: String,
+    /// Vertices of the input model.
+    pub vertices_in: usize,
+    /// Faces of the input model.
+    pub faces_in: usize,
+    /// The loop.
+    #[serde(flatten)]
+    pub result: LoopSummary,
+    /// Offsets clipped, over all steps.
+    pub clipped: usize,
+    /// The largest regressor residual over all steps.
+    pub regressor_max_residual: f64,
+    /// The longest edge after the last step.
+    pub max_edge_out: Option<f64>,
+    /// Seconds of the loop (reading and writing not counted).
+    pub seconds: f64,
 }
 
 /// The archive `meshlam rerig` writes: the open layout of the final model, the composed
@@ -322,14 +463,14 @@ pub fn rerig_npz(out: &Rerig, name: &str) -> Tensors {
     z
 }
 
-/// Runs `rerig` on files and returns the JSON report.
+/// Runs `rerig` on files and returns its report.
 pub fn rerig_files(
     model_spec: &str,
     offsets: &Path,
     out: &Path,
     mesh: Option<&Path>,
     opts: &RerigOptions,
-) -> Result<Value, Error> {
+) -> Result<RerigSummary, Error> {
     let model = load_model(model_spec)?;
     let fields = read_offsets(offsets)?;
     let start = Instant::now();
@@ -342,20 +483,20 @@ pub fn rerig_files(
         write_posed_obj(&result.model, result.model.template(), m)?;
     }
     let last = result.steps.last();
-    Ok(json!({
-        "model": model_spec,
-        "vertices_in": model.n_vertices(),
-        "faces_in": model.faces().len(),
-        "vertices_out": result.model.n_vertices(),
-        "faces_out": result.model.faces().len(),
-        "iterations": result.steps.len(),
-        "clipped": result.steps.iter().map(|s| s.clip.clipped).sum::<usize>(),
-        "regressor_exact": result.steps.iter().all(|s| s.regressor.exact),
-        "regressor_max_residual": result.steps.iter().map(|s| s.regressor.max_residual).fold(0.0, f64::max),
-        "max_edge_out": last.map(|s| s.correction.max_edge_out),
-        "steps": result.steps.iter().map(step_json).collect::<Vec<_>>(),
-        "seconds": seconds,
-    }))
+    Ok(RerigSummary {
+        model: model_spec.to_string(),
+        vertices_in: model.n_vertices(),
+        faces_in: model.faces().len(),
+        clipped: result.steps.iter().map(|s| s.clip.clipped).sum::<usize>(),
+        regressor_max_residual: result
+            .steps
+            .iter()
+            .map(|s| s.regressor.max_residual)
+            .fold(0.0, f64::max),
+        max_edge_out: last.map(|s| s.correction.max_edge_out),
+        result: loop_summary(&result),
+        seconds,
+    })
 }
 
 #[cfg(test)]
@@ -386,13 +527,10 @@ mod tests {
             ..Default::default()
         };
         let v = rerig_files("builtin", &offsets, &out, Some(&mesh), &opts).unwrap();
-        assert_eq!(v["iterations"], 2);
-        assert_eq!(v["regressor_exact"], true);
+        assert_eq!(v.result.iterations, 2);
+        assert!(v.result.regressor_exact);
         let back = read_model_npz(&out).unwrap();
-        assert_eq!(
-            back.n_vertices(),
-            v["vertices_out"].as_u64().unwrap() as usize
-        );
+        assert_eq!(back.n_vertices(), v.result.vertices_out);
         assert!(back.n_vertices() > head.n_vertices());
         assert_eq!(back.n_joints(), 5);
         // The provenance parts read as a scipy CSR matrix over the input model's vertices.

@@ -8,15 +8,14 @@
 //! let report = netbridge::pipeline::transfer_files(
 //!     "builtin", Path::new("scan.obj"), Path::new("rig.npz"), &Default::default(),
 //! ).unwrap();
-//! println!("{} of {} vertices matched", report["matched"], report["vertices"]);
+//! println!("{} of {} vertices matched", report.transfer.matched, report.transfer.vertices);
 //! ```
 
 use super::mesh_input::obj_error;
 use super::Error;
 use crate::model_io::{load_model, write_model_npz};
 use rig::model::UvLayout;
-use rig::transfer::{transfer_rig, TransferParams};
-use serde_json::{json, Value};
+use rig::transfer::{transfer_rig, TransferParams, TransferReport};
 use std::path::Path;
 use std::time::Instant;
 
@@ -87,13 +86,35 @@ pub fn read_target(path: &Path) -> Result<Target, Error> {
     })
 }
 
-/// Runs the transfer on files and returns the JSON report.
+/// What `meshlam transfer --json` prints: the transfer's report and the regressor fit's summary.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct TransferSummary {
+    /// The source rig as given.
+    pub source: String,
+    /// The transfer's report (without the regressor's, summarised below).
+    #[serde(flatten)]
+    pub transfer: TransferReport,
+    /// Faces of the new rig.
+    pub faces: usize,
+    /// Whether every joint was refitted within the tolerance.
+    pub regressor_exact: Option<bool>,
+    /// The largest joint residual of the refit, model units.
+    pub regressor_max_residual: Option<f64>,
+    /// Negative entries of the refitted regressor.
+    pub regressor_negative_entries: Option<usize>,
+    /// Whether the new rig has UVs (the target's).
+    pub has_uvs: bool,
+    /// Seconds of the transfer (reading and writing not counted).
+    pub seconds: f64,
+}
+
+/// Runs the transfer on files and returns its report.
 pub fn transfer_files(
     source: &str,
     target: &Path,
     out: &Path,
     params: &TransferParams,
-) -> Result<Value, Error> {
+) -> Result<TransferSummary, Error> {
     let model = load_model(source)?;
     let t = read_target(target)?;
     let start = Instant::now();
@@ -102,25 +123,16 @@ pub fn transfer_files(
     let seconds = start.elapsed().as_secs_f64();
     write_model_npz(out, &rig)?;
     let fit = r.regressor.as_ref();
-    Ok(json!({
-        "source": source,
-        "vertices": r.vertices,
-        "faces": rig.faces().len(),
-        "matched": r.matched,
-        "inpainted": r.inpainted,
-        "nearest_filled": r.nearest_filled,
-        "components": r.components,
-        "components_without_match": r.components_without_match,
-        "max_distance": r.max_distance,
-        "max_cg_iterations": r.max_cg_iterations,
-        "cg_unconverged": r.cg_unconverged,
-        "clamped_weights": r.clamped_weights,
-        "regressor_exact": fit.map(|f| f.exact),
-        "regressor_max_residual": fit.map(|f| f.max_residual),
-        "regressor_negative_entries": fit.map(|f| f.negative_entries),
-        "has_uvs": rig.uvs().is_some(),
-        "seconds": seconds,
-    }))
+    Ok(TransferSummary {
+        source: source.to_string(),
+        faces: rig.faces().len(),
+        regressor_exact: fit.map(|f| f.exact),
+        regressor_max_residual: fit.map(|f| f.max_residual),
+        regressor_negative_entries: fit.map(|f| f.negative_entries),
+        has_uvs: rig.uvs().is_some(),
+        seconds,
+        transfer: r,
+    })
 }
 
 #[cfg(test)]
@@ -146,10 +158,10 @@ mod tests {
         let v = transfer_files("builtin", &target, &out, &TransferParams::default()).unwrap();
         let rig = read_model_npz(&out).unwrap();
         assert_eq!(rig.n_vertices(), re.mesh.n_vertices());
-        assert_eq!(v["vertices"].as_u64().unwrap() as usize, rig.n_vertices());
+        assert_eq!(v.transfer.vertices, rig.n_vertices());
         // A remeshing of the same surface: (almost) everything matches.
-        assert!(v["matched"].as_u64().unwrap() as f64 > 0.95 * rig.n_vertices() as f64);
-        assert_eq!(v["regressor_exact"], true);
+        assert!(v.transfer.matched as f64 > 0.95 * rig.n_vertices() as f64);
+        assert_eq!(v.regressor_exact, Some(true));
         // The skeleton is the source's.
         for (a, b) in rig.rest_joints().iter().zip(head.rest_joints()) {
             for k in 0..3 {

@@ -6,7 +6,6 @@ use super::scene::{load_textured, read_camera, TexturedMesh};
 use super::Error;
 use crate::image_io::{read_image, write_image, write_mask_png};
 use meshcore::raster::{rasterize, unwrap, Camera, Image, RasterOptions, TexelMap, UnwrapOptions};
-use serde_json::{json, Value};
 use std::path::Path;
 use std::time::Instant;
 
@@ -111,7 +110,7 @@ pub fn unwrap_file(
     options: UnwrapOptions,
     out: &Path,
     mask: Option<&Path>,
-) -> Result<Value, Error> {
+) -> Result<UnwrapReport, Error> {
     let p = prepare_unwrap(input, params, camera, image, size, options)?;
     let t = Instant::now();
     let u = p.unwrap()?;
@@ -120,16 +119,38 @@ pub fn unwrap_file(
     if let Some(m) = mask {
         write_mask_png(m, size, size, &u.seen)?;
     }
-    Ok(json!({
-        "size": size,
-        "texels_on_faces": u.texels_on_faces,
-        "texels_seen": u.texels_seen,
-        "seconds": {
-            "rasterize": p.seconds[0],
-            "texel_map": p.seconds[1],
-            "unwrap": unwrap_seconds,
+    Ok(UnwrapReport {
+        size,
+        texels_on_faces: u.texels_on_faces,
+        texels_seen: u.texels_seen,
+        seconds: UnwrapSeconds {
+            rasterize: p.seconds[0],
+            texel_map: p.seconds[1],
+            unwrap: unwrap_seconds,
         },
-    }))
+    })
+}
+
+/// What `meshlam unwrap --json` prints.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct UnwrapReport {
+    /// Width and height of the atlas.
+    pub size: usize,
+    /// Texels inside a face of the UV layout.
+    pub texels_on_faces: usize,
+    /// Of those, the texels the camera saw.
+    pub texels_seen: usize,
+    /// Seconds of each step.
+    pub seconds: UnwrapSeconds,
+}
+
+/// The seconds of the raster, the texel map and the unwrap.
+#[derive(Debug, Clone, serde::Serialize)]
+#[allow(missing_docs)]
+pub struct UnwrapSeconds {
+    pub rasterize: f64,
+    pub texel_map: f64,
+    pub unwrap: f64,
 }
 
 #[cfg(test)]
@@ -180,7 +201,7 @@ mod tests {
             Some(&mask),
         )
         .unwrap();
-        assert_eq!(report["size"], 256);
+        assert_eq!(report.size, 256);
         let m = read_image(&mask).unwrap();
         let seen = m.data.iter().filter(|&&x| x > 0.5).count();
         assert!(seen > 1000, "{seen}");

@@ -93,6 +93,7 @@ impl CorrectionParams {
 
 /// What [`correct_topology`] did.
 #[derive(Debug, Clone, Default, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct CorrectionReport {
     /// Input vertex count.
     pub vertices_in: usize,
@@ -134,6 +135,7 @@ pub struct CorrectionReport {
     pub max_edge_out: f64,
     /// The longest edge in the output that is not pinned (pinned: both ends locked, or in a
     /// face with a long edge whose ends are both locked). At most `max_edge`.
+    #[cfg_attr(feature = "serde", serde(rename = "max_unpinned_edge_out"))]
     pub max_unlocked_edge_out: f64,
     /// Rounds used.
     pub rounds: usize,

@@ -235,6 +235,7 @@ impl IsotropicParams {
 /// assert_eq!(r.splits, 0);
 /// ```
 #[derive(Debug, Clone, Default, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct IsotropicReport {
     /// Input vertex count.
     pub vertices_in: usize,

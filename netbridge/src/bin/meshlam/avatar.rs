@@ -53,7 +53,7 @@ pub fn run_job(job: AvatarJob<'_>) -> Result<Value, CliError> {
     let mut progress = ProgressLine::new(std::io::stderr().is_terminal());
     let v = pipeline::run_job(job, &mut |text| progress.show(text))?;
     progress.finish();
-    Ok(v)
+    Ok(serde_json::to_value(v)?)
 }
 
 /// Prints a job's summary: JSON, or one line.

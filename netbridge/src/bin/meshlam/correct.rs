@@ -65,6 +65,7 @@ pub fn run(args: CorrectArgs) -> Result<(), CliError> {
         args.provenance.as_deref(),
         args.max_faces,
     )?;
+    let v = serde_json::to_value(v)?;
     let summary = format!(
         "{} -> {} vertices, {} splits, {} folds fixed ({} remaining), {} tiny faces removed, max edge {:.6}",
         v["vertices_in"],

@@ -9,7 +9,7 @@
 //! `(col + 0.5, row + 0.5)`. See [`meshcore::raster`] for the fill rule and clipping.
 
 use crate::bench::{time_op, BenchReport};
-use crate::output::CliError;
+use crate::output::{print_json, CliError};
 use meshcore::raster::{rasterize, rasterize_into, Raster, RasterOptions};
 use netbridge::pipeline::{self, input_triangles, read_camera};
 use std::path::PathBuf;
@@ -49,16 +49,16 @@ pub fn run(args: RasterizeArgs) -> Result<(), CliError> {
         &args.out,
     )?;
     if args.json {
-        out!("{report}")?;
+        print_json(&report)?;
     } else {
         out!(
             "{} -> {}: {} x {}, {} pixels covered ({:.4} s)",
             args.input,
             args.out.display(),
-            report["width"],
-            report["height"],
-            report["covered_pixels"],
-            report["seconds"].as_f64().unwrap_or(f64::NAN)
+            report.width,
+            report.height,
+            report.covered_pixels,
+            report.seconds
         )?;
     }
     Ok(())

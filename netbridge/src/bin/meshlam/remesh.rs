@@ -133,6 +133,7 @@ pub fn run(args: RemeshArgs) -> Result<(), CliError> {
             progress,
         )
     })?;
+    let v = serde_json::to_value(v)?;
     let summary = format!(
         "{} -> {} faces, {} splits, {} collapses, {} flips, edges in band {:.3}, min angle {:.2} deg",
         v["faces_in"],

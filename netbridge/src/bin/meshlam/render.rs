@@ -4,7 +4,7 @@
 //! its UVs or flat-shaded without `--texture` ([`netbridge::pipeline::render_file`]). RGBA, alpha
 //! 0 where no face.
 
-use crate::output::CliError;
+use crate::output::{print_json, CliError};
 use netbridge::pipeline;
 use std::path::PathBuf;
 
@@ -41,16 +41,16 @@ pub fn run(args: RenderArgs) -> Result<(), CliError> {
         &args.out,
     )?;
     if args.json {
-        out!("{report}")?;
+        print_json(&report)?;
     } else {
         out!(
             "{} -> {}: {} x {}, {} pixels covered ({:.4} s)",
             args.input,
             args.out.display(),
-            report["width"],
-            report["height"],
-            report["covered_pixels"],
-            report["seconds"].as_f64().unwrap_or(f64::NAN)
+            report.width,
+            report.height,
+            report.covered_pixels,
+            report.seconds
         )?;
     }
     Ok(())

@@ -24,7 +24,7 @@ pub struct RepairArgs {
 /// Runs `meshlam repair`.
 pub fn run(args: RepairArgs) -> Result<(), CliError> {
     let opts = args.degeneracy.options();
-    let v = pipeline::repair_file(&args.input, &args.output, &opts)?;
+    let v = serde_json::to_value(pipeline::repair_file(&args.input, &args.output, &opts)?)?;
     if args.json {
         print_json(&v)?;
     } else {

@@ -85,6 +85,7 @@ pub fn run(args: RerigArgs) -> Result<(), CliError> {
         args.mesh.as_deref(),
         &opts,
     )?;
+    let v = serde_json::to_value(v)?;
     if args.json {
         print_json(&v)?;
     } else {

@@ -30,7 +30,12 @@ pub fn run(args: TransferArgs) -> Result<(), CliError> {
         smoothing_passes: args.smoothing_passes,
         ..TransferParams::default()
     };
-    let v = pipeline::transfer_files(&args.source, &args.target, &args.out, &params)?;
+    let v = serde_json::to_value(pipeline::transfer_files(
+        &args.source,
+        &args.target,
+        &args.out,
+        &params,
+    )?)?;
     if args.json {
         print_json(&v)?;
     } else {

@@ -6,7 +6,7 @@
 //! `meshlam bench unwrap`.
 
 use crate::bench::{time_op, BenchReport};
-use crate::output::CliError;
+use crate::output::{print_json, CliError};
 use meshcore::raster::UnwrapOptions;
 use netbridge::pipeline;
 use std::path::PathBuf;
@@ -65,15 +65,15 @@ pub fn run(args: UnwrapArgs) -> Result<(), CliError> {
         args.mask.as_deref(),
     )?;
     if args.json {
-        out!("{report}")?;
+        print_json(&report)?;
     } else {
         out!(
             "{} -> {}: {} of {} texels on faces seen ({:.4} s)",
             args.input,
             args.out.display(),
-            report["texels_seen"],
-            report["texels_on_faces"],
-            report["seconds"]["unwrap"].as_f64().unwrap_or(f64::NAN)
+            report.texels_seen,
+            report.texels_on_faces,
+            report.seconds.unwrap
         )?;
     }
     Ok(())
