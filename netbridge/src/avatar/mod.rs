@@ -38,7 +38,7 @@
 #![allow(clippy::needless_range_loop)]
 
 mod buffer;
-pub mod clip;
+mod clip;
 pub mod eval;
 pub mod paint;
 
@@ -362,18 +362,7 @@ pub fn target_names(model: &HeadModel) -> Vec<String> {
 
 /// Builds the glTF of `model` (see the module docs).
 pub fn build_avatar(model: &HeadModel, options: &AvatarOptions) -> Result<GltfAvatar, AvatarError> {
-    if !(1..=4).contains(&options.max_influences) {
-        return Err(AvatarError::Options(format!(
-            "max_influences must be 1 to 4, got {}",
-            options.max_influences
-        )));
-    }
-    if model.n_joints() > u16::MAX as usize {
-        return Err(AvatarError::Options(format!(
-            "{} joints: too many for JOINTS_0",
-            model.n_joints()
-        )));
-    }
+    check_options(model, options)?;
     let id = PreparedIdentity::new(model, &options.identity)?;
     let shaped: Vec<[f64; 3]> = id
         .shaped()
@@ -388,14 +377,110 @@ pub fn build_avatar(model: &HeadModel, options: &AvatarOptions) -> Result<GltfAv
     let (map, uv_of, tris) = split_vertices(model);
     let nv = map.len();
     let mut b = Builder::new(concat!("meshlam ", env!("CARGO_PKG_VERSION")));
+    let (attributes, pruned, worst) =
+        vertex_attributes(&mut b, model, options, &map, &uv_of, &shaped)?;
+    let indices = b.accessor(&tris, Type::Scalar, ViewTarget::Indices, None);
+    let (targets, sparse_count) = morph_targets(&mut b, model, options, &map);
+    let names = target_names(model);
+    let material = options
+        .texture
+        .as_ref()
+        .map(|t| texture_material(&mut b, t));
+    let extras = serde_json::value::to_raw_value(&serde_json::json!({ "targetNames": names }))
+        .map_err(|e| AvatarError::Options(e.to_string()))?;
+    let n_targets = targets.len();
+    let mesh = b.root.push(json::Mesh {
+        extensions: None,
+        extras: Some(extras),
+        name: Some(options.name.clone()),
+        primitives: vec![json::mesh::Primitive {
+            attributes,
+            extensions: None,
+            extras: Default::default(),
+            indices: Some(indices),
+            material,
+            mode: Checked::Valid(json::mesh::Mode::Triangles),
+            targets: if n_targets > 0 { Some(targets) } else { None },
+        }],
+        weights: if n_targets > 0 {
+            Some(vec![0.0; n_targets])
+        } else {
+            None
+        },
+    });
 
-    // Vertex attributes.
+    let k = model.n_joints();
+    let (first_node, mesh_node) = skeleton(&mut b, model, options, &rest_joints, mesh);
+
+    // Animation.
+    let mut frames = 0;
+    if let Some(clip) = &options.clip {
+        frames = clip.frames.len();
+        clip::write_animation(
+            &mut b,
+            model,
+            clip,
+            &rest_joints,
+            first_node,
+            mesh_node,
+            n_targets,
+        )?;
+    }
+    let (root, bin) = b.finish();
+    let report = AvatarReport {
+        vertices: nv,
+        rig_vertices: model.n_vertices(),
+        faces: model.faces().len(),
+        joints: k,
+        morph_targets: n_targets,
+        sparse_targets: sparse_count,
+        pruned_vertices: pruned,
+        max_weight_change: worst,
+        frames,
+        binary_bytes: bin.len(),
+    };
+    Ok(GltfAvatar {
+        root,
+        bin,
+        vertex_map: map,
+        report,
+    })
+}
+
+/// Refuses options the export cannot write.
+fn check_options(model: &HeadModel, options: &AvatarOptions) -> Result<(), AvatarError> {
+    if !(1..=4).contains(&options.max_influences) {
+        return Err(AvatarError::Options(format!(
+            "max_influences must be 1 to 4, got {}",
+            options.max_influences
+        )));
+    }
+    if model.n_joints() > u16::MAX as usize {
+        return Err(AvatarError::Options(format!(
+            "{} joints: too many for JOINTS_0",
+            model.n_joints()
+        )));
+    }
+    Ok(())
+}
+
+/// The glTF vertex attributes (positions, normals, UVs, joints and weights) of the rig split at
+/// its UV seams (`map`: glTF vertex -> rig vertex, `uv_of`: its UV); also the pruned vertex
+/// count and the largest weight change of the pruning.
+fn vertex_attributes(
+    b: &mut Builder,
+    model: &HeadModel,
+    options: &AvatarOptions,
+    map: &[u32],
+    uv_of: &[Option<u32>],
+    shaped: &[[f64; 3]],
+) -> Result<(Attributes, usize, f64), AvatarError> {
     let pos: Vec<f32> = map
         .iter()
         .flat_map(|&v| shaped[v as usize].map(|x| x as f32))
         .collect();
     let position = b.accessor(&pos, Type::Vec3, ViewTarget::Vertices, Some(&pos));
-    let rig_normals = normals(&shaped, model.faces())?;
+    let rig_normals = normals(shaped, model.faces())?;
     let nrm: Vec<f32> = map.iter().flat_map(|&v| rig_normals[v as usize]).collect();
     let normal = b.accessor(&nrm, Type::Vec3, ViewTarget::Vertices, None);
     let mut attributes = BTreeMap::new();
@@ -427,9 +512,21 @@ pub fn build_avatar(model: &HeadModel, options: &AvatarOptions) -> Result<GltfAv
     };
     attributes.insert(Checked::Valid(json::mesh::Semantic::Joints(0)), joints);
     attributes.insert(Checked::Valid(json::mesh::Semantic::Weights(0)), weights);
-    let indices = b.accessor(&tris, Type::Scalar, ViewTarget::Indices, None);
+    Ok((attributes, pruned, worst))
+}
 
-    // Morph targets.
+/// The attributes of a glTF primitive.
+type Attributes = BTreeMap<Checked<json::mesh::Semantic>, json::Index<json::Accessor>>;
+
+/// The morph targets (expression, pose correctives, eyelids) over the glTF vertices, sparse
+/// where smaller when the options allow; also how many are sparse.
+fn morph_targets(
+    b: &mut Builder,
+    model: &HeadModel,
+    options: &AvatarOptions,
+    map: &[u32],
+) -> (Vec<json::mesh::MorphTarget>, usize) {
+    let nv = map.len();
     let mut columns: Vec<Box<dyn Fn(usize) -> [f64; 3]>> = Vec::new();
     let e = model.expression_basis();
     for l in 0..model.n_expression() {
@@ -478,69 +575,58 @@ pub fn build_avatar(model: &HeadModel, options: &AvatarOptions) -> Result<GltfAv
             tangents: None,
         });
     }
-    let names = target_names(model);
-    let material = options.texture.as_ref().map(|t| {
-        let view = b.view(&t.bytes, ViewTarget::None);
-        let image = b.root.push(json::Image {
-            buffer_view: Some(view),
-            mime_type: Some(json::image::MimeType(t.mime_type.clone())),
-            name: Some("base_color".into()),
-            uri: None,
-            extensions: None,
-            extras: Default::default(),
-        });
-        let sampler = b.root.push(json::texture::Sampler {
-            mag_filter: Some(Checked::Valid(json::texture::MagFilter::Linear)),
-            min_filter: Some(Checked::Valid(json::texture::MinFilter::LinearMipmapLinear)),
-            ..Default::default()
-        });
-        let texture = b.root.push(json::Texture {
-            name: None,
-            sampler: Some(sampler),
-            source: image,
-            extensions: None,
-            extras: Default::default(),
-        });
-        b.root.push(json::Material {
-            name: Some("skin".into()),
-            pbr_metallic_roughness: json::material::PbrMetallicRoughness {
-                base_color_texture: Some(json::texture::Info {
-                    index: texture,
-                    tex_coord: 0,
-                    extensions: None,
-                    extras: Default::default(),
-                }),
-                metallic_factor: json::material::StrengthFactor(0.0),
-                roughness_factor: json::material::StrengthFactor(0.8),
-                ..Default::default()
-            },
-            ..Default::default()
-        })
-    });
-    let extras = serde_json::value::to_raw_value(&serde_json::json!({ "targetNames": names }))
-        .map_err(|e| AvatarError::Options(e.to_string()))?;
-    let n_targets = targets.len();
-    let mesh = b.root.push(json::Mesh {
-        extensions: None,
-        extras: Some(extras),
-        name: Some(options.name.clone()),
-        primitives: vec![json::mesh::Primitive {
-            attributes,
-            extensions: None,
-            extras: Default::default(),
-            indices: Some(indices),
-            material,
-            mode: Checked::Valid(json::mesh::Mode::Triangles),
-            targets: if n_targets > 0 { Some(targets) } else { None },
-        }],
-        weights: if n_targets > 0 {
-            Some(vec![0.0; n_targets])
-        } else {
-            None
-        },
-    });
+    (targets, sparse_count)
+}
 
-    // Skeleton.
+/// The material with `texture` as base colour.
+fn texture_material(b: &mut Builder, t: &Texture) -> json::Index<json::Material> {
+    let view = b.view(&t.bytes, ViewTarget::None);
+    let image = b.root.push(json::Image {
+        buffer_view: Some(view),
+        mime_type: Some(json::image::MimeType(t.mime_type.clone())),
+        name: Some("base_color".into()),
+        uri: None,
+        extensions: None,
+        extras: Default::default(),
+    });
+    let sampler = b.root.push(json::texture::Sampler {
+        mag_filter: Some(Checked::Valid(json::texture::MagFilter::Linear)),
+        min_filter: Some(Checked::Valid(json::texture::MinFilter::LinearMipmapLinear)),
+        ..Default::default()
+    });
+    let texture = b.root.push(json::Texture {
+        name: None,
+        sampler: Some(sampler),
+        source: image,
+        extensions: None,
+        extras: Default::default(),
+    });
+    b.root.push(json::Material {
+        name: Some("skin".into()),
+        pbr_metallic_roughness: json::material::PbrMetallicRoughness {
+            base_color_texture: Some(json::texture::Info {
+                index: texture,
+                tex_coord: 0,
+                extensions: None,
+                extras: Default::default(),
+            }),
+            metallic_factor: json::material::StrengthFactor(0.0),
+            roughness_factor: json::material::StrengthFactor(0.8),
+            ..Default::default()
+        },
+        ..Default::default()
+    })
+}
+
+/// The joint nodes at the rest joints, the skin with its inverse bind matrices, the mesh node
+/// and the scene; returns the first joint node and the mesh node.
+fn skeleton(
+    b: &mut Builder,
+    model: &HeadModel,
+    options: &AvatarOptions,
+    rest_joints: &[[f64; 3]],
+    mesh: json::Index<json::Mesh>,
+) -> (u32, json::Index<json::Node>) {
     let k = model.n_joints();
     let jn = joint_names(k);
     let first_node = b.root.nodes.len() as u32;
@@ -605,39 +691,7 @@ pub fn build_avatar(model: &HeadModel, options: &AvatarOptions) -> Result<GltfAv
     });
     b.root.scene = Some(scene);
 
-    // Animation.
-    let mut frames = 0;
-    if let Some(clip) = &options.clip {
-        frames = clip.frames.len();
-        clip::write_animation(
-            &mut b,
-            model,
-            clip,
-            &rest_joints,
-            first_node,
-            mesh_node,
-            n_targets,
-        )?;
-    }
-    let (root, bin) = b.finish();
-    let report = AvatarReport {
-        vertices: nv,
-        rig_vertices: model.n_vertices(),
-        faces: model.faces().len(),
-        joints: k,
-        morph_targets: n_targets,
-        sparse_targets: sparse_count,
-        pruned_vertices: pruned,
-        max_weight_change: worst,
-        frames,
-        binary_bytes: bin.len(),
-    };
-    Ok(GltfAvatar {
-        root,
-        bin,
-        vertex_map: map,
-        report,
-    })
+    (first_node, mesh_node)
 }
 
 /// The morph weights of one frame in target order: expression coefficients (padded), pose

@@ -55,23 +55,54 @@ pub fn paint_rgb(model: &HeadModel, size: usize) -> Result<Vec<u8>, AvatarError>
             "size {size} is not in 8..=8192"
         )));
     }
-    let n = model.n_vertices();
-    let mut part = vec![Part::Skin; n];
-    let mark = |name: &str, p: Part, part: &mut Vec<Part>| {
+    let part = vertex_parts(model);
+    let canvas = Canvas {
+        uv,
+        template: model.template(),
+        centre: eye_centres(model.template(), &part),
+        part,
+        size,
+    };
+    let mut img = vec![0u8; size * size * 3];
+    let mut painted = vec![false; size * size];
+    // Bands of rows are painted in parallel; each band visits every face in order, so a texel
+    // gets the colour of the last face covering it, whatever the thread count.
+    const BAND: usize = 32;
+    img.par_chunks_mut(3 * size * BAND)
+        .zip(painted.par_chunks_mut(size * BAND))
+        .enumerate()
+        .for_each(|(band, (img, painted))| {
+            let rows = band * BAND..((band + 1) * BAND).min(size);
+            for (f, tri) in model.faces().iter().enumerate() {
+                canvas.paint_face(f, tri, rows.clone(), img, painted);
+            }
+        });
+    dilate(&mut img, &mut painted, size);
+    Ok(img)
+}
+
+/// The part of every vertex, from the model's regions.
+fn vertex_parts(model: &HeadModel) -> Vec<Part> {
+    let mut part = vec![Part::Skin; model.n_vertices()];
+    let mut mark = |name: &str, p: Part| {
         for &v in model.region(name).unwrap_or(&[]) {
             part[v as usize] = p;
         }
     };
-    mark("scalp", Part::Hair, &mut part);
-    mark("left_ear", Part::Ear, &mut part);
-    mark("right_ear", Part::Ear, &mut part);
-    mark("lips", Part::Lips, &mut part);
-    mark("left_eyeball", Part::Eye(0), &mut part);
-    mark("right_eyeball", Part::Eye(1), &mut part);
-    let t = model.template();
+    mark("scalp", Part::Hair);
+    mark("left_ear", Part::Ear);
+    mark("right_ear", Part::Ear);
+    mark("lips", Part::Lips);
+    mark("left_eyeball", Part::Eye(0));
+    mark("right_eyeball", Part::Eye(1));
+    part
+}
+
+/// The centre of each eyeball's vertices (the origin for an eye without vertices).
+fn eye_centres(t: &[[f64; 3]], part: &[Part]) -> [[f64; 3]; 2] {
     let mut centre = [[0.0f64; 3]; 2];
     let mut count = [0usize; 2];
-    for v in 0..n {
+    for v in 0..t.len() {
         if let Part::Eye(e) = part[v] {
             for a in 0..3 {
                 centre[e][a] += t[v][a];
@@ -84,43 +115,61 @@ pub fn paint_rgb(model: &HeadModel, size: usize) -> Result<Vec<u8>, AvatarError>
             centre[e] = centre[e].map(|x| x / count[e] as f64);
         }
     }
-    let colour = |p: Part, x: [f64; 3]| -> [f64; 3] {
-        let m = noise(x, 400.0) - 0.5;
-        match p {
-            Part::Skin => SKIN.map(|c| c * (1.0 + 0.05 * m)),
-            Part::Ear => {
-                [SKIN[0] * 1.02, SKIN[1] * 0.93, SKIN[2] * 0.92].map(|c| c * (1.0 + 0.05 * m))
-            }
-            Part::Lips => LIPS.map(|c| c * (1.0 + 0.06 * m)),
-            Part::Hair => {
-                let strand = noise([x[0] * 4.0, x[1], x[2] * 4.0], 900.0) - 0.5;
-                HAIR.map(|c| c * (1.0 + 0.35 * strand))
-            }
-            Part::Eye(e) => {
-                let d = [
-                    x[0] - centre[e][0],
-                    x[1] - centre[e][1],
-                    x[2] - centre[e][2],
-                ];
-                let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt().max(1e-12);
-                let angle = (d[2] / len).clamp(-1.0, 1.0).acos();
-                if angle < 0.16 {
-                    PUPIL
-                } else if angle < 0.42 {
-                    IRIS.map(|c| c * (1.0 + 0.25 * (noise(x, 3000.0) - 0.5)))
-                } else {
-                    SCLERA
-                }
+    centre
+}
+
+/// The colour of part `p` at the rest position `x`; `centre` holds the eyeball centres.
+fn colour(p: Part, x: [f64; 3], centre: &[[f64; 3]; 2]) -> [f64; 3] {
+    let m = noise(x, 400.0) - 0.5;
+    match p {
+        Part::Skin => SKIN.map(|c| c * (1.0 + 0.05 * m)),
+        Part::Ear => [SKIN[0] * 1.02, SKIN[1] * 0.93, SKIN[2] * 0.92].map(|c| c * (1.0 + 0.05 * m)),
+        Part::Lips => LIPS.map(|c| c * (1.0 + 0.06 * m)),
+        Part::Hair => {
+            let strand = noise([x[0] * 4.0, x[1], x[2] * 4.0], 900.0) - 0.5;
+            HAIR.map(|c| c * (1.0 + 0.35 * strand))
+        }
+        Part::Eye(e) => {
+            let d = [
+                x[0] - centre[e][0],
+                x[1] - centre[e][1],
+                x[2] - centre[e][2],
+            ];
+            let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt().max(1e-12);
+            let angle = (d[2] / len).clamp(-1.0, 1.0).acos();
+            if angle < 0.16 {
+                PUPIL
+            } else if angle < 0.42 {
+                IRIS.map(|c| c * (1.0 + 0.25 * (noise(x, 3000.0) - 0.5)))
+            } else {
+                SCLERA
             }
         }
-    };
-    let s = size as f64;
-    let paint_face = |f: usize,
-                      tri: &[u32; 3],
-                      band_y0: usize,
-                      band_y1: usize,
-                      img: &mut [u8],
-                      painted: &mut [bool]| {
+    }
+}
+
+/// What painting a face reads: the UV layout, the rest positions, the parts and the canvas size.
+struct Canvas<'a> {
+    uv: &'a rig::model::UvLayout,
+    template: &'a [[f64; 3]],
+    part: Vec<Part>,
+    centre: [[f64; 3]; 2],
+    size: usize,
+}
+
+impl Canvas<'_> {
+    /// Paints face `f` (vertices `tri`) into the texel rows `rows` held by `img` and `painted`.
+    fn paint_face(
+        &self,
+        f: usize,
+        tri: &[u32; 3],
+        rows: std::ops::Range<usize>,
+        img: &mut [u8],
+        painted: &mut [bool],
+    ) {
+        let (uv, t, part, size) = (self.uv, self.template, &self.part, self.size);
+        let (band_y0, band_y1) = (rows.start, rows.end);
+        let s = size as f64;
         let ft = uv.faces[f];
         let q: [[f64; 2]; 3] = ft.map(|i| {
             let c = uv.coords[i as usize];
@@ -182,7 +231,7 @@ pub fn paint_rgb(model: &HeadModel, size: usize) -> Result<Vec<u8>, AvatarError>
                     continue;
                 }
                 let pt = [0, 1, 2].map(|a| b0 * p3[0][a] + b1 * p3[1][a] + b2 * p3[2][a]);
-                let c = colour(fp, pt);
+                let c = colour(fp, pt, &self.centre);
                 let i = (y - band_y0) * size + x;
                 for k in 0..3 {
                     img[3 * i + k] = c[k].clamp(0.0, 255.0) as u8;
@@ -190,26 +239,15 @@ pub fn paint_rgb(model: &HeadModel, size: usize) -> Result<Vec<u8>, AvatarError>
                 painted[i] = true;
             }
         }
-    };
-    let mut img = vec![0u8; size * size * 3];
-    let mut painted = vec![false; size * size];
-    // Bands of rows are painted in parallel; each band visits every face in order, so a texel
-    // gets the colour of the last face covering it, whatever the thread count.
-    const BAND: usize = 32;
-    img.par_chunks_mut(3 * size * BAND)
-        .zip(painted.par_chunks_mut(size * BAND))
-        .enumerate()
-        .for_each(|(band, (img, painted))| {
-            let (band_y0, band_y1) = (band * BAND, ((band + 1) * BAND).min(size));
-            for (f, tri) in model.faces().iter().enumerate() {
-                paint_face(f, tri, band_y0, band_y1, img, painted);
-            }
-        });
-    // Dilation: texels next to painted ones take their mean, a few times over, so filtering
-    // across a UV seam does not bleed the background in; the rest get the skin colour.
+    }
+}
+
+/// Dilation: texels next to painted ones take their mean, a few times over, so filtering
+/// across a UV seam does not bleed the background in; the rest get the skin colour.
+fn dilate(img: &mut [u8], painted: &mut [bool], size: usize) {
     for _ in 0..4 {
-        let before = painted.clone();
-        let src = img.clone();
+        let before = painted.to_vec();
+        let src = img.to_vec();
         for y in 0..size {
             for x in 0..size {
                 let i = y * size + x;
@@ -247,7 +285,6 @@ pub fn paint_rgb(model: &HeadModel, size: usize) -> Result<Vec<u8>, AvatarError>
             }
         }
     }
-    Ok(img)
 }
 
 /// [`paint_rgb`] encoded as PNG.

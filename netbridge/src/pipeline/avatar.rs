@@ -1,7 +1,7 @@
 //! What `meshlam avatar` and `meshlam demo` run: network offsets in, an animatable avatar out.
 //! The refinement loop of [`super::rerig`] (clip per part, deform, correct, carry, refit), then
 //! the glTF export of [`crate::avatar`] with the optional texture (PNG or JPEG, stored as it is,
-//! or painted by [`crate::avatar::paint`]) and animation (an npz with per-frame `pose`,
+//! or painted by code) and animation (an npz with per-frame `pose`,
 //! `expression`, `translation`, `eyelids` and a scalar `fps`, see
 //! [`crate::avatar::Clip::read_npz`], or the built-in clip), and optionally the carried rig as
 //! `meshlam rerig` writes it.
@@ -243,7 +243,7 @@ fn iteration_summary(s: &rig::rerig::StepReport) -> IterationSummary {
 }
 
 /// The demo's offset amplitude: the paper's hair limit.
-pub const DEMO_HAIR: f64 = 0.08;
+pub(crate) const DEMO_HAIR: f64 = 0.08;
 
 /// The demo's job: the built-in head, the hair-like field, 2 iterations, a painted texture of
 /// `texture_size` pixels and the built-in clip.

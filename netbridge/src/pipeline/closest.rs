@@ -3,9 +3,11 @@
 //! and `sqr_distance` (`Q`), all float64.
 //!
 //! ```no_run
-//! let (v, f) = netbridge::pipeline::load_triangles(std::path::Path::new("head.obj")).unwrap();
-//! let z = netbridge::pipeline::closest_npz(&v, &f, &[[0.0, 0.0, 0.0]]).unwrap();
-//! assert!(z.get("sqr_distance").is_some());
+//! use std::path::Path;
+//! let s = netbridge::pipeline::closest_file(
+//!     Path::new("head.obj"), Path::new("points.npy"), Path::new("closest.npz"),
+//! ).unwrap();
+//! println!("{} queries", s.queries);
 //! ```
 
 use super::mesh_input::load_triangles;
@@ -14,22 +16,8 @@ use crate::tensor::{read_tensors, write_npz, Array, Compression, Tensors};
 use meshcore::spatial::FaceBvh;
 use std::path::Path;
 
-/// Builds the BVH, runs the queries and packs the results.
-///
-/// ```
-/// let v = [[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
-/// let z = netbridge::pipeline::closest_npz(&v, &[[0, 1, 2]], &[[0.0, 0.0, 2.0]]).unwrap();
-/// assert_eq!(z.get("sqr_distance").unwrap().to_f64_vec().unwrap(), vec![4.0]);
-/// ```
-pub fn closest_npz(
-    positions: &[[f64; 3]],
-    faces: &[[u32; 3]],
-    points: &[[f64; 3]],
-) -> Result<Tensors, Error> {
-    closest_named(positions, faces, points, ["mesh", "points"])
-}
-
-/// [`closest_npz`] with errors prefixed by the mesh's and the points' names.
+/// Builds the BVH, runs the queries and packs the results; errors are prefixed by the mesh's
+/// and the points' names.
 pub(crate) fn closest_named(
     positions: &[[f64; 3]],
     faces: &[[u32; 3]],
@@ -129,4 +117,19 @@ pub fn bench_points(v: &[[f64; 3]], n: usize) -> Vec<[f64; 3]> {
             })
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_point_above_a_triangle_is_at_its_height_squared() {
+        let v = [[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+        let z = closest_named(&v, &[[0, 1, 2]], &[[0.0, 0.0, 2.0]], ["m", "q"]).unwrap();
+        let d = z.get("sqr_distance").unwrap().to_f64_vec().unwrap();
+        assert_eq!(d, vec![4.0]);
+        let e = closest_named(&v, &[], &[[0.0; 3]], ["m", "q"]).unwrap_err();
+        assert!(e.to_string().starts_with("m: "), "{e}");
+    }
 }

@@ -8,7 +8,7 @@ use sprs::{CsMat, TriMat};
 use std::path::Path;
 
 /// Reads a mesh file; only OBJ is supported.
-pub fn read_mesh(path: &Path) -> Result<ObjData, Error> {
+pub(crate) fn read_mesh(path: &Path) -> Result<ObjData, Error> {
     let is_obj = path
         .extension()
         .and_then(|e| e.to_str())
@@ -23,7 +23,7 @@ pub fn read_mesh(path: &Path) -> Result<ObjData, Error> {
 }
 
 /// Turns an OBJ error into an error naming the file.
-pub fn obj_error(path: &Path, e: ObjError) -> Error {
+pub(crate) fn obj_error(path: &Path, e: ObjError) -> Error {
     match e {
         ObjError::Io { source, .. } => Error::io(path.display(), source),
         other => Error::from(other).in_context(path.display()),

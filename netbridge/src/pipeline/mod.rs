@@ -5,7 +5,7 @@
 //!
 //! - meshes: [`inspect_file`] / [`inspect_arrays`], [`repair_file`] / [`repair_arrays`],
 //!   [`correct_file`] / [`correct_arrays`], [`remesh_file`] / [`remesh_arrays`],
-//!   [`continuous_step_arrays`], [`operator_matrix`], [`closest_file`] / [`closest_npz`];
+//!   [`continuous_step_arrays`], [`operator_matrix`], [`closest_file`];
 //! - rigs: [`pose_file`], the refinement loop ([`rerig_files`], [`run_loop_cached`] with its
 //!   regressor cache), [`transfer_files`], the avatar export ([`run_job`], [`demo_job`]);
 //! - cameras: [`rasterize_file`], [`render_file`], [`unwrap_file`].
@@ -34,9 +34,9 @@ mod test_support;
 
 pub use avatar::{
     demo_job, read_texture, run_job, AvatarJob, AvatarSeconds, AvatarSummary, ClipSource,
-    IterationSummary, PartClip, DEMO_HAIR,
+    IterationSummary, PartClip,
 };
-pub use closest::{bench_points, closest_file, closest_npz, read_points, ClosestSummary};
+pub use closest::{bench_points, closest_file, read_points, ClosestSummary};
 pub use correct::{
     correct_arrays, correct_file, prepare_correction, CorrectReport, CorrectedArrays,
 };
@@ -46,10 +46,10 @@ pub use inspect::{
     inspect_arrays, inspect_file, inspect_json, nonfinite_texcoords, read_and_inspect,
     DefectDetails, DefectSummary,
 };
-pub use mesh_input::{import_repaired, load_triangles, obj_error, read_mesh, Triangles};
+pub use mesh_input::{import_repaired, load_triangles, Triangles};
 pub use operator::{operator_matrix, Kind as OperatorKind, OperatorSummary};
-pub use pose::{apply_named, pose_all, pose_file, read_params, write_posed_obj};
-pub use rasterize::{raster_npz, rasterize_file, RasterizeReport};
+pub use pose::pose_file;
+pub use rasterize::{rasterize_file, RasterizeReport};
 pub use remesh::{
     continuous_step_arrays, remesh_arrays, remesh_file, remesh_mesh, ContinuousArrays,
     ContinuousStepReport, Progress, RemeshOptions, RemeshReport,
@@ -59,10 +59,10 @@ pub use repair::{
     repair_arrays, repair_file, DropCounts, RepairCounts, RepairDetails, RepairSummary,
 };
 pub use rerig::{
-    loop_summary, read_limits, read_offsets, rerig_files, rerig_npz, run_loop, run_loop_cached,
-    step_summary, JointSummary, LoopSummary, RerigOptions, RerigSummary, StepCorrection,
-    StepRegressor, StepSeconds, StepSummary, StepWeights,
+    loop_summary, read_limits, read_offsets, rerig_files, run_loop_cached, JointSummary,
+    LoopSummary, RerigOptions, RerigSummary, StepCorrection, StepRegressor, StepSeconds,
+    StepSummary, StepWeights,
 };
-pub use scene::{input_triangles, load_textured, read_camera, TexturedMesh};
-pub use transfer::{read_target, transfer_files, Target, TransferSummary};
+pub use scene::{input_triangles, read_camera};
+pub use transfer::{transfer_files, TransferSummary};
 pub use unwrap::{prepare_unwrap, unwrap_file, UnwrapJob, UnwrapReport, UnwrapSeconds};

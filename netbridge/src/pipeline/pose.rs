@@ -40,7 +40,7 @@ fn rows(z: &crate::tensor::Tensors, key: &str, file: &str) -> Result<Rows, Error
 
 /// The parameter sets of a params file, one per batch row, and whether any key had a leading
 /// batch dimension.
-pub fn read_params(path: &Path) -> Result<(Vec<Params>, bool), Error> {
+pub(crate) fn read_params(path: &Path) -> Result<(Vec<Params>, bool), Error> {
     let file = path.display().to_string();
     let z = read_tensors(path)?;
     let keys = ["shape", "expression", "pose", "translation", "eyelids"];
@@ -104,7 +104,7 @@ pub fn read_params(path: &Path) -> Result<(Vec<Params>, bool), Error> {
 }
 
 /// Adds the named motion `spec` (`NAME` or `NAME=WEIGHT`) to `p`.
-pub fn apply_named(
+pub(crate) fn apply_named(
     model: &HeadModel,
     builtin: bool,
     spec: &str,
@@ -189,7 +189,7 @@ pub fn apply_named(
 }
 
 /// Poses every parameter set; one vertex list per set.
-pub fn pose_all(model: &HeadModel, params: &[Params]) -> Result<Vec<Vec<[f64; 3]>>, Error> {
+pub(crate) fn pose_all(model: &HeadModel, params: &[Params]) -> Result<Vec<Vec<[f64; 3]>>, Error> {
     let invalid = |e: rig::lbs::LbsError| Error::from(e).in_context("pose");
     let same_identity = params.windows(2).all(|w| w[0].shape == w[1].shape);
     if same_identity && !params.is_empty() {
@@ -255,7 +255,11 @@ fn stream_posed_npy(
 }
 
 /// Writes a posed model as OBJ with its per-corner UVs (through meshcore's OBJ writer).
-pub fn write_posed_obj(model: &HeadModel, vertices: &[[f64; 3]], out: &Path) -> Result<(), Error> {
+pub(crate) fn write_posed_obj(
+    model: &HeadModel,
+    vertices: &[[f64; 3]],
+    out: &Path,
+) -> Result<(), Error> {
     let path = out.display().to_string();
     let mut mesh = meshcore::Mesh::from_triangles(vertices.to_vec(), model.faces()).map_err(
         super::within(format!("{path}: the posed model is not a valid mesh")),

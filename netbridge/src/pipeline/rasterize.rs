@@ -15,7 +15,7 @@ use std::path::Path;
 use std::time::Instant;
 
 /// The buffers as the npz layout of the module docs.
-pub fn raster_npz(r: &Raster, faces: &[[u32; 3]], name: &str) -> Result<Tensors, Error> {
+pub(crate) fn raster_npz(r: &Raster, faces: &[[u32; 3]], name: &str) -> Result<Tensors, Error> {
     let (h, w) = (r.height, r.width);
     let mut z = Tensors::new(name);
     let e = Error::from;
@@ -46,7 +46,7 @@ pub fn raster_npz(r: &Raster, faces: &[[u32; 3]], name: &str) -> Result<Tensors,
     Ok(z)
 }
 
-/// Rasterizes `input` (see [`super::scene`]) seen by the camera file `camera`, writes the buffers
+/// Rasterizes `input` (an OBJ, or a model posed by `params`) seen by the camera file `camera`, writes the buffers
 /// to `out` and returns the report (`width`, `height`, `faces`, `covered_pixels`, `seconds`).
 pub fn rasterize_file(
     input: &str,

@@ -1,4 +1,4 @@
-//! What `meshlam render` runs: a mesh or a posed model (see [`super::scene`]) seen by a camera,
+//! What `meshlam render` runs: a mesh or a posed model (posed by a parameters file) seen by a camera,
 //! textured through its UVs (a PNG or JPEG atlas) or flat-shaded (grey `|cos|` of each face's
 //! normal to the view ray), written as an image: RGBA, alpha 0 where no face.
 

@@ -171,7 +171,7 @@ pub fn read_limits(path: &Path) -> Result<OffsetLimits, Error> {
 }
 
 /// Runs the loop on `model` with the fields of an offsets file (see the module docs).
-pub fn run_loop(
+pub(crate) fn run_loop(
     model: &HeadModel,
     fields: &[Vec<[f64; 3]>],
     opts: &RerigOptions,
@@ -179,7 +179,8 @@ pub fn run_loop(
     run_loop_cached(model, fields, opts, &mut RegressorCache::new())
 }
 
-/// [`run_loop`] keeping `model`'s regressor factorisations in `cache` across calls.
+/// Runs the loop on `model` with the fields of an offsets file (see the module docs), keeping
+/// `model`'s regressor factorisations in `cache` across calls.
 pub fn run_loop_cached(
     model: &HeadModel,
     fields: &[Vec<[f64; 3]>],
@@ -231,7 +232,7 @@ pub fn run_loop_cached(
     .map_err(Error::from)
 }
 
-/// One step's report as `meshlam rerig --json` prints it (see [`step_summary`]).
+/// One step's report as `meshlam rerig --json` prints it.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct StepSummary {
     /// The iteration, from 1.
@@ -328,7 +329,7 @@ pub struct StepSeconds {
 }
 
 /// The summary of one step's report.
-pub fn step_summary(s: &StepReport) -> StepSummary {
+pub(crate) fn step_summary(s: &StepReport) -> StepSummary {
     let c = &s.correction;
     let r = &s.regressor;
     StepSummary {
@@ -442,7 +443,7 @@ pub struct RerigSummary {
 
 /// The archive `meshlam rerig` writes: the open layout of the final model, the composed
 /// provenance under `provenance_*` and the clipped offsets of every iteration.
-pub fn rerig_npz(out: &Rerig, name: &str) -> Tensors {
+pub(crate) fn rerig_npz(out: &Rerig, name: &str) -> Tensors {
     let mut z = model_to_npz(&out.model, name);
     for (key, a) in csr_to_npz(&out.provenance, name).iter() {
         if key != "format" {

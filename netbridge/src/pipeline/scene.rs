@@ -6,18 +6,18 @@ use meshcore::raster::{Camera, Uvs};
 use std::path::Path;
 
 /// A mesh with its UV layout, if it has one.
-pub struct TexturedMesh {
+pub(crate) struct TexturedMesh {
     /// The vertices.
-    pub positions: Vec<[f64; 3]>,
+    pub(crate) positions: Vec<[f64; 3]>,
     /// The triangles.
-    pub faces: Vec<[u32; 3]>,
+    pub(crate) faces: Vec<[u32; 3]>,
     /// The UV layout, if any.
-    pub uv: Option<rig::model::UvLayout>,
+    pub(crate) uv: Option<rig::model::UvLayout>,
 }
 
 impl TexturedMesh {
     /// The UV layout as the rasterizer takes it; an error naming `input` when there is none.
-    pub fn uvs(&self, input: &str) -> Result<Uvs<'_>, Error> {
+    pub(crate) fn uvs(&self, input: &str) -> Result<Uvs<'_>, Error> {
         let uv = self
             .uv
             .as_ref()
@@ -31,7 +31,7 @@ impl TexturedMesh {
 
 /// Loads an OBJ (with its `vt` when every corner has one and `with_uv`) or a model posed with
 /// the first parameter set of `params` (the rest pose without), and its UVs.
-pub fn load_textured(
+pub(crate) fn load_textured(
     input: &str,
     params: Option<&Path>,
     with_uv: bool,

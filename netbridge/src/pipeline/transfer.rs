@@ -21,18 +21,18 @@ use std::time::Instant;
 
 /// A target mesh as read from an OBJ.
 #[derive(Debug, Clone)]
-pub struct Target {
+pub(crate) struct Target {
     /// One position per `v` line.
-    pub positions: Vec<[f64; 3]>,
+    pub(crate) positions: Vec<[f64; 3]>,
     /// Triangles.
-    pub faces: Vec<[u32; 3]>,
+    pub(crate) faces: Vec<[u32; 3]>,
     /// Per-corner UVs, when every face corner has one.
-    pub uvs: Option<UvLayout>,
+    pub(crate) uvs: Option<UvLayout>,
 }
 
 /// Reads a target OBJ: positions, faces (indices checked) and per-corner UVs when every corner
 /// has one.
-pub fn read_target(path: &Path) -> Result<Target, Error> {
+pub(crate) fn read_target(path: &Path) -> Result<Target, Error> {
     let data = meshcore::import::read_obj(path).map_err(|e| obj_error(path, e))?;
     let n = data.positions.len();
     let name = path.display().to_string();
@@ -95,7 +95,7 @@ pub struct TransferSummary {
     #[serde(flatten)]
     pub transfer: TransferReport,
     /// Faces of the new rig.
-    pub faces: usize,
+    pub(crate) faces: usize,
     /// Whether every joint was refitted within the tolerance.
     pub regressor_exact: Option<bool>,
     /// The largest joint residual of the refit, model units.

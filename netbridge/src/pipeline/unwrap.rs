@@ -1,6 +1,6 @@
-//! What `meshlam unwrap` runs: a photo baked into the UV atlas of a mesh or posed model (see
-//! [`super::scene`]) seen by the photo's camera (the paper's U operator; OBJ convention: v up, rows
-//! down; see [`meshcore::raster::unwrap`]), with the mask of the texels seen.
+//! What `meshlam unwrap` runs: a photo baked into the UV atlas of a mesh or of a model posed by a
+//! parameters file, seen by the photo's camera (the paper's U operator; OBJ convention: v up,
+//! rows down; see [`meshcore::raster::unwrap`]), with the mask of the texels seen.
 
 use super::scene::{load_textured, read_camera, TexturedMesh};
 use super::Error;

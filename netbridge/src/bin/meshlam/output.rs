@@ -1,5 +1,5 @@
-//! What every subcommand prints through: [`out!`] for standard output, [`CliError`] for what goes
-//! to standard error, the report line of `correct` and `remesh`, and the progress line.
+//! What every subcommand prints through: `out!` for standard output, [`CliError`] for what goes
+//! to standard error, and the report line of `correct` and `remesh`.
 
 use netbridge::pipeline;
 use serde_json::Value;
@@ -13,7 +13,7 @@ macro_rules! out {
     };
 }
 
-/// What [`out!`] runs.
+/// What `out!` runs.
 pub(crate) fn write_line(args: std::fmt::Arguments<'_>) -> Result<(), CliError> {
     use std::io::Write;
     let mut o = std::io::stdout().lock();
