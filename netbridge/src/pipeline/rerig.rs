@@ -1,7 +1,6 @@
-//! `meshlam rerig MODEL --offsets D.npy|D.npz|D.safetensors [--iterations N] [--max-edge EPS] [--limits FILE]
-//! [--prune-weights K] --out RIG.npz [--mesh OUT.obj] [--json]`: the paper's refinement loop on a
-//! rig (clip the offsets per part, deform, correct the topology, carry every rig channel, refit
-//! the joint regressor; see [`rig::rerig`]), and `meshlam bench rerig`.
+//! What `meshlam rerig` runs: the paper's refinement loop on a rig (clip the offsets per part,
+//! deform, correct the topology, carry every rig channel, refit the joint regressor; see
+//! [`rig::rerig`]) with its offsets, limits and output files.
 //!
 //! The offsets:
 //! - an `.npy` of shape `(N, 3)`: one field; with `--iterations N` it is applied in `N` equal
@@ -29,78 +28,23 @@
 //! `clipped_offsets_2`, ... (later iterations, on that iteration's input mesh).
 //!
 //! ```no_run
-//! use netbridge::cli::rerig::{rerig_files, RerigOptions};
+//! use netbridge::pipeline::{rerig_files, RerigOptions};
 //! use std::path::Path;
 //! let opts = RerigOptions::default();
 //! let report = rerig_files("builtin", Path::new("d.npy"), Path::new("rig.npz"), None, &opts).unwrap();
-//! assert!(report["regressor_exact"].as_bool().unwrap());
+//! assert!(report.result.regressor_exact);
 //! ```
 
-use super::bench::{time_op, BenchReport};
 use super::pose::write_posed_obj;
-use super::CliError;
+use super::Error;
 use crate::model_io::{load_model, model_to_npz, npz_compression_for};
 use crate::tensor::{csr_to_npz, read_tensors, write_npz, Array, Tensors};
-use rig::clip::{ClipMode, LimitGroup, OffsetLimits};
+use rig::clip::{ClipMode, GroupClipReport, LimitGroup, OffsetLimits};
 use rig::model::HeadModel;
 use rig::regressor::RegressorCache;
 use rig::rerig::{rerig_loop_cached, IterationOffsets, Rerig, RerigParams, StepReport};
-use serde_json::{json, Value};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::Instant;
-
-/// Arguments of `meshlam rerig`.
-#[derive(Debug, clap::Args)]
-pub struct RerigArgs {
-    /// The model: `builtin`, a FLAME `.pkl` or an open-layout `.npz` / `.safetensors`.
-    model: String,
-    /// Per-vertex offsets (`.npy` or `.npz`, see the module docs).
-    #[arg(long)]
-    offsets: PathBuf,
-    /// Refinement iterations (default: the number of offset fields in the file).
-    #[arg(long)]
-    iterations: Option<usize>,
-    /// The longest edge allowed after each correction (the paper's eps), model units.
-    #[arg(long, default_value_t = 0.01)]
-    max_edge: f64,
-    /// Per-part offset limits (JSON, see the module docs); default: the paper's.
-    #[arg(long)]
-    limits: Option<PathBuf>,
-    /// Keep only the K largest skin weights per vertex (default: all of P W).
-    #[arg(long, value_name = "K")]
-    prune_weights: Option<usize>,
-    /// The carried rig (open npz layout plus the provenance and the clipped offsets).
-    #[arg(long)]
-    out: PathBuf,
-    /// Also write the final template mesh with UVs (OBJ).
-    #[arg(long)]
-    mesh: Option<PathBuf>,
-    /// Print one JSON report instead of text.
-    #[arg(long)]
-    json: bool,
-}
-
-/// Arguments of `meshlam bench rerig`.
-#[derive(Debug, clap::Args)]
-pub struct BenchRerigArgs {
-    /// The model: `builtin`, a FLAME `.pkl`, an open-layout `.npz` / `.safetensors`, or
-    /// `flame-size` (the built-in head with FLAME's 300 + 100 components and 36 correctives,
-    /// [`rig::synthetic::flame_size_head`]).
-    model: String,
-    /// Per-vertex offsets (as for `meshlam rerig`); default: a hair-like field of 5 cm over the
-    /// scalp ([`rig::synthetic::hair_offsets`]).
-    #[arg(long)]
-    offsets: Option<PathBuf>,
-    /// Refinement iterations.
-    #[arg(long, default_value_t = 1)]
-    iterations: usize,
-    /// The longest edge allowed after each correction.
-    #[arg(long, default_value_t = 0.01)]
-    max_edge: f64,
-    /// Timed repetitions.
-    #[arg(long, default_value_t = 10)]
-    repeat: usize,
-}
 
 /// What `rerig` needs besides the files.
 #[derive(Debug, Clone, Default)]
@@ -112,10 +56,10 @@ pub struct RerigOptions {
 }
 
 /// The offset fields of a file, in iteration order.
-pub fn read_offsets(path: &Path) -> Result<Vec<Vec<[f64; 3]>>, CliError> {
+pub fn read_offsets(path: &Path) -> Result<Vec<Vec<[f64; 3]>>, Error> {
     let name = path.display().to_string();
-    let bad = |m: String| CliError::Invalid(format!("{name}: {m}"));
-    let rows3 = |key: &str, a: &Array| -> Result<Vec<Vec<[f64; 3]>>, CliError> {
+    let bad = |m: String| Error::Input(format!("{name}: {m}"));
+    let rows3 = |key: &str, a: &Array| -> Result<Vec<Vec<[f64; 3]>>, Error> {
         let what = if key.is_empty() {
             String::new()
         } else {
@@ -148,7 +92,7 @@ pub fn read_offsets(path: &Path) -> Result<Vec<Vec<[f64; 3]>>, CliError> {
             .map(|f| f.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect())
             .collect())
     };
-    let z = read_tensors(path).map_err(CliError::other)?;
+    let z = read_tensors(path)?;
     if let Some(a) = z.get("offsets") {
         return rows3("offsets", a);
     }
@@ -170,7 +114,7 @@ pub fn read_offsets(path: &Path) -> Result<Vec<Vec<[f64; 3]>>, CliError> {
     if !numbered.is_empty() {
         return Ok(numbered);
     }
-    let (key, a) = z.pick(&["offsets", "offsets_1"]).map_err(CliError::other)?;
+    let (key, a) = z.pick(&["offsets", "offsets_1"])?;
     rows3(if z.len() == 1 { "" } else { key }, a)
 }
 
@@ -196,21 +140,17 @@ struct GroupFile {
 }
 
 /// Reads a limits file (see the module docs).
-pub fn read_limits(path: &Path) -> Result<OffsetLimits, CliError> {
+pub fn read_limits(path: &Path) -> Result<OffsetLimits, Error> {
     let name = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|source| CliError::Io {
-        path: name.clone(),
-        source,
-    })?;
-    let f: LimitsFile =
-        serde_json::from_str(&text).map_err(|e| CliError::Invalid(format!("{name}: {e}")))?;
+    let text = std::fs::read_to_string(path).map_err(|source| Error::io(&name, source))?;
+    let f: LimitsFile = serde_json::from_str(&text).map_err(super::within(&name))?;
     let mut l = OffsetLimits::meshlam();
     if let Some(m) = f.mode {
         l.mode = match m.as_str() {
             "per-axis" => ClipMode::PerAxis,
             "norm" => ClipMode::Norm,
             other => {
-                return Err(CliError::Invalid(format!(
+                return Err(Error::Input(format!(
                     "{name}: mode {other:?}: expected \"per-axis\" or \"norm\""
                 )));
             }
@@ -231,51 +171,51 @@ pub fn read_limits(path: &Path) -> Result<OffsetLimits, CliError> {
             })
             .collect();
     }
-    l.check()
-        .map_err(|e| CliError::Invalid(format!("{name}: {e}")))?;
+    l.check().map_err(super::within(&name))?;
     Ok(l)
 }
 
 /// Runs the loop on `model` with the fields of an offsets file (see the module docs).
-pub fn run_loop(
+pub(crate) fn run_loop(
     model: &HeadModel,
     fields: &[Vec<[f64; 3]>],
     opts: &RerigOptions,
-) -> Result<Rerig, CliError> {
+) -> Result<Rerig, Error> {
     run_loop_cached(model, fields, opts, &mut RegressorCache::new())
 }
 
-/// [`run_loop`] keeping `model`'s regressor factorisations in `cache` across calls.
+/// Runs the loop on `model` with the fields of an offsets file (see the module docs), keeping
+/// `model`'s regressor factorisations in `cache` across calls.
 pub fn run_loop_cached(
     model: &HeadModel,
     fields: &[Vec<[f64; 3]>],
     opts: &RerigOptions,
     cache: &mut RegressorCache,
-) -> Result<Rerig, CliError> {
+) -> Result<Rerig, Error> {
     if fields.is_empty() {
-        return Err(CliError::Invalid("the offsets file holds no field".into()));
+        return Err(Error::rig_refused("the offsets file holds no field"));
     }
     let iterations = opts.iterations.unwrap_or(fields.len());
     /// More refinement iterations than any pipeline runs (the paper uses 2).
     const MAX_ITERATIONS: usize = 1000;
     if iterations > MAX_ITERATIONS {
-        return Err(CliError::Invalid(format!(
+        return Err(Error::Input(format!(
             "--iterations {iterations} exceeds {MAX_ITERATIONS}"
         )));
     }
     if iterations == 0 {
-        return Err(CliError::Invalid("--iterations must be at least 1".into()));
+        return Err(Error::Input("--iterations must be at least 1".into()));
     }
     let split = fields.len() == 1 && iterations > 1;
     if !split && fields.len() != iterations {
-        return Err(CliError::Invalid(format!(
+        return Err(Error::rig_refused(format!(
             "{iterations} iterations asked for, but the offsets file holds {} fields",
             fields.len()
         )));
     }
     let n0 = model.n_vertices();
     if fields[0].len() != n0 {
-        return Err(CliError::Invalid(format!(
+        return Err(Error::rig_refused(format!(
             "the offsets of iteration 1 have {} rows, the model has {n0} vertices",
             fields[0].len()
         )));
@@ -294,79 +234,221 @@ pub fn run_loop_cached(
             IterationOffsets::Current(d)
         })
     })
-    .map_err(|e| CliError::Invalid(e.to_string()))
+    .map_err(Error::from)
 }
 
 /// One step's report as `meshlam rerig --json` prints it.
-pub fn step_json(s: &StepReport) -> Value {
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct StepSummary {
+    /// The iteration, from 1.
+    pub iteration: usize,
+    /// Vertices before the step.
+    pub vertices_in: usize,
+    /// Faces before the step.
+    pub faces_in: usize,
+    /// Vertices after the step.
+    pub vertices_out: usize,
+    /// Faces after the step.
+    pub faces_out: usize,
+    /// Vertices clipped, over all parts.
+    pub clipped: usize,
+    /// Locked vertices.
+    pub locked: usize,
+    /// Clipping, per part.
+    pub clip: Vec<GroupClipReport>,
+    /// The topology correction.
+    pub correction: StepCorrection,
+    /// The skin weights.
+    pub weights: StepWeights,
+    /// The regressor fit.
+    pub regressor: StepRegressor,
+    /// Where the time went, seconds.
+    pub seconds: StepSeconds,
+}
+
+/// The correction counts of a step's summary (fields as in [`meshcore::remesh::CorrectionReport`],
+/// `max_unpinned_edge_out` its `max_unlocked_edge_out`).
+#[derive(Debug, Clone, serde::Serialize)]
+#[allow(missing_docs)]
+pub struct StepCorrection {
+    pub splits: usize,
+    pub folds_fixed_by_flip: usize,
+    pub folds_fixed_by_collapse: usize,
+    pub folds_remaining: usize,
+    pub removed_faces: usize,
+    pub tiny_faces_remaining: usize,
+    pub holes_filled: usize,
+    pub pinned_long_edges: usize,
+    pub max_edge_out: f64,
+    pub max_unpinned_edge_out: f64,
+}
+
+/// The skin-weight counts of a step's summary (fields as in [`rig::carry::WeightReport`]).
+#[derive(Debug, Clone, serde::Serialize)]
+#[allow(missing_docs)]
+pub struct StepWeights {
+    pub max_influences: usize,
+    pub pruned_vertices: usize,
+    pub max_prune_deviation: f64,
+}
+
+/// The regressor fit of a step's summary (fields as in [`rig::regressor::RegressorReport`]);
+/// `cached_joints` counts the joints whose row came from the regressor cache.
+#[derive(Debug, Clone, serde::Serialize)]
+#[allow(missing_docs)]
+pub struct StepRegressor {
+    pub exact: bool,
+    pub cached_joints: usize,
+    pub max_residual: f64,
+    pub nonzeros: usize,
+    pub negative_entries: usize,
+    pub joints: Vec<JointSummary>,
+}
+
+/// One joint's fit in a step's summary (fields as in [`rig::regressor::JointFit`]).
+#[derive(Debug, Clone, serde::Serialize)]
+#[allow(missing_docs)]
+pub struct JointSummary {
+    pub joint: usize,
+    pub base_residual: f64,
+    pub residual: f64,
+    pub exact: bool,
+    pub support: usize,
+    pub nonzeros: usize,
+    pub negative: usize,
+    pub min_entry: f64,
+    pub dependent_constraints: usize,
+    pub cached: bool,
+}
+
+/// The timings of a step's summary, seconds (fields as in [`rig::rerig::StepTimings`]).
+#[derive(Debug, Clone, serde::Serialize)]
+#[allow(missing_docs)]
+pub struct StepSeconds {
+    pub clip: f64,
+    pub correct: f64,
+    pub carry: f64,
+    pub regressor: f64,
+    pub assemble: f64,
+    pub total: f64,
+}
+
+/// The summary of one step's report.
+pub(crate) fn step_summary(s: &StepReport) -> StepSummary {
     let c = &s.correction;
     let r = &s.regressor;
-    json!({
-        "iteration": s.iteration,
-        "vertices_in": s.vertices_in,
-        "faces_in": s.faces_in,
-        "vertices_out": s.vertices_out,
-        "faces_out": s.faces_out,
-        "clipped": s.clip.clipped,
-        "locked": s.clip.locked,
-        "clip": s.clip.groups.iter().map(|g| json!({
-            "name": g.name,
-            "limit": g.limit,
-            "vertices": g.vertices,
-            "clipped": g.clipped,
-            "max_clipped_input": g.max_clipped_input,
-            "max_removed": g.max_removed,
-        })).collect::<Vec<_>>(),
-        "correction": {
-            "splits": c.splits,
-            "folds_fixed_by_flip": c.folds_fixed_by_flip,
-            "folds_fixed_by_collapse": c.folds_fixed_by_collapse,
-            "folds_remaining": c.folds_remaining,
-            "removed_faces": c.removed_faces,
-            "tiny_faces_remaining": c.tiny_faces_remaining,
-            "holes_filled": c.holes_filled,
-            "pinned_long_edges": c.pinned_long_edges,
-            "max_edge_out": c.max_edge_out,
-            "max_unpinned_edge_out": c.max_unlocked_edge_out,
+    StepSummary {
+        iteration: s.iteration,
+        vertices_in: s.vertices_in,
+        faces_in: s.faces_in,
+        vertices_out: s.vertices_out,
+        faces_out: s.faces_out,
+        clipped: s.clip.clipped,
+        locked: s.clip.locked,
+        clip: s.clip.groups.clone(),
+        correction: StepCorrection {
+            splits: c.splits,
+            folds_fixed_by_flip: c.folds_fixed_by_flip,
+            folds_fixed_by_collapse: c.folds_fixed_by_collapse,
+            folds_remaining: c.folds_remaining,
+            removed_faces: c.removed_faces,
+            tiny_faces_remaining: c.tiny_faces_remaining,
+            holes_filled: c.holes_filled,
+            pinned_long_edges: c.pinned_long_edges,
+            max_edge_out: c.max_edge_out,
+            max_unpinned_edge_out: c.max_unlocked_edge_out,
         },
-        "weights": {
-            "max_influences": s.weights.max_influences,
-            "pruned_vertices": s.weights.pruned_vertices,
-            "max_prune_deviation": s.weights.max_prune_deviation,
+        weights: StepWeights {
+            max_influences: s.weights.max_influences,
+            pruned_vertices: s.weights.pruned_vertices,
+            max_prune_deviation: s.weights.max_prune_deviation,
         },
-        "regressor": {
-            "exact": r.exact,
-            "cached_joints": r.joints.iter().filter(|j| j.cached).count(),
-            "max_residual": r.max_residual,
-            "nonzeros": r.nonzeros,
-            "negative_entries": r.negative_entries,
-            "joints": r.joints.iter().map(|j| json!({
-                "joint": j.joint,
-                "base_residual": j.base_residual,
-                "residual": j.residual,
-                "exact": j.exact,
-                "support": j.support,
-                "nonzeros": j.nonzeros,
-                "negative": j.negative,
-                "min_entry": j.min_entry,
-                "dependent_constraints": j.dependent_constraints,
-                "cached": j.cached,
-            })).collect::<Vec<_>>(),
+        regressor: StepRegressor {
+            exact: r.exact,
+            cached_joints: r.joints.iter().filter(|j| j.cached).count(),
+            max_residual: r.max_residual,
+            nonzeros: r.nonzeros,
+            negative_entries: r.negative_entries,
+            joints: r
+                .joints
+                .iter()
+                .map(|j| JointSummary {
+                    joint: j.joint,
+                    base_residual: j.base_residual,
+                    residual: j.residual,
+                    exact: j.exact,
+                    support: j.support,
+                    nonzeros: j.nonzeros,
+                    negative: j.negative,
+                    min_entry: j.min_entry,
+                    dependent_constraints: j.dependent_constraints,
+                    cached: j.cached,
+                })
+                .collect(),
         },
-        "seconds": {
-            "clip": s.seconds.clip,
-            "correct": s.seconds.correct,
-            "carry": s.seconds.carry,
-            "regressor": s.seconds.regressor,
-            "assemble": s.seconds.assemble,
-            "total": s.seconds.total,
+        seconds: StepSeconds {
+            clip: s.seconds.clip,
+            correct: s.seconds.correct,
+            carry: s.seconds.carry,
+            regressor: s.seconds.regressor,
+            assemble: s.seconds.assemble,
+            total: s.seconds.total,
         },
-    })
+    }
+}
+
+/// What a refinement loop did: the final mesh, whether every refit was exact, and each step
+/// (the report of `Model.rerig` in the Python package).
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct LoopSummary {
+    /// Vertices of the final rig.
+    pub vertices_out: usize,
+    /// Faces of the final rig.
+    pub faces_out: usize,
+    /// Iterations run.
+    pub iterations: usize,
+    /// Whether every step's regressor fit was exact.
+    pub regressor_exact: bool,
+    /// The steps.
+    pub steps: Vec<StepSummary>,
+}
+
+/// The summary of a loop's result.
+pub fn loop_summary(r: &Rerig) -> LoopSummary {
+    LoopSummary {
+        vertices_out: r.model.n_vertices(),
+        faces_out: r.model.faces().len(),
+        iterations: r.steps.len(),
+        regressor_exact: r.steps.iter().all(|s| s.regressor.exact),
+        steps: r.steps.iter().map(step_summary).collect(),
+    }
+}
+
+/// What `meshlam rerig --json` prints: the loop's summary with the input model and totals.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct RerigSummary {
+    /// The model as given.
+    pub model: String,
+    /// Vertices of the input model.
+    pub vertices_in: usize,
+    /// Faces of the input model.
+    pub faces_in: usize,
+    /// The loop.
+    #[serde(flatten)]
+    pub result: LoopSummary,
+    /// Offsets clipped, over all steps.
+    pub clipped: usize,
+    /// The largest regressor residual over all steps.
+    pub regressor_max_residual: f64,
+    /// The longest edge after the last step.
+    pub max_edge_out: Option<f64>,
+    /// Seconds of the loop (reading and writing not counted).
+    pub seconds: f64,
 }
 
 /// The archive `meshlam rerig` writes: the open layout of the final model, the composed
 /// provenance under `provenance_*` and the clipped offsets of every iteration.
-pub fn rerig_npz(out: &Rerig, name: &str) -> Tensors {
+pub(crate) fn rerig_npz(out: &Rerig, name: &str) -> Tensors {
     let mut z = model_to_npz(&out.model, name);
     for (key, a) in csr_to_npz(&out.provenance, name).iter() {
         if key != "format" {
@@ -387,112 +469,39 @@ pub fn rerig_npz(out: &Rerig, name: &str) -> Tensors {
     z
 }
 
-/// Runs `rerig` on files and returns the JSON report.
+/// Runs `rerig` on files and returns its report.
 pub fn rerig_files(
     model_spec: &str,
     offsets: &Path,
     out: &Path,
     mesh: Option<&Path>,
     opts: &RerigOptions,
-) -> Result<Value, CliError> {
-    let model = load_model(model_spec).map_err(|e| CliError::Invalid(e.to_string()))?;
+) -> Result<RerigSummary, Error> {
+    let model = load_model(model_spec)?;
     let fields = read_offsets(offsets)?;
     let start = Instant::now();
     let result = run_loop(&model, &fields, opts)?;
     let seconds = start.elapsed().as_secs_f64();
     let name = out.display().to_string();
     let z = rerig_npz(&result, &name);
-    write_npz(out, &z, npz_compression_for(&result.model))
-        .map_err(|e| CliError::Invalid(format!("{name}: {e}")))?;
+    write_npz(out, &z, npz_compression_for(&result.model)).map_err(super::within(&name))?;
     if let Some(m) = mesh {
         write_posed_obj(&result.model, result.model.template(), m)?;
     }
     let last = result.steps.last();
-    Ok(json!({
-        "model": model_spec,
-        "vertices_in": model.n_vertices(),
-        "faces_in": model.faces().len(),
-        "vertices_out": result.model.n_vertices(),
-        "faces_out": result.model.faces().len(),
-        "iterations": result.steps.len(),
-        "clipped": result.steps.iter().map(|s| s.clip.clipped).sum::<usize>(),
-        "regressor_exact": result.steps.iter().all(|s| s.regressor.exact),
-        "regressor_max_residual": result.steps.iter().map(|s| s.regressor.max_residual).fold(0.0, f64::max),
-        "max_edge_out": last.map(|s| s.correction.max_edge_out),
-        "steps": result.steps.iter().map(step_json).collect::<Vec<_>>(),
-        "seconds": seconds,
-    }))
-}
-
-/// Runs `meshlam rerig`.
-pub fn run(args: RerigArgs) -> Result<(), CliError> {
-    let mut params = RerigParams {
-        max_edge: args.max_edge,
-        prune_weights: args.prune_weights,
-        ..RerigParams::default()
-    };
-    if let Some(l) = &args.limits {
-        params.limits = read_limits(l)?;
-    }
-    let opts = RerigOptions {
-        iterations: args.iterations,
-        params,
-    };
-    let v = rerig_files(
-        &args.model,
-        &args.offsets,
-        &args.out,
-        args.mesh.as_deref(),
-        &opts,
-    )?;
-    if args.json {
-        crate::cli::out!("{}", serde_json::to_string(&v).map_err(CliError::other)?)?;
-    } else {
-        crate::cli::out!(
-            "{} -> {}: {} -> {} vertices in {} iteration(s), {} offsets clipped, regressor {} \
-             (residual {:.3e} m) ({:.3} s)",
-            args.model,
-            args.out.display(),
-            v["vertices_in"],
-            v["vertices_out"],
-            v["iterations"],
-            v["clipped"],
-            if v["regressor_exact"].as_bool() == Some(true) {
-                "exact"
-            } else {
-                "least squares"
-            },
-            v["regressor_max_residual"].as_f64().unwrap_or(f64::NAN),
-            v["seconds"].as_f64().unwrap_or(f64::NAN),
-        )?;
-    }
-    Ok(())
-}
-
-/// Runs `meshlam bench rerig`: times the whole loop (clip, correct, carry, regressor per
-/// iteration); loading the model and the offsets happens once, before, and the regressor
-/// factorisations of the model are built in the untimed warm-up call and kept, as a training
-/// loop that keeps its [`RegressorCache`] would.
-pub fn bench_rerig(args: BenchRerigArgs) -> Result<BenchReport, CliError> {
-    let model = if args.model == "flame-size" {
-        rig::synthetic::flame_size_head(1, rig::synthetic::ExtraBases::Noise)
-    } else {
-        load_model(&args.model).map_err(|e| CliError::Invalid(e.to_string()))?
-    };
-    let fields = match &args.offsets {
-        Some(p) => read_offsets(p)?,
-        None => vec![rig::synthetic::hair_offsets(&model, 0.05)],
-    };
-    let opts = RerigOptions {
-        iterations: Some(args.iterations),
-        params: RerigParams {
-            max_edge: args.max_edge,
-            ..RerigParams::default()
-        },
-    };
-    let mut cache = RegressorCache::new();
-    time_op("rerig", args.repeat, || {
-        run_loop_cached(&model, &fields, &opts, &mut cache)
+    Ok(RerigSummary {
+        model: model_spec.to_string(),
+        vertices_in: model.n_vertices(),
+        faces_in: model.faces().len(),
+        clipped: result.steps.iter().map(|s| s.clip.clipped).sum::<usize>(),
+        regressor_max_residual: result
+            .steps
+            .iter()
+            .map(|s| s.regressor.max_residual)
+            .fold(0.0, f64::max),
+        max_edge_out: last.map(|s| s.correction.max_edge_out),
+        result: loop_summary(&result),
+        seconds,
     })
 }
 
@@ -503,9 +512,10 @@ mod tests {
     use crate::tensor::{
         bf16, f16, read_csr_npz, read_npz, write_npy, write_npz, write_safetensors, Compression,
     };
+    use std::path::PathBuf;
 
     fn temp(name: &str) -> PathBuf {
-        let dir = crate::cli::test_support::test_dir("rerig");
+        let dir = super::super::test_support::test_dir("rerig");
         dir.join(name)
     }
 
@@ -523,13 +533,10 @@ mod tests {
             ..Default::default()
         };
         let v = rerig_files("builtin", &offsets, &out, Some(&mesh), &opts).unwrap();
-        assert_eq!(v["iterations"], 2);
-        assert_eq!(v["regressor_exact"], true);
+        assert_eq!(v.result.iterations, 2);
+        assert!(v.result.regressor_exact);
         let back = read_model_npz(&out).unwrap();
-        assert_eq!(
-            back.n_vertices(),
-            v["vertices_out"].as_u64().unwrap() as usize
-        );
+        assert_eq!(back.n_vertices(), v.result.vertices_out);
         assert!(back.n_vertices() > head.n_vertices());
         assert_eq!(back.n_joints(), 5);
         // The provenance parts read as a scipy CSR matrix over the input model's vertices.

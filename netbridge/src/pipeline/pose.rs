@@ -1,53 +1,36 @@
-//! `meshlam pose MODEL [--params P.npz] [--expression NAME[=W]]... --out POSED.obj|POSED.npy`:
-//! poses a head model and writes the mesh (OBJ with UVs) or the vertices (`.npy`, float64).
+//! What `meshlam pose` runs: a head model posed by a parameters file and named motions, written
+//! as a mesh (OBJ with UVs) or as the vertices (`.npy`, float64).
 //!
 //! `P.npz` holds `shape`, `expression`, `pose` (3 axis-angle values per joint, 15 for FLAME),
 //! `translation` (3) and `eyelids` (2); a missing key means zeros, a leading batch dimension poses
-//! a batch (written as a `(B, N, 3)` `.npy`). `--expression` adds named motions on top:
+//! a batch (written as a `(B, N, 3)` `.npy`). Named motions (`NAME` or `NAME=WEIGHT`) add on top:
 //! the built-in head's expression components ([`rig::procedural::EXPRESSION_NAMES`]), and for
 //! any model `jaw_open` (0.3 rad per unit), `look_left`, `look_right`, `look_up`, `look_down`
 //! (0.3 rad), `nod`, `turn_left`, `turn_right` (0.3 rad of the neck) and `blink` through the
 //! eyelid blendshapes when the model has them.
 
-use super::CliError;
+use super::Error;
 use crate::tensor::read_tensors;
 use rig::lbs::{Frame, Params, PreparedIdentity};
 use rig::model::HeadModel;
-use std::path::{Path, PathBuf};
-
-/// Arguments of `meshlam pose`.
-#[derive(Debug, clap::Args)]
-pub struct PoseArgs {
-    /// The model: `builtin`, a FLAME `.pkl` or an open-layout `.npz` / `.safetensors`.
-    model: String,
-    /// Parameters: an `.npz` or `.safetensors` with `shape`, `expression`, `pose`, `translation`,
-    /// `eyelids`.
-    #[arg(long)]
-    params: Option<PathBuf>,
-    /// A named motion, optionally weighted (`smile`, `smile=0.5`, `jaw_open`, `blink` ...); repeatable.
-    #[arg(long = "expression", value_name = "NAME[=WEIGHT]")]
-    expression: Vec<String>,
-    /// Output: `.obj` (mesh with UVs, one frame) or `.npy` (vertices, float64).
-    #[arg(long)]
-    out: PathBuf,
-}
+use std::path::Path;
 
 /// A key's rows: `(batch, values, width)`, or `None` when the key is absent.
 type Rows = Option<(usize, Vec<f64>, usize)>;
 
 /// Reads key `key` of `z` as rows of `width` values: `None` if absent, else `(rows, values)`
 /// where a 1-D array is one row.
-fn rows(z: &crate::tensor::Tensors, key: &str, file: &str) -> Result<Rows, CliError> {
+fn rows(z: &crate::tensor::Tensors, key: &str, file: &str) -> Result<Rows, Error> {
     let Some(a) = z.get(key) else { return Ok(None) };
     let v = a
         .to_f64_vec()
-        .map_err(|e| CliError::Invalid(format!("{file}: key {key:?}: {e}")))?;
+        .map_err(|e| Error::Input(format!("{file}: key {key:?}: {e}")))?;
     let (b, w) = match a.shape() {
         [] => (1, 1),
         [w] => (1, *w),
         [b, w] => (*b, *w),
         s => {
-            return Err(CliError::Invalid(format!(
+            return Err(Error::Input(format!(
                 "{file}: key {key:?}: shape {s:?}, expected (n,) or (batch, n)"
             )));
         }
@@ -57,9 +40,9 @@ fn rows(z: &crate::tensor::Tensors, key: &str, file: &str) -> Result<Rows, CliEr
 
 /// The parameter sets of a params file, one per batch row, and whether any key had a leading
 /// batch dimension.
-pub fn read_params(path: &Path) -> Result<(Vec<Params>, bool), CliError> {
+pub(crate) fn read_params(path: &Path) -> Result<(Vec<Params>, bool), Error> {
     let file = path.display().to_string();
-    let z = read_tensors(path).map_err(|e| CliError::Invalid(e.to_string()))?;
+    let z = read_tensors(path)?;
     let keys = ["shape", "expression", "pose", "translation", "eyelids"];
     let mut cols = Vec::new();
     let mut batch = None;
@@ -73,7 +56,7 @@ pub fn read_params(path: &Path) -> Result<(Vec<Params>, bool), CliError> {
                 match batch {
                     None => batch = Some(*b),
                     Some(x) if x != *b => {
-                        return Err(CliError::Invalid(format!(
+                        return Err(Error::Input(format!(
                             "{file}: key {k:?} has batch {b}, another key has {x}"
                         )));
                     }
@@ -93,11 +76,11 @@ pub fn read_params(path: &Path) -> Result<(Vec<Params>, bool), CliError> {
             }
         }
     };
-    let fixed = |v: Vec<f64>, n: usize, key: &str| -> Result<Vec<f64>, CliError> {
+    let fixed = |v: Vec<f64>, n: usize, key: &str| -> Result<Vec<f64>, Error> {
         match v.len() {
             0 => Ok(vec![0.0; n]),
             l if l == n => Ok(v),
-            l => Err(CliError::Invalid(format!(
+            l => Err(Error::Input(format!(
                 "{file}: key {key:?} has {l} values per row, expected {n}"
             ))),
         }
@@ -116,24 +99,24 @@ pub fn read_params(path: &Path) -> Result<(Vec<Params>, bool), CliError> {
                 },
             })
         })
-        .collect::<Result<Vec<_>, CliError>>()?;
+        .collect::<Result<Vec<_>, Error>>()?;
     Ok((params, batched))
 }
 
 /// Adds the named motion `spec` (`NAME` or `NAME=WEIGHT`) to `p`.
-pub fn apply_named(
+pub(crate) fn apply_named(
     model: &HeadModel,
     builtin: bool,
     spec: &str,
     p: &mut Params,
-) -> Result<(), CliError> {
+) -> Result<(), Error> {
     let (name, w) = match spec.split_once('=') {
         Some((n, w)) => {
             let w: f64 = w.parse().map_err(|_| {
-                CliError::Invalid(format!("--expression {spec}: weight is not a number"))
+                Error::Input(format!("--expression {spec}: weight is not a number"))
             })?;
             if !w.is_finite() {
-                return Err(CliError::Invalid(format!(
+                return Err(Error::Input(format!(
                     "--expression {spec}: weight is not finite"
                 )));
             }
@@ -142,9 +125,9 @@ pub fn apply_named(
         None => (spec, 1.0),
     };
     let k = model.n_joints();
-    let mut rotate = |joint: usize, axis: usize, angle: f64| -> Result<(), CliError> {
+    let mut rotate = |joint: usize, axis: usize, angle: f64| -> Result<(), Error> {
         if joint >= k {
-            return Err(CliError::Invalid(format!(
+            return Err(Error::Input(format!(
                 "--expression {name}: the model has no joint {joint}"
             )));
         }
@@ -199,15 +182,15 @@ pub fn apply_named(
     } else if model.eyelids().is_some() {
         known.push("blink");
     }
-    Err(CliError::Invalid(format!(
+    Err(Error::Input(format!(
         "--expression {name}: unknown for this model; known: {}",
         known.join(", ")
     )))
 }
 
 /// Poses every parameter set; one vertex list per set.
-pub fn pose_all(model: &HeadModel, params: &[Params]) -> Result<Vec<Vec<[f64; 3]>>, CliError> {
-    let invalid = |e: rig::lbs::LbsError| CliError::Invalid(format!("pose: {e}"));
+pub(crate) fn pose_all(model: &HeadModel, params: &[Params]) -> Result<Vec<Vec<[f64; 3]>>, Error> {
+    let invalid = |e: rig::lbs::LbsError| Error::from(e).in_context("pose");
     let same_identity = params.windows(2).all(|w| w[0].shape == w[1].shape);
     if same_identity && !params.is_empty() {
         let id = PreparedIdentity::new(model, &params[0].shape).map_err(invalid)?;
@@ -233,12 +216,12 @@ const FRAMES_PER_WRITE: usize = 256;
 
 /// Poses `params` and streams the vertices (`f64`) into an `.npy` file of `shape`, a bounded
 /// number of frames at a time; on an error the partial file is removed.
-fn write_posed_npy(
+pub(crate) fn write_posed_npy(
     model: &HeadModel,
     params: &[Params],
     shape: &[usize],
     out: &Path,
-) -> Result<(), CliError> {
+) -> Result<(), Error> {
     let written = stream_posed_npy(model, params, shape, out);
     if written.is_err() {
         let _ = std::fs::remove_file(out);
@@ -251,12 +234,11 @@ fn stream_posed_npy(
     params: &[Params],
     shape: &[usize],
     out: &Path,
-) -> Result<(), CliError> {
+) -> Result<(), Error> {
     use std::io::Write;
     let path = out.display().to_string();
-    let io = |e: std::io::Error| CliError::Invalid(format!("{path}: {e}"));
-    let header = crate::tensor::npy_header(crate::tensor::DType::F64, shape, &path)
-        .map_err(|e| CliError::Invalid(e.to_string()))?;
+    let io = |e: std::io::Error| Error::io(&path, e);
+    let header = crate::tensor::npy_header(crate::tensor::DType::F64, shape, &path)?;
     let file = std::fs::File::create(out).map_err(io)?;
     let mut w = std::io::BufWriter::new(file);
     w.write_all(&header).map_err(io)?;
@@ -273,16 +255,15 @@ fn stream_posed_npy(
 }
 
 /// Writes a posed model as OBJ with its per-corner UVs (through meshcore's OBJ writer).
-pub fn write_posed_obj(
+pub(crate) fn write_posed_obj(
     model: &HeadModel,
     vertices: &[[f64; 3]],
     out: &Path,
-) -> Result<(), CliError> {
+) -> Result<(), Error> {
     let path = out.display().to_string();
-    let mut mesh =
-        meshcore::Mesh::from_triangles(vertices.to_vec(), model.faces()).map_err(|e| {
-            CliError::Invalid(format!("{path}: the posed model is not a valid mesh: {e}"))
-        })?;
+    let mut mesh = meshcore::Mesh::from_triangles(vertices.to_vec(), model.faces()).map_err(
+        super::within(format!("{path}: the posed model is not a valid mesh")),
+    )?;
     if let Some(uv) = model.uvs() {
         let mut col = vec![[0.0f64; 2]; mesh.halfedge_capacity()];
         for (i, t) in uv.faces.iter().enumerate() {
@@ -291,42 +272,49 @@ pub fn write_posed_obj(
                 col[corners[k].index()] = uv.coords[t[k] as usize];
             }
         }
-        mesh.corner_attributes_mut()
-            .insert_values("uv", col, [0.0, 0.0], meshcore::AttributeRule::Interpolate)
-            .map_err(CliError::other)?;
+        mesh.corner_attributes_mut().insert_values(
+            "uv",
+            col,
+            [0.0, 0.0],
+            meshcore::AttributeRule::Interpolate,
+        )?;
     }
-    let file = std::fs::File::create(out).map_err(|source| CliError::Io {
-        path: path.clone(),
-        source,
-    })?;
-    meshcore::import::write_obj(&mesh, file).map_err(|e| CliError::Invalid(format!("{path}: {e}")))
+    let file = std::fs::File::create(out).map_err(|source| Error::io(&path, source))?;
+    meshcore::import::write_obj(&mesh, file).map_err(super::within(&path))
 }
 
-/// Runs `meshlam pose`.
-pub fn run(args: PoseArgs) -> Result<(), CliError> {
-    let model =
-        crate::model_io::load_model(&args.model).map_err(|e| CliError::Invalid(e.to_string()))?;
-    let builtin = args.model == "builtin";
-    let (mut params, batched) = match &args.params {
+/// Poses `model_spec` (`builtin` uses the built-in head's expression names) with the parameter
+/// sets of `params` (the rest pose without), each plus the named motions of `expressions`, and
+/// writes `out`: an `.obj` (one frame) or an `.npy` (`(N, 3)`, or `(B, N, 3)` for a batched
+/// parameters file), streamed a bounded number of frames at a time.
+pub fn pose_file(
+    model_spec: &str,
+    params: Option<&Path>,
+    expressions: &[String],
+    out: &Path,
+) -> Result<(), Error> {
+    let model = crate::model_io::load_model(model_spec)?;
+    let builtin = model_spec == "builtin";
+    let (mut params, batched) = match params {
         Some(p) => read_params(p)?,
         None => (vec![Params::default()], false),
     };
     for p in params.iter_mut() {
-        for spec in &args.expression {
+        for spec in expressions {
             apply_named(&model, builtin, spec, p)?;
         }
     }
-    let out = args.out.display().to_string();
-    match args.out.extension().and_then(|e| e.to_str()) {
+    let name = out.display().to_string();
+    match out.extension().and_then(|e| e.to_str()) {
         Some("obj") => {
             if params.len() != 1 {
-                return Err(CliError::Invalid(format!(
-                    "{out}: a batch of {} frames needs a .npy output",
+                return Err(Error::Input(format!(
+                    "{name}: a batch of {} frames needs a .npy output",
                     params.len()
                 )));
             }
             let posed = pose_all(&model, &params)?;
-            write_posed_obj(&model, &posed[0], &args.out)
+            write_posed_obj(&model, &posed[0], out)
         }
         Some("npy") => {
             let n = model.n_vertices();
@@ -335,127 +323,19 @@ pub fn run(args: PoseArgs) -> Result<(), CliError> {
             } else {
                 vec![n, 3]
             };
-            write_posed_npy(&model, &params, &shape, &args.out)
+            write_posed_npy(&model, &params, &shape, out)
         }
-        _ => Err(CliError::Invalid(format!(
-            "{out}: the output must end in .obj or .npy"
+        _ => Err(Error::Input(format!(
+            "{name}: the output must end in .obj or .npy"
         ))),
     }
-}
-
-/// Arguments of `meshlam bench lbs`.
-#[derive(Debug, clap::Args)]
-pub struct LbsBenchArgs {
-    /// The model: `builtin`, a FLAME `.pkl`, an open-layout `.npz` / `.safetensors`, or
-    /// `synthetic` (FLAME-size random bases: 5023 vertices, 300 + 100 components, 5 joints).
-    model: String,
-    /// Frames posed per repetition: 1 times one frame single-threaded, more times the batched
-    /// product (the bases read once per batch, vertex ranges in parallel).
-    #[arg(long, default_value_t = 1)]
-    batch: usize,
-    /// Timed repetitions.
-    #[arg(long, default_value_t = 20)]
-    repeat: usize,
-    /// Store the bases in single precision (f64 accumulation either way).
-    #[arg(long)]
-    f32: bool,
-}
-
-/// Runs `meshlam bench lbs`: the identity is prepared once (not timed); each repetition poses
-/// `batch` frames with random expression and pose (fixed seed) into reused buffers, then copies
-/// the bytes one frame must read (blocked bases, skin weights, shaped template) with a memcpy,
-/// so both are timed in the same process, interleaved. The memcpy figure is printed first as its
-/// own JSON line (`op` `lbs_memcpy`, with `bytes` and the ratios frame / memcpy); the last line
-/// is the usual report.
-pub fn bench_lbs(args: LbsBenchArgs) -> Result<super::bench::BenchReport, CliError> {
-    use rig::synthetic::{synthetic_model, SplitMix64, SyntheticSize};
-    use std::hint::black_box;
-    use std::time::Instant;
-    if args.batch == 0 {
-        return Err(CliError::Invalid("--batch must be at least 1".into()));
-    }
-    if args.repeat == 0 {
-        return Err(CliError::Invalid("--repeat must be at least 1".into()));
-    }
-    let model = if args.model == "synthetic" {
-        synthetic_model(SyntheticSize::FLAME, 1, args.f32)
-    } else {
-        let m = crate::model_io::load_model(&args.model)
-            .map_err(|e| CliError::Invalid(e.to_string()))?;
-        if args.f32 {
-            m.with_f32_bases()
-        } else {
-            m
-        }
-    };
-    let invalid = |e: rig::lbs::LbsError| CliError::Invalid(format!("pose: {e}"));
-    let mut rng = SplitMix64::new(7);
-    let shape: Vec<f64> = (0..model.n_shape()).map(|_| rng.symmetric(1.0)).collect();
-    let id = PreparedIdentity::new(&model, &shape).map_err(invalid)?;
-    let frames: Vec<Frame> = (0..args.batch)
-        .map(|_| Frame {
-            expression: (0..model.n_expression())
-                .map(|_| rng.symmetric(1.0))
-                .collect(),
-            pose: (0..model.n_pose()).map(|_| rng.symmetric(0.2)).collect(),
-            ..Default::default()
-        })
-        .collect();
-    let n = model.n_vertices();
-    let mut ws = rig::lbs::FrameWorkspace::new();
-    let mut out = vec![[0.0f64; 3]; n];
-    let mut outs = vec![vec![[0.0f64; 3]; n]; if args.batch > 1 { args.batch } else { 0 }];
-    let mut pose_all = || -> Result<(), CliError> {
-        if args.batch == 1 {
-            id.frame_with(&frames[0], &mut ws, &mut out)
-                .map_err(invalid)
-        } else {
-            id.frames_into(&frames, &mut outs)
-                .map(|_| ())
-                .map_err(invalid)
-        }
-    };
-    let bytes = id.frame_bytes();
-    let src = vec![1u8; bytes];
-    let mut dst = vec![0u8; bytes];
-    // Warm-up: builds the blocked layout, faults the pages in.
-    pose_all()?;
-    dst.copy_from_slice(&src);
-    let mut t_pose = Vec::with_capacity(args.repeat);
-    let mut t_copy = Vec::with_capacity(args.repeat);
-    for _ in 0..args.repeat {
-        let start = Instant::now();
-        pose_all()?;
-        t_pose.push(start.elapsed().as_secs_f64());
-        let start = Instant::now();
-        dst.copy_from_slice(black_box(&src));
-        black_box(&mut dst);
-        t_copy.push(start.elapsed().as_secs_f64());
-    }
-    let (median, min) = super::bench::median_and_min(t_pose);
-    let (copy_median, copy_min) = super::bench::median_and_min(t_copy);
-    let memcpy = serde_json::json!({
-        "op": "lbs_memcpy",
-        "bytes": bytes,
-        "repeat": args.repeat,
-        "median_seconds": copy_median,
-        "min_seconds": copy_min,
-        "frame_over_memcpy_median": median / copy_median,
-        "frame_over_memcpy_min": min / copy_min,
-    });
-    crate::cli::out!("{memcpy}")?;
-    Ok(super::bench::BenchReport {
-        op: "lbs".into(),
-        repeat: args.repeat,
-        median_seconds: median,
-        min_seconds: min,
-    })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::tensor::{read_npy, write_npz, Array, Compression, Tensors};
+    use std::path::PathBuf;
 
     fn temp(name: &str) -> PathBuf {
         std::env::temp_dir().join(format!("meshlam-pose-test-{}-{name}", std::process::id()))
@@ -464,13 +344,8 @@ mod tests {
     #[test]
     fn named_expression_writes_an_obj_with_uvs_that_reads_back() {
         let out = temp("smile.obj");
-        let args = PoseArgs {
-            model: "builtin".into(),
-            params: None,
-            expression: vec!["smile".into(), "jaw_open=0.5".into()],
-            out: out.clone(),
-        };
-        run(args).unwrap();
+        let motions = ["smile".to_string(), "jaw_open=0.5".to_string()];
+        pose_file("builtin", None, &motions, &out).unwrap();
         let data = meshcore::import::read_obj(&out).unwrap();
         let model = rig::procedural::builtin_head();
         assert_eq!(data.positions.len(), model.n_vertices());
@@ -503,13 +378,7 @@ mod tests {
         );
         write_npz(&params, &z, Compression::Stored).unwrap();
         let out = temp("p.npy");
-        run(PoseArgs {
-            model: "builtin".into(),
-            params: Some(params.clone()),
-            expression: vec![],
-            out: out.clone(),
-        })
-        .unwrap();
+        pose_file("builtin", Some(&params), &[], &out).unwrap();
         let a = read_npy(&out).unwrap();
         assert_eq!(a.shape(), &[3, model.n_vertices(), 3]);
         let v = a.to_f64_vec().unwrap();
@@ -548,13 +417,7 @@ mod tests {
         );
         write_npz(&params, &z, Compression::Stored).unwrap();
         let out = temp("long.npy");
-        let args = |params: &Path, out: &Path| PoseArgs {
-            model: "builtin".into(),
-            params: Some(params.to_path_buf()),
-            expression: vec![],
-            out: out.to_path_buf(),
-        };
-        run(args(&params, &out)).unwrap();
+        pose_file("builtin", Some(&params), &[], &out).unwrap();
         let a = read_npy(&out).unwrap();
         let n = model.n_vertices();
         assert_eq!(a.shape(), &[frames, n, 3]);
@@ -581,7 +444,9 @@ mod tests {
         );
         write_npz(&params, &z, Compression::Stored).unwrap();
         std::fs::remove_file(&out).ok();
-        let e = run(args(&params, &out)).unwrap_err().to_string();
+        let e = pose_file("builtin", Some(&params), &[], &out)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("frame 1") || e.contains("not finite"), "{e}");
         assert!(!out.exists());
         std::fs::remove_file(params).ok();
@@ -595,23 +460,12 @@ mod tests {
         assert!(apply_named(model, true, "smile=abc", &mut p).is_err());
         assert!(apply_named(model, true, "smile=inf", &mut p).is_err());
         let out = temp("bad.ply");
-        assert!(run(PoseArgs {
-            model: "builtin".into(),
-            params: None,
-            expression: vec![],
-            out
-        })
-        .is_err());
+        assert!(pose_file("builtin", None, &[], &out).is_err());
         let params = temp("bad.npz");
         let mut z = Tensors::new("bad.npz");
         z.insert("pose", Array::from_vec(&[4], vec![0.0; 4]).unwrap());
         write_npz(&params, &z, Compression::Stored).unwrap();
-        let r = run(PoseArgs {
-            model: "builtin".into(),
-            params: Some(params.clone()),
-            expression: vec![],
-            out: temp("x.npy"),
-        });
+        let r = pose_file("builtin", Some(&params), &[], &temp("x.npy"));
         assert!(r.unwrap_err().to_string().contains("pose"));
         std::fs::remove_file(params).ok();
     }

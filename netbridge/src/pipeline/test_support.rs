@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 
 /// The directory `meshlam-{name}-{process id}` under the system's temporary directory, created.
-pub(super) fn test_dir(name: &str) -> PathBuf {
+pub(crate) fn test_dir(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("meshlam-{name}-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     dir
@@ -13,7 +13,7 @@ pub(super) fn test_dir(name: &str) -> PathBuf {
 /// Writes `dir/cam.json`: a pinhole camera (focal length 300 pixels, principal point `[cx, cy]`,
 /// `width x height` pixels) 0.6 in front of the built-in head's face, looking back along -z
 /// (OpenCV: `R` flips y and z). Returns its path.
-pub(super) fn front_camera(dir: &Path, [cx, cy]: [u32; 2], [width, height]: [u32; 2]) -> PathBuf {
+pub(crate) fn front_camera(dir: &Path, [cx, cy]: [u32; 2], [width, height]: [u32; 2]) -> PathBuf {
     let path = dir.join("cam.json");
     std::fs::write(
         &path,

@@ -1,66 +1,46 @@
-//! `meshlam transfer SOURCE TARGET.obj --out RIG.npz [--smoothing-passes N] [--json]`: carries
-//! the rig of `SOURCE` (`builtin`, a FLAME `.pkl`, or an open-layout `.npz` such as a
+//! What `meshlam transfer` runs: carries the rig of `SOURCE` (`builtin`, a FLAME `.pkl`, or an open-layout `.npz` such as a
 //! `meshlam rerig` output) onto a mesh of any topology by robust skin-weight transfer of every
 //! channel (see [`rig::transfer`]), and writes the new rig in the open npz layout. The target's
 //! positions become the template; its UVs, when every face corner has one, become the rig's.
 //!
 //! ```no_run
 //! use std::path::Path;
-//! let report = netbridge::cli::transfer::transfer_files(
+//! let report = netbridge::pipeline::transfer_files(
 //!     "builtin", Path::new("scan.obj"), Path::new("rig.npz"), &Default::default(),
 //! ).unwrap();
-//! println!("{} of {} vertices matched", report["matched"], report["vertices"]);
+//! println!("{} of {} vertices matched", report.transfer.matched, report.transfer.vertices);
 //! ```
 
-use super::inspect::obj_error;
-use super::CliError;
+use super::mesh_input::obj_error;
+use super::Error;
 use crate::model_io::{load_model, write_model_npz};
 use rig::model::UvLayout;
-use rig::transfer::{transfer_rig, TransferParams};
-use serde_json::{json, Value};
-use std::path::{Path, PathBuf};
+use rig::transfer::{transfer_rig, TransferParams, TransferReport};
+use std::path::Path;
 use std::time::Instant;
-
-/// Arguments of `meshlam transfer`.
-#[derive(Debug, clap::Args)]
-pub struct TransferArgs {
-    /// The rig to carry: `builtin`, a FLAME `.pkl` or an open-layout `.npz` / `.safetensors`.
-    source: String,
-    /// The target mesh (OBJ); its vertex order is kept.
-    target: PathBuf,
-    /// The rig on the target (open npz layout).
-    #[arg(long)]
-    out: PathBuf,
-    /// Smoothing passes over the inpainted vertices and their neighbours (alpha 0.2).
-    #[arg(long, default_value_t = 0)]
-    smoothing_passes: usize,
-    /// Print one JSON report instead of text.
-    #[arg(long)]
-    json: bool,
-}
 
 /// A target mesh as read from an OBJ.
 #[derive(Debug, Clone)]
-pub struct Target {
+pub(crate) struct Target {
     /// One position per `v` line.
-    pub positions: Vec<[f64; 3]>,
+    pub(crate) positions: Vec<[f64; 3]>,
     /// Triangles.
-    pub faces: Vec<[u32; 3]>,
+    pub(crate) faces: Vec<[u32; 3]>,
     /// Per-corner UVs, when every face corner has one.
-    pub uvs: Option<UvLayout>,
+    pub(crate) uvs: Option<UvLayout>,
 }
 
 /// Reads a target OBJ: positions, faces (indices checked) and per-corner UVs when every corner
 /// has one.
-pub fn read_target(path: &Path) -> Result<Target, CliError> {
+pub(crate) fn read_target(path: &Path) -> Result<Target, Error> {
     let data = meshcore::import::read_obj(path).map_err(|e| obj_error(path, e))?;
     let n = data.positions.len();
     let name = path.display().to_string();
-    let index = |f: usize, x: i64, bound: usize, what: &str| -> Result<u32, CliError> {
+    let index = |f: usize, x: i64, bound: usize, what: &str| -> Result<u32, Error> {
         if x >= 0 && (x as usize) < bound {
             Ok(x as u32)
         } else {
-            Err(CliError::Invalid(format!(
+            Err(Error::mesh_refused(format!(
                 "{name}: face {} (line {}) refers to {what} {} but there are {bound}",
                 f,
                 data.face_lines.get(f).copied().unwrap_or(0),
@@ -77,7 +57,9 @@ pub fn read_target(path: &Path) -> Result<Target, CliError> {
         ]);
     }
     if faces.is_empty() {
-        return Err(CliError::Invalid(format!("{name}: the mesh has no faces")));
+        return Err(Error::mesh_refused(format!(
+            "{name}: the mesh has no faces"
+        )));
     }
     let uvs = match &data.texcoord_faces {
         Some(tf) if !data.texcoords.is_empty() => {
@@ -104,75 +86,63 @@ pub fn read_target(path: &Path) -> Result<Target, CliError> {
     })
 }
 
-/// Runs the transfer on files and returns the JSON report.
+/// What `meshlam transfer --json` prints: the transfer's report and the regressor fit's summary.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct TransferSummary {
+    /// The source rig as given.
+    pub source: String,
+    /// The transfer's report (without the regressor's, summarised below).
+    #[serde(flatten)]
+    pub transfer: TransferReport,
+    /// Faces of the new rig.
+    pub(crate) faces: usize,
+    /// Whether every joint was refitted within the tolerance.
+    pub regressor_exact: Option<bool>,
+    /// The largest joint residual of the refit, model units.
+    pub regressor_max_residual: Option<f64>,
+    /// Negative entries of the refitted regressor.
+    pub regressor_negative_entries: Option<usize>,
+    /// Whether the new rig has UVs (the target's).
+    pub has_uvs: bool,
+    /// Seconds of the transfer (reading and writing not counted).
+    pub seconds: f64,
+}
+
+/// Runs the transfer on files and returns its report.
 pub fn transfer_files(
     source: &str,
     target: &Path,
     out: &Path,
     params: &TransferParams,
-) -> Result<Value, CliError> {
-    let model = load_model(source).map_err(|e| CliError::Invalid(e.to_string()))?;
+) -> Result<TransferSummary, Error> {
+    let model = load_model(source)?;
     let t = read_target(target)?;
     let start = Instant::now();
     let (rig, r) = transfer_rig(&model, t.positions, t.faces, t.uvs, params)
-        .map_err(|e| CliError::Invalid(format!("{}: {e}", target.display())))?;
+        .map_err(super::within(target.display()))?;
     let seconds = start.elapsed().as_secs_f64();
-    write_model_npz(out, &rig).map_err(|e| CliError::Invalid(e.to_string()))?;
+    write_model_npz(out, &rig)?;
     let fit = r.regressor.as_ref();
-    Ok(json!({
-        "source": source,
-        "vertices": r.vertices,
-        "faces": rig.faces().len(),
-        "matched": r.matched,
-        "inpainted": r.inpainted,
-        "nearest_filled": r.nearest_filled,
-        "components": r.components,
-        "components_without_match": r.components_without_match,
-        "max_distance": r.max_distance,
-        "max_cg_iterations": r.max_cg_iterations,
-        "cg_unconverged": r.cg_unconverged,
-        "clamped_weights": r.clamped_weights,
-        "regressor_exact": fit.map(|f| f.exact),
-        "regressor_max_residual": fit.map(|f| f.max_residual),
-        "regressor_negative_entries": fit.map(|f| f.negative_entries),
-        "has_uvs": rig.uvs().is_some(),
-        "seconds": seconds,
-    }))
-}
-
-/// Runs `meshlam transfer`.
-pub fn run(args: TransferArgs) -> Result<(), CliError> {
-    let params = TransferParams {
-        smoothing_passes: args.smoothing_passes,
-        ..TransferParams::default()
-    };
-    let v = transfer_files(&args.source, &args.target, &args.out, &params)?;
-    if args.json {
-        crate::cli::out!("{}", serde_json::to_string(&v).map_err(CliError::other)?)?;
-    } else {
-        crate::cli::out!(
-            "{} -> {}: {} vertices, {} matched, {} inpainted, {} nearest-filled, regressor \
-             residual {:.3e} m ({:.3} s)",
-            args.target.display(),
-            args.out.display(),
-            v["vertices"],
-            v["matched"],
-            v["inpainted"],
-            v["nearest_filled"],
-            v["regressor_max_residual"].as_f64().unwrap_or(f64::NAN),
-            v["seconds"].as_f64().unwrap_or(f64::NAN),
-        )?;
-    }
-    Ok(())
+    Ok(TransferSummary {
+        source: source.to_string(),
+        faces: rig.faces().len(),
+        regressor_exact: fit.map(|f| f.exact),
+        regressor_max_residual: fit.map(|f| f.max_residual),
+        regressor_negative_entries: fit.map(|f| f.negative_entries),
+        has_uvs: rig.uvs().is_some(),
+        seconds,
+        transfer: r,
+    })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::model_io::read_model_npz;
+    use std::path::PathBuf;
 
     fn temp(name: &str) -> PathBuf {
-        let dir = crate::cli::test_support::test_dir("transfer");
+        let dir = super::super::test_support::test_dir("transfer");
         dir.join(name)
     }
 
@@ -188,10 +158,10 @@ mod tests {
         let v = transfer_files("builtin", &target, &out, &TransferParams::default()).unwrap();
         let rig = read_model_npz(&out).unwrap();
         assert_eq!(rig.n_vertices(), re.mesh.n_vertices());
-        assert_eq!(v["vertices"].as_u64().unwrap() as usize, rig.n_vertices());
+        assert_eq!(v.transfer.vertices, rig.n_vertices());
         // A remeshing of the same surface: (almost) everything matches.
-        assert!(v["matched"].as_u64().unwrap() as f64 > 0.95 * rig.n_vertices() as f64);
-        assert_eq!(v["regressor_exact"], true);
+        assert!(v.transfer.matched as f64 > 0.95 * rig.n_vertices() as f64);
+        assert_eq!(v.regressor_exact, Some(true));
         // The skeleton is the source's.
         for (a, b) in rig.rest_joints().iter().zip(head.rest_joints()) {
             for k in 0..3 {
