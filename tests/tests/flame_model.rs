@@ -88,7 +88,7 @@ fn every_pickle_variant_gives_the_same_model() {
 fn side_files_and_open_layout_round_trip() {
     let side = SideFiles {
         masks: Some(dir().join("masks.pkl")),
-        texture: Some(dir().join("texture.npz")),
+        uvs: Some(dir().join("texture.npz")),
         eyelids: Some((dir().join("l_eyelid.npy"), dir().join("r_eyelid.npy"))),
     };
     let m = load_model_with(&spec("py2_p2.pkl"), &side).unwrap();

@@ -51,11 +51,25 @@ impl Model {
     }
 }
 
-/// Loads `builtin`, a FLAME `.pkl` or the open layout (`.npz` / `.safetensors`).
+/// Loads `builtin`, a FLAME `.pkl` or the open layout (`.npz` / `.safetensors`), with FLAME's
+/// side files when given: regions from a `FLAME_masks.pkl`, UVs from a `FLAME_texture.npz`,
+/// eyelid blendshapes from two `.npy` files.
 #[pyfunction]
-fn load_model(py: Python<'_>, spec: &str) -> PyResult<Model> {
+#[pyo3(signature = (spec, masks=None, uvs=None, eyelids=None))]
+fn load_model(
+    py: Python<'_>,
+    spec: &str,
+    masks: Option<PathBuf>,
+    uvs: Option<PathBuf>,
+    eyelids: Option<(PathBuf, PathBuf)>,
+) -> PyResult<Model> {
+    let side = netbridge::model_io::SideFiles {
+        masks,
+        uvs,
+        eyelids,
+    };
     let m = py
-        .detach(|| netbridge::model_io::load_model(spec))
+        .detach(|| netbridge::model_io::load_model_with(spec, &side))
         .map_err(engine)?;
     Ok(Model::new(m))
 }

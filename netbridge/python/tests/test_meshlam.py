@@ -566,3 +566,32 @@ def test_unwrap_then_render_gives_back_the_photo_and_sample_uv_reads_the_atlas(h
     with pytest.raises(meshlam.MeshlamError):
         meshlam.unwrap(v, f, uvs, uv_faces[:10], cam, photo, size=64)
 
+
+
+FLAME_SYNTH = ROOT / "tests" / "fixtures" / "flame" / "synthetic"
+
+
+def test_load_model_takes_flames_side_files():
+    pkl = FLAME_SYNTH / "py2_p2.pkl"
+    bare = meshlam.load_model(pkl)
+    assert bare.regions == {} and bare.uv_layout is None
+    full = meshlam.load_model(
+        pkl,
+        masks=FLAME_SYNTH / "masks.pkl",
+        uvs=FLAME_SYNTH / "texture.npz",
+        eyelids=(FLAME_SYNTH / "l_eyelid.npy", FLAME_SYNTH / "r_eyelid.npy"),
+    )
+    assert len(full.regions) == 7 and full.uv_layout is not None
+    # The eyelid blendshapes move the posed mesh; the bare model has none to apply.
+    assert not np.array_equal(full.pose(eyelids=[1.0, 0.0]), full.pose())
+    with pytest.raises(ValueError):
+        bare.pose(eyelids=[1.0, 0.0])
+    # Offsets on a model without regions are refused, not clipped at the face limit.
+    d = np.tile([0.0, 0.06, 0.0], (bare.n_vertices, 1))
+    with pytest.raises(meshlam.RigError, match="no part regions"):
+        bare.rerig(d, iterations=1, max_edge=10.0)
+    assert full.rerig(d, iterations=1, max_edge=10.0).model.n_vertices >= full.n_vertices
+    with pytest.raises(meshlam.InputError):
+        meshlam.load_model(pkl, eyelids=FLAME_SYNTH / "l_eyelid.npy")
+    with pytest.raises(meshlam.InputError):
+        meshlam.load_model(pkl, masks=FLAME_SYNTH / "no_such_masks.pkl")

@@ -93,7 +93,7 @@ pub fn load_model_with(spec: &str, side: &SideFiles) -> Result<HeadModel, ModelI
     if let Some(m) = &side.masks {
         apply_masks(&mut parts, m)?;
     }
-    if let Some(t) = &side.texture {
+    if let Some(t) = &side.uvs {
         apply_texture(&mut parts, t)?;
     }
     if let Some((l, r)) = &side.eyelids {

@@ -12,8 +12,8 @@ use std::path::{Path, PathBuf};
 pub struct SideFiles {
     /// `FLAME_masks.pkl`.
     pub masks: Option<PathBuf>,
-    /// `FLAME_texture.npz` (only `vt` and `ft` are used).
-    pub texture: Option<PathBuf>,
+    /// `FLAME_texture.npz` (only `vt` and `ft` are used): the UV layout.
+    pub uvs: Option<PathBuf>,
     /// `(l_eyelid.npy, r_eyelid.npy)`.
     pub eyelids: Option<(PathBuf, PathBuf)>,
 }
@@ -21,7 +21,7 @@ pub struct SideFiles {
 impl SideFiles {
     /// Whether no side file is given.
     pub fn is_empty(&self) -> bool {
-        self.masks.is_none() && self.texture.is_none() && self.eyelids.is_none()
+        self.masks.is_none() && self.uvs.is_none() && self.eyelids.is_none()
     }
 }
 

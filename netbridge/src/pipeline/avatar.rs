@@ -67,6 +67,7 @@ pub fn run_job(job: AvatarJob<'_>, progress: &mut dyn FnMut(&str)) -> Result<Ava
         iterations,
         job.model.n_vertices()
     ));
+    super::rerig::check_limits_for(job.model_name, job.model, &job.rerig.params.limits)?;
     let result = run_loop(job.model, &job.fields, &job.rerig)?;
     let rerig_seconds = start.elapsed().as_secs_f64();
     let t = Instant::now();
@@ -125,6 +126,7 @@ pub fn run_job(job: AvatarJob<'_>, progress: &mut dyn FnMut(&str)) -> Result<Ava
         out: job.out.display().to_string(),
         file_bytes,
         iterations: result.steps.iter().map(iteration_summary).collect(),
+        warnings: super::rerig::clip_warnings(&result.steps),
         gltf: report.clone(),
         seconds: AvatarSeconds {
             rerig: rerig_seconds,
@@ -146,6 +148,9 @@ pub struct AvatarSummary {
     pub file_bytes: u64,
     /// One entry per refinement iteration.
     pub iterations: Vec<IterationSummary>,
+    /// Parts of an iteration where clipping changed more than 1 % of the vertices
+    /// ([`super::clip_warnings`]).
+    pub warnings: Vec<String>,
     /// The export's report.
     pub gltf: AvatarReport,
     /// Where the time went.

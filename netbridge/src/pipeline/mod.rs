@@ -59,9 +59,9 @@ pub use repair::{
     repair_arrays, repair_file, DropCounts, RepairCounts, RepairDetails, RepairSummary,
 };
 pub use rerig::{
-    loop_summary, read_limits, read_offsets, rerig_files, run_loop_cached, JointSummary,
-    LoopSummary, RerigOptions, RerigSummary, StepCorrection, StepRegressor, StepSeconds,
-    StepSummary, StepWeights,
+    check_limits_for, clip_warnings, loop_summary, read_limits, read_offsets, rerig_files,
+    run_loop_cached, JointSummary, LoopSummary, RerigOptions, RerigSummary, StepCorrection,
+    StepRegressor, StepSeconds, StepSummary, StepWeights, CLIP_WARNING_FRACTION,
 };
 pub use scene::{input_triangles, read_camera};
 pub use transfer::{transfer_files, TransferSummary};

@@ -10,6 +10,7 @@
 //! eyelid blendshapes when the model has them.
 
 use super::Error;
+use crate::model_io::SideFiles;
 use crate::tensor::read_tensors;
 use rig::lbs::{Frame, Params, PreparedIdentity};
 use rig::model::HeadModel;
@@ -289,11 +290,12 @@ pub(crate) fn write_posed_obj(
 /// parameters file), streamed a bounded number of frames at a time.
 pub fn pose_file(
     model_spec: &str,
+    side: &SideFiles,
     params: Option<&Path>,
     expressions: &[String],
     out: &Path,
 ) -> Result<(), Error> {
-    let model = crate::model_io::load_model(model_spec)?;
+    let model = crate::model_io::load_model_with(model_spec, side)?;
     let builtin = model_spec == "builtin";
     let (mut params, batched) = match params {
         Some(p) => read_params(p)?,
@@ -345,7 +347,7 @@ mod tests {
     fn named_expression_writes_an_obj_with_uvs_that_reads_back() {
         let out = temp("smile.obj");
         let motions = ["smile".to_string(), "jaw_open=0.5".to_string()];
-        pose_file("builtin", None, &motions, &out).unwrap();
+        pose_file("builtin", &SideFiles::default(), None, &motions, &out).unwrap();
         let data = meshcore::import::read_obj(&out).unwrap();
         let model = rig::procedural::builtin_head();
         assert_eq!(data.positions.len(), model.n_vertices());
@@ -378,7 +380,7 @@ mod tests {
         );
         write_npz(&params, &z, Compression::Stored).unwrap();
         let out = temp("p.npy");
-        pose_file("builtin", Some(&params), &[], &out).unwrap();
+        pose_file("builtin", &SideFiles::default(), Some(&params), &[], &out).unwrap();
         let a = read_npy(&out).unwrap();
         assert_eq!(a.shape(), &[3, model.n_vertices(), 3]);
         let v = a.to_f64_vec().unwrap();
@@ -417,7 +419,7 @@ mod tests {
         );
         write_npz(&params, &z, Compression::Stored).unwrap();
         let out = temp("long.npy");
-        pose_file("builtin", Some(&params), &[], &out).unwrap();
+        pose_file("builtin", &SideFiles::default(), Some(&params), &[], &out).unwrap();
         let a = read_npy(&out).unwrap();
         let n = model.n_vertices();
         assert_eq!(a.shape(), &[frames, n, 3]);
@@ -444,7 +446,7 @@ mod tests {
         );
         write_npz(&params, &z, Compression::Stored).unwrap();
         std::fs::remove_file(&out).ok();
-        let e = pose_file("builtin", Some(&params), &[], &out)
+        let e = pose_file("builtin", &SideFiles::default(), Some(&params), &[], &out)
             .unwrap_err()
             .to_string();
         assert!(e.contains("frame 1") || e.contains("not finite"), "{e}");
@@ -460,12 +462,18 @@ mod tests {
         assert!(apply_named(model, true, "smile=abc", &mut p).is_err());
         assert!(apply_named(model, true, "smile=inf", &mut p).is_err());
         let out = temp("bad.ply");
-        assert!(pose_file("builtin", None, &[], &out).is_err());
+        assert!(pose_file("builtin", &SideFiles::default(), None, &[], &out).is_err());
         let params = temp("bad.npz");
         let mut z = Tensors::new("bad.npz");
         z.insert("pose", Array::from_vec(&[4], vec![0.0; 4]).unwrap());
         write_npz(&params, &z, Compression::Stored).unwrap();
-        let r = pose_file("builtin", Some(&params), &[], &temp("x.npy"));
+        let r = pose_file(
+            "builtin",
+            &SideFiles::default(),
+            Some(&params),
+            &[],
+            &temp("x.npy"),
+        );
         assert!(r.unwrap_err().to_string().contains("pose"));
         std::fs::remove_file(params).ok();
     }

@@ -9,6 +9,7 @@
 
 use super::scene::{input_triangles, read_camera};
 use super::Error;
+use crate::model_io::SideFiles;
 use crate::tensor::{write_npz, Array, Compression, Tensors};
 use meshcore::raster::{rasterize, Raster, RasterOptions};
 use std::path::Path;
@@ -50,13 +51,14 @@ pub(crate) fn raster_npz(r: &Raster, faces: &[[u32; 3]], name: &str) -> Result<T
 /// to `out` and returns the report (`width`, `height`, `faces`, `covered_pixels`, `seconds`).
 pub fn rasterize_file(
     input: &str,
+    side: &SideFiles,
     camera: &Path,
     params: Option<&Path>,
     options: &RasterOptions,
     out: &Path,
 ) -> Result<RasterizeReport, Error> {
     let cam = read_camera(camera)?;
-    let (v, f) = input_triangles(input, params)?;
+    let (v, f) = input_triangles(input, side, params)?;
     let start = Instant::now();
     let r = rasterize(&v, &f, &cam, options)?;
     let seconds = start.elapsed().as_secs_f64();
@@ -98,8 +100,15 @@ mod tests {
         let dir = test_dir("raster");
         let cam_path = front_camera(&dir, [64, 64], [128, 96]);
         let out = dir.join("r.npz");
-        let report =
-            rasterize_file("builtin", &cam_path, None, &RasterOptions::default(), &out).unwrap();
+        let report = rasterize_file(
+            "builtin",
+            &SideFiles::default(),
+            &cam_path,
+            None,
+            &RasterOptions::default(),
+            &out,
+        )
+        .unwrap();
         assert_eq!(report.width, 128);
         let z = read_npz(&out).unwrap();
         let ids = z.require("face_id").unwrap();
@@ -134,7 +143,8 @@ mod tests {
         write_npz(&npz, &t, Compression::Stored).unwrap();
         assert_eq!(read_camera(&npz).unwrap(), read_camera(&cam_path).unwrap());
         // A mesh with --params is refused with a message.
-        let e = input_triangles("m.obj", Some(Path::new("p.npz"))).unwrap_err();
+        let e =
+            input_triangles("m.obj", &SideFiles::default(), Some(Path::new("p.npz"))).unwrap_err();
         assert!(e.to_string().contains("--params"), "{e}");
     }
 }

@@ -5,6 +5,7 @@
 use super::scene::{load_textured, read_camera};
 use super::Error;
 use crate::image_io::{read_image, write_image};
+use crate::model_io::SideFiles;
 use meshcore::raster::{rasterize, render, Image, RasterOptions, Shading};
 use std::path::Path;
 use std::time::Instant;
@@ -14,13 +15,14 @@ use std::time::Instant;
 /// `covered_pixels`, `shading`, `seconds`).
 pub fn render_file(
     input: &str,
+    side: &SideFiles,
     camera: &Path,
     texture: Option<&Path>,
     params: Option<&Path>,
     out: &Path,
 ) -> Result<RenderReport, Error> {
     let cam = read_camera(camera)?;
-    let mesh = load_textured(input, params, texture.is_some())?;
+    let mesh = load_textured(input, side, params, texture.is_some())?;
     let texture = texture.map(read_image).transpose()?;
     let start = Instant::now();
     let raster = rasterize(

@@ -37,7 +37,7 @@
 
 use super::pose::write_posed_obj;
 use super::Error;
-use crate::model_io::{load_model, model_to_npz, npz_compression_for};
+use crate::model_io::{load_model_with, model_to_npz, npz_compression_for, SideFiles};
 use crate::tensor::{csr_to_npz, read_tensors, write_npz, Array, Tensors};
 use rig::clip::{ClipMode, GroupClipReport, LimitGroup, OffsetLimits};
 use rig::model::HeadModel;
@@ -411,6 +411,44 @@ pub struct LoopSummary {
     pub regressor_exact: bool,
     /// The steps.
     pub steps: Vec<StepSummary>,
+    /// One line per part of a step where clipping changed more than 1 % of the vertices
+    /// ([`clip_warnings`]).
+    pub warnings: Vec<String>,
+}
+
+/// The fraction of a part's vertices whose clipping earns a warning.
+pub const CLIP_WARNING_FRACTION: f64 = 0.01;
+
+/// One line per part of a step where clipping changed more than [`CLIP_WARNING_FRACTION`] of
+/// the vertices: the iteration, the part, the count and the longest offset given.
+pub fn clip_warnings(steps: &[StepReport]) -> Vec<String> {
+    steps
+        .iter()
+        .flat_map(|s| {
+            s.clip
+                .warnings(CLIP_WARNING_FRACTION)
+                .into_iter()
+                .map(move |w| format!("iteration {}: {w}", s.iteration))
+        })
+        .collect()
+}
+
+/// Refuses, before any work, limits that name regions for a model without any (a FLAME file
+/// loaded without its masks), with what to give instead.
+pub fn check_limits_for(
+    model_name: &str,
+    model: &HeadModel,
+    limits: &rig::clip::OffsetLimits,
+) -> Result<(), Error> {
+    match limits.check_model(model) {
+        Err(rig::clip::ClipError::NoRegions { default_limit }) => Err(Error::Input(format!(
+            "{model_name} has no part regions, so every vertex would be clipped at the face \
+             limit {default_limit}: give --masks FLAME_masks.pkl, a --limits file whose groups \
+             name \"vertices\", or --uniform-limit METRES"
+        ))),
+        Err(e) => Err(Error::Input(format!("--limits: {e}"))),
+        Ok(()) => Ok(()),
+    }
 }
 
 /// The summary of a loop's result.
@@ -421,6 +459,7 @@ pub fn loop_summary(r: &Rerig) -> LoopSummary {
         iterations: r.steps.len(),
         regressor_exact: r.steps.iter().all(|s| s.regressor.exact),
         steps: r.steps.iter().map(step_summary).collect(),
+        warnings: clip_warnings(&r.steps),
     }
 }
 
@@ -472,12 +511,14 @@ pub(crate) fn rerig_npz(out: &Rerig, name: &str) -> Tensors {
 /// Runs `rerig` on files and returns its report.
 pub fn rerig_files(
     model_spec: &str,
+    side: &SideFiles,
     offsets: &Path,
     out: &Path,
     mesh: Option<&Path>,
     opts: &RerigOptions,
 ) -> Result<RerigSummary, Error> {
-    let model = load_model(model_spec)?;
+    let model = load_model_with(model_spec, side)?;
+    check_limits_for(model_spec, &model, &opts.params.limits)?;
     let fields = read_offsets(offsets)?;
     let start = Instant::now();
     let result = run_loop(&model, &fields, opts)?;
@@ -532,7 +573,15 @@ mod tests {
             iterations: Some(2),
             ..Default::default()
         };
-        let v = rerig_files("builtin", &offsets, &out, Some(&mesh), &opts).unwrap();
+        let v = rerig_files(
+            "builtin",
+            &SideFiles::default(),
+            &offsets,
+            &out,
+            Some(&mesh),
+            &opts,
+        )
+        .unwrap();
         assert_eq!(v.result.iterations, 2);
         assert!(v.result.regressor_exact);
         let back = read_model_npz(&out).unwrap();

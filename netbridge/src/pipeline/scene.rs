@@ -2,6 +2,7 @@
 //! open layout) posed with the first parameter set of a parameters file, and the camera file.
 
 use super::Error;
+use crate::model_io::SideFiles;
 use meshcore::raster::{Camera, Uvs};
 use std::path::Path;
 
@@ -33,6 +34,7 @@ impl TexturedMesh {
 /// the first parameter set of `params` (the rest pose without), and its UVs.
 pub(crate) fn load_textured(
     input: &str,
+    side: &SideFiles,
     params: Option<&Path>,
     with_uv: bool,
 ) -> Result<TexturedMesh, Error> {
@@ -40,8 +42,13 @@ pub(crate) fn load_textured(
         .extension()
         .and_then(|e| e.to_str())
         .is_some_and(|e| e.eq_ignore_ascii_case("obj"));
+    if is_obj && !side.is_empty() {
+        return Err(Error::Input(format!(
+            "{input}: --masks, --uvs and --eyelids apply to a model, not to an OBJ mesh"
+        )));
+    }
     if !is_obj {
-        let model = crate::model_io::load_model(input)?;
+        let model = crate::model_io::load_model_with(input, side)?;
         let p = match params {
             Some(path) => super::pose::read_params(path)?
                 .0
@@ -103,9 +110,10 @@ pub(crate) fn load_textured(
 /// The triangles a `rasterize` input names: an OBJ's, or a model's posed template and faces.
 pub fn input_triangles(
     input: &str,
+    side: &SideFiles,
     params: Option<&Path>,
 ) -> Result<meshcore::generate::Triangles, Error> {
-    let m = load_textured(input, params, false)?;
+    let m = load_textured(input, side, params, false)?;
     Ok((m.positions, m.faces))
 }
 

@@ -13,7 +13,7 @@
 
 use super::mesh_input::obj_error;
 use super::Error;
-use crate::model_io::{load_model, write_model_npz};
+use crate::model_io::{load_model_with, write_model_npz, SideFiles};
 use rig::model::UvLayout;
 use rig::transfer::{transfer_rig, TransferParams, TransferReport};
 use std::path::Path;
@@ -111,11 +111,12 @@ pub struct TransferSummary {
 /// Runs the transfer on files and returns its report.
 pub fn transfer_files(
     source: &str,
+    side: &SideFiles,
     target: &Path,
     out: &Path,
     params: &TransferParams,
 ) -> Result<TransferSummary, Error> {
-    let model = load_model(source)?;
+    let model = load_model_with(source, side)?;
     let t = read_target(target)?;
     let start = Instant::now();
     let (rig, r) = transfer_rig(&model, t.positions, t.faces, t.uvs, params)
@@ -155,7 +156,14 @@ mod tests {
         let target = temp("remeshed.obj");
         meshcore::import::save_obj(&re.mesh, &target).unwrap();
         let out = temp("rig.npz");
-        let v = transfer_files("builtin", &target, &out, &TransferParams::default()).unwrap();
+        let v = transfer_files(
+            "builtin",
+            &SideFiles::default(),
+            &target,
+            &out,
+            &TransferParams::default(),
+        )
+        .unwrap();
         let rig = read_model_npz(&out).unwrap();
         assert_eq!(rig.n_vertices(), re.mesh.n_vertices());
         assert_eq!(v.transfer.vertices, rig.n_vertices());

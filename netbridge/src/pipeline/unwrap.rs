@@ -5,6 +5,7 @@
 use super::scene::{load_textured, read_camera, TexturedMesh};
 use super::Error;
 use crate::image_io::{read_image, write_image, write_mask_png};
+use crate::model_io::SideFiles;
 use meshcore::raster::{rasterize, unwrap, Camera, Image, RasterOptions, TexelMap, UnwrapOptions};
 use std::path::Path;
 use std::time::Instant;
@@ -43,8 +44,10 @@ impl UnwrapJob {
 /// Reads and checks everything an unwrap of `image_path` into a `size x size` atlas reads: the
 /// camera (its size must be the photo's), the photo, the mesh with its UVs, its raster and the
 /// texel map.
+#[allow(clippy::too_many_arguments)]
 pub fn prepare_unwrap(
     input: &str,
+    side: &SideFiles,
     params: Option<&Path>,
     camera_path: &Path,
     image_path: &Path,
@@ -74,7 +77,7 @@ pub fn prepare_unwrap(
             cam.height
         )));
     }
-    let mesh = load_textured(input, params, true)?;
+    let mesh = load_textured(input, side, params, true)?;
     let t = Instant::now();
     let raster = rasterize(
         &mesh.positions,
@@ -103,6 +106,7 @@ pub fn prepare_unwrap(
 #[allow(clippy::too_many_arguments)]
 pub fn unwrap_file(
     input: &str,
+    side: &SideFiles,
     image: &Path,
     camera: &Path,
     params: Option<&Path>,
@@ -111,7 +115,7 @@ pub fn unwrap_file(
     out: &Path,
     mask: Option<&Path>,
 ) -> Result<UnwrapReport, Error> {
-    let p = prepare_unwrap(input, params, camera, image, size, options)?;
+    let p = prepare_unwrap(input, side, params, camera, image, size, options)?;
     let t = Instant::now();
     let u = p.unwrap()?;
     let unwrap_seconds = t.elapsed().as_secs_f64();
@@ -165,7 +169,15 @@ mod tests {
         let dir = test_dir("texture");
         let cam_path = front_camera(&dir, [48, 48], [96, 96]);
         let flat = dir.join("flat.png");
-        render_file("builtin", &cam_path, None, None, &flat).unwrap();
+        render_file(
+            "builtin",
+            &SideFiles::default(),
+            &cam_path,
+            None,
+            None,
+            &flat,
+        )
+        .unwrap();
         let img = read_image(&flat).unwrap();
         assert_eq!((img.width, img.height, img.channels), (96, 96, 4));
         let covered = img.data.chunks(4).filter(|p| p[3] > 0.5).count();
@@ -192,6 +204,7 @@ mod tests {
         };
         let report = unwrap_file(
             "builtin",
+            &SideFiles::default(),
             &photo,
             &cam_path,
             None,
@@ -206,7 +219,15 @@ mod tests {
         let seen = m.data.iter().filter(|&&x| x > 0.5).count();
         assert!(seen > 1000, "{seen}");
         let back = dir.join("back.png");
-        render_file("builtin", &cam_path, Some(&tex), None, &back).unwrap();
+        render_file(
+            "builtin",
+            &SideFiles::default(),
+            &cam_path,
+            Some(&tex),
+            None,
+            &back,
+        )
+        .unwrap();
         let b = read_image(&back).unwrap();
         let mut close = 0;
         for (p, q) in b.data.chunks(4).zip(img.data.chunks(4)) {
@@ -220,6 +241,7 @@ mod tests {
         crate::image_io::write_png(&small, &Image::new(8, 8, 3)).unwrap();
         let e = prepare_unwrap(
             "builtin",
+            &SideFiles::default(),
             None,
             &cam_path,
             &small,
@@ -233,6 +255,7 @@ mod tests {
         std::fs::write(&obj, "v 0 0 1\nv 1 0 1\nv 0 1 1\nf 1 2 3\n").unwrap();
         let e = prepare_unwrap(
             obj.to_str().unwrap(),
+            &SideFiles::default(),
             None,
             &cam_path,
             &photo,
@@ -244,6 +267,7 @@ mod tests {
         assert!(e.to_string().contains("no texture coordinates"), "{e}");
         let e = prepare_unwrap(
             "builtin",
+            &SideFiles::default(),
             None,
             &cam_path,
             &photo,

@@ -607,7 +607,21 @@ class Model:
         )
 
 
-def load_model(spec: str) -> Model:
+def load_model(spec: str, masks=None, uvs=None, eyelids=None) -> Model:
     """``"builtin"`` (the procedural head), a FLAME ``.pkl`` (read without Python pickle
-    execution) or the open layout (``.npz`` / ``.safetensors``)."""
-    return Model(_native.load_model(str(spec)))
+    execution) or the open layout (``.npz`` / ``.safetensors``).
+
+    FLAME's side files, when given, replace what the model has for those parts: ``masks`` a
+    ``FLAME_masks.pkl`` (the part regions the offset limits name; a FLAME pickle has none),
+    ``uvs`` a ``FLAME_texture.npz`` (``vt``, ``ft``), ``eyelids`` a pair of ``.npy`` files
+    (left, right)."""
+    if eyelids is not None:
+        if isinstance(eyelids, (str, bytes)) or len(eyelids) != 2:
+            raise InputError("eyelids: expected two paths (left, right)")
+        eyelids = (str(eyelids[0]), str(eyelids[1]))
+    return Model(_native.load_model(
+        str(spec),
+        None if masks is None else str(masks),
+        None if uvs is None else str(uvs),
+        eyelids,
+    ))

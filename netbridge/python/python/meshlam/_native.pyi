@@ -139,4 +139,9 @@ class Model:
         max_influences: int = 4,
     ) -> str: ...
 
-def load_model(spec: str) -> Model: ...
+def load_model(
+    spec: str,
+    masks: str | None = None,
+    uvs: str | None = None,
+    eyelids: tuple[str, str] | None = None,
+) -> Model: ...

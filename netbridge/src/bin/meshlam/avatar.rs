@@ -1,11 +1,13 @@
-//! `meshlam avatar MODEL --offsets D.npy|D.npz|D.safetensors [--iterations N] [--max-edge EPS] [--limits FILE]
-//! [--texture T.png] [--anim A.npz] --out AVATAR.glb|AVATAR.gltf [--rig RIG.npz] [--json]`: the
+//! `meshlam avatar MODEL [--masks M.pkl] [--uvs T.npz] [--eyelids L.npy R.npy] --offsets
+//! D.npy|D.npz|D.safetensors [--iterations N] [--max-edge EPS] [--limits FILE | --uniform-limit
+//! METRES] [--texture T.png] [--anim A.npz] --out AVATAR.glb|AVATAR.gltf [--rig RIG.npz] [--json]`: the
 //! main job, network offsets in, an animatable avatar out ([`netbridge::pipeline::run_job`]).
 //! The offsets file is read as `meshlam rerig` reads it.
 
+use crate::model_args::SideArgs;
 use crate::output::{print_json, CliError};
 use crate::progress::ProgressLine;
-use netbridge::model_io::load_model;
+use netbridge::model_io::load_model_with;
 use netbridge::pipeline::{self, AvatarJob, ClipSource, RerigOptions};
 use rig::rerig::RerigParams;
 use serde_json::Value;
@@ -17,6 +19,9 @@ use std::path::PathBuf;
 pub struct AvatarArgs {
     /// The model: `builtin`, a FLAME `.pkl` or an open-layout `.npz` / `.safetensors`.
     model: String,
+    /// FLAME side files for a model.
+    #[command(flatten)]
+    side: SideArgs,
     /// Per-vertex offsets (`.npy`, `.npz` or `.safetensors`, as for `meshlam rerig`).
     #[arg(long)]
     offsets: PathBuf,
@@ -29,6 +34,10 @@ pub struct AvatarArgs {
     /// Per-part offset limits (JSON, as for `meshlam rerig`); default: the paper's.
     #[arg(long)]
     limits: Option<PathBuf>,
+    /// One limit for every vertex, model units (no parts, nothing locked): for a model without
+    /// part regions when no masks are at hand.
+    #[arg(long, value_name = "METRES", conflicts_with = "limits")]
+    uniform_limit: Option<f64>,
     /// Base-colour texture (PNG or JPEG), stored in the file as it is.
     #[arg(long)]
     texture: Option<PathBuf>,
@@ -56,12 +65,30 @@ pub fn run_job(job: AvatarJob<'_>) -> Result<Value, CliError> {
     Ok(serde_json::to_value(v)?)
 }
 
-/// Prints a job's summary: JSON, or one line.
+/// The limits of `--uniform-limit`.
+pub fn uniform_limits(limit: f64) -> Result<rig::clip::OffsetLimits, CliError> {
+    let l = rig::clip::OffsetLimits::uniform(limit);
+    l.check()
+        .map_err(|e| CliError::Invalid(format!("--uniform-limit: {e}")))?;
+    Ok(l)
+}
+
+/// Writes the summary's clipping warnings to standard error, one `warning:` line each.
+pub fn print_warnings(v: &Value) {
+    for w in v["warnings"].as_array().into_iter().flatten() {
+        if let Some(w) = w.as_str() {
+            eprintln!("warning: {w}");
+        }
+    }
+}
+
+/// Prints a job's summary: JSON, or one line (and the clipping warnings on standard error).
 pub fn print_summary(json: bool, v: &Value) -> Result<(), CliError> {
     if json {
         print_json(v)?;
         return Ok(());
     }
+    print_warnings(v);
     let its = v["iterations"].as_array().map(Vec::len).unwrap_or(0);
     let last = &v["iterations"][its.saturating_sub(1)];
     out!(
@@ -80,13 +107,16 @@ pub fn print_summary(json: bool, v: &Value) -> Result<(), CliError> {
 
 /// Runs `meshlam avatar`.
 pub fn run(args: AvatarArgs) -> Result<(), CliError> {
-    let model = load_model(&args.model).map_err(pipeline::Error::from)?;
+    let model = load_model_with(&args.model, &args.side.files()?).map_err(pipeline::Error::from)?;
     let mut params = RerigParams {
         max_edge: args.max_edge,
         ..RerigParams::default()
     };
     if let Some(l) = &args.limits {
         params.limits = pipeline::read_limits(l)?;
+    }
+    if let Some(u) = args.uniform_limit {
+        params.limits = uniform_limits(u)?;
     }
     let texture = match &args.texture {
         Some(p) => Some(Ok(pipeline::read_texture(p)?)),

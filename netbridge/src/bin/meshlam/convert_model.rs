@@ -1,4 +1,4 @@
-//! `meshlam convert-model MODEL OUT.npz|OUT.safetensors [--masks M.pkl] [--texture T.npz]
+//! `meshlam convert-model MODEL OUT.npz|OUT.safetensors [--masks M.pkl] [--uvs T.npz]
 //! [--eyelids L.npy R.npy]`: writes a model (`builtin`, a FLAME pickle or the open layout) in the
 //! open layout of [`netbridge::model_io`], which numpy and FLAME code read directly (as an npz, or
 //! as a safetensors file with the same keys).
@@ -18,9 +18,9 @@ pub struct ConvertModelArgs {
     /// FLAME_masks.pkl: named vertex regions.
     #[arg(long)]
     pub masks: Option<PathBuf>,
-    /// FLAME_texture.npz: per-corner UVs (`vt`, `ft`).
-    #[arg(long)]
-    pub texture: Option<PathBuf>,
+    /// FLAME_texture.npz: per-corner UVs (`vt`, `ft`); `--texture` is the same option.
+    #[arg(long, alias = "texture", value_name = "FLAME_texture.npz")]
+    pub uvs: Option<PathBuf>,
     /// Eyelid blendshapes: l_eyelid.npy then r_eyelid.npy.
     #[arg(long, num_args = 2, value_names = ["L_EYELID", "R_EYELID"])]
     pub eyelids: Option<Vec<PathBuf>>,
@@ -35,7 +35,7 @@ pub fn run(args: ConvertModelArgs) -> Result<(), CliError> {
     };
     let side = SideFiles {
         masks: args.masks,
-        texture: args.texture,
+        uvs: args.uvs,
         eyelids,
     };
     let model = load_model_with(&args.model, &side).map_err(pipeline::Error::from)?;

@@ -12,6 +12,7 @@ mod convert_model;
 mod correct;
 mod demo;
 mod inspect;
+mod model_args;
 mod operator;
 mod pose;
 mod progress;

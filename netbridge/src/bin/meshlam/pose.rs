@@ -10,6 +10,7 @@
 //! eyelid blendshapes when the model has them.
 
 use crate::bench::{median_and_min, BenchReport};
+use crate::model_args::SideArgs;
 use crate::output::CliError;
 use netbridge::pipeline;
 use rig::lbs::{Frame, PreparedIdentity};
@@ -20,6 +21,9 @@ use std::path::PathBuf;
 pub struct PoseArgs {
     /// The model: `builtin`, a FLAME `.pkl` or an open-layout `.npz` / `.safetensors`.
     model: String,
+    /// FLAME side files for a model.
+    #[command(flatten)]
+    side: SideArgs,
     /// Parameters: an `.npz` or `.safetensors` with `shape`, `expression`, `pose`, `translation`,
     /// `eyelids`.
     #[arg(long)]
@@ -36,6 +40,7 @@ pub struct PoseArgs {
 pub fn run(args: PoseArgs) -> Result<(), CliError> {
     pipeline::pose_file(
         &args.model,
+        &args.side.files()?,
         args.params.as_deref(),
         &args.expression,
         &args.out,
@@ -49,6 +54,9 @@ pub struct LbsBenchArgs {
     /// The model: `builtin`, a FLAME `.pkl`, an open-layout `.npz` / `.safetensors`, or
     /// `synthetic` (FLAME-size random bases: 5023 vertices, 300 + 100 components, 5 joints).
     model: String,
+    /// FLAME side files for a model.
+    #[command(flatten)]
+    side: SideArgs,
     /// Frames posed per repetition: 1 times one frame single-threaded, more times the batched
     /// product (the bases read once per batch, vertex ranges in parallel).
     #[arg(long, default_value_t = 1)]
@@ -80,7 +88,8 @@ pub fn bench_lbs(args: LbsBenchArgs) -> Result<BenchReport, CliError> {
     let model = if args.model == "synthetic" {
         synthetic_model(SyntheticSize::FLAME, 1, args.f32)
     } else {
-        let m = netbridge::model_io::load_model(&args.model).map_err(pipeline::Error::from)?;
+        let m = netbridge::model_io::load_model_with(&args.model, &args.side.files()?)
+            .map_err(pipeline::Error::from)?;
         if args.f32 {
             m.with_f32_bases()
         } else {

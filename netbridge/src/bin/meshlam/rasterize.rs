@@ -9,6 +9,7 @@
 //! `(col + 0.5, row + 0.5)`. See [`meshcore::raster`] for the fill rule and clipping.
 
 use crate::bench::{time_op, BenchReport};
+use crate::model_args::SideArgs;
 use crate::output::{print_json, CliError};
 use meshcore::raster::{rasterize, rasterize_into, Raster, RasterOptions};
 use netbridge::pipeline::{self, input_triangles, read_camera};
@@ -19,6 +20,9 @@ use std::path::PathBuf;
 pub struct RasterizeArgs {
     /// A mesh (OBJ), or a model: `builtin`, a FLAME `.pkl`, an open-layout `.npz` / `.safetensors`.
     input: String,
+    /// FLAME side files for a model.
+    #[command(flatten)]
+    side: SideArgs,
     /// The camera (JSON, or an npz / safetensors with the same keys).
     #[arg(long)]
     camera: PathBuf,
@@ -43,6 +47,7 @@ pub fn run(args: RasterizeArgs) -> Result<(), CliError> {
     };
     let report = pipeline::rasterize_file(
         &args.input,
+        &args.side.files()?,
         &args.camera,
         args.params.as_deref(),
         &options,
@@ -69,6 +74,9 @@ pub fn run(args: RasterizeArgs) -> Result<(), CliError> {
 pub struct BenchRasterizeArgs {
     /// A mesh (OBJ) or a model, as for `meshlam rasterize`.
     input: String,
+    /// FLAME side files for a model.
+    #[command(flatten)]
+    side: SideArgs,
     /// The camera file.
     #[arg(long)]
     camera: PathBuf,
@@ -85,7 +93,7 @@ pub struct BenchRasterizeArgs {
 /// loading happens once, before.
 pub fn bench_rasterize(args: BenchRasterizeArgs) -> Result<BenchReport, CliError> {
     let cam = read_camera(&args.camera)?;
-    let (v, f) = input_triangles(&args.input, None)?;
+    let (v, f) = input_triangles(&args.input, &args.side.files()?, None)?;
     let options = RasterOptions::default();
     let invalid = pipeline::Error::from;
     if args.reuse {

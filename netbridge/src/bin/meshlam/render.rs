@@ -4,6 +4,7 @@
 //! its UVs or flat-shaded without `--texture` ([`netbridge::pipeline::render_file`]). RGBA, alpha
 //! 0 where no face.
 
+use crate::model_args::SideArgs;
 use crate::output::{print_json, CliError};
 use netbridge::pipeline;
 use std::path::PathBuf;
@@ -14,6 +15,9 @@ pub struct RenderArgs {
     /// A mesh (OBJ, with `vt` for a texture), or a model: `builtin`, a FLAME `.pkl`, an
     /// open-layout `.npz` / `.safetensors`.
     input: String,
+    /// FLAME side files for a model.
+    #[command(flatten)]
+    side: SideArgs,
     /// The camera (JSON, or an npz / safetensors with the same keys).
     #[arg(long)]
     camera: PathBuf,
@@ -35,6 +39,7 @@ pub struct RenderArgs {
 pub fn run(args: RenderArgs) -> Result<(), CliError> {
     let report = pipeline::render_file(
         &args.input,
+        &args.side.files()?,
         &args.camera,
         args.texture.as_deref(),
         args.params.as_deref(),

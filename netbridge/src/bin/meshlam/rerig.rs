@@ -1,11 +1,13 @@
-//! `meshlam rerig MODEL --offsets D.npy|D.npz|D.safetensors [--iterations N] [--max-edge EPS] [--limits FILE]
-//! [--prune-weights K] --out RIG.npz [--mesh OUT.obj] [--json]`: the paper's refinement loop on a
+//! `meshlam rerig MODEL [--masks M.pkl] [--uvs T.npz] [--eyelids L.npy R.npy] --offsets
+//! D.npy|D.npz|D.safetensors [--iterations N] [--max-edge EPS] [--limits FILE | --uniform-limit
+//! METRES] [--prune-weights K] --out RIG.npz [--mesh OUT.obj] [--json]`: the paper's refinement loop on a
 //! rig ([`netbridge::pipeline::rerig_files`] documents the offsets, the limits file and the
 //! output), and `meshlam bench rerig`.
 
 use crate::bench::{time_op, BenchReport};
+use crate::model_args::SideArgs;
 use crate::output::{print_json, CliError};
-use netbridge::model_io::load_model;
+use netbridge::model_io::load_model_with;
 use netbridge::pipeline::{self, read_limits, read_offsets, rerig_files, RerigOptions};
 use rig::regressor::RegressorCache;
 use rig::rerig::RerigParams;
@@ -16,6 +18,9 @@ use std::path::PathBuf;
 pub struct RerigArgs {
     /// The model: `builtin`, a FLAME `.pkl` or an open-layout `.npz` / `.safetensors`.
     model: String,
+    /// FLAME side files for a model.
+    #[command(flatten)]
+    side: SideArgs,
     /// Per-vertex offsets (`.npy` or `.npz`, see the module docs).
     #[arg(long)]
     offsets: PathBuf,
@@ -28,6 +33,10 @@ pub struct RerigArgs {
     /// Per-part offset limits (JSON, see the module docs); default: the paper's.
     #[arg(long)]
     limits: Option<PathBuf>,
+    /// One limit for every vertex, model units (no parts, nothing locked): for a model without
+    /// part regions when no masks are at hand.
+    #[arg(long, value_name = "METRES", conflicts_with = "limits")]
+    uniform_limit: Option<f64>,
     /// Keep only the K largest skin weights per vertex (default: all of P W).
     #[arg(long, value_name = "K")]
     prune_weights: Option<usize>,
@@ -47,12 +56,20 @@ pub struct RerigArgs {
 pub struct BenchRerigArgs {
     /// The model: `builtin`, a FLAME `.pkl`, an open-layout `.npz` / `.safetensors`, or
     /// `flame-size` (the built-in head with FLAME's 300 + 100 components and 36 correctives,
-    /// [`rig::synthetic::flame_size_head`]).
+    /// [`rig::synthetic::flame_size_head`]) or `flame-like` (the same with a 12-vertex
+    /// regressor per joint, [`rig::synthetic::flame_like_head`]).
     model: String,
+    /// FLAME side files for a model.
+    #[command(flatten)]
+    side: SideArgs,
     /// Per-vertex offsets (as for `meshlam rerig`); default: a hair-like field of 5 cm over the
     /// scalp ([`rig::synthetic::hair_offsets`]).
     #[arg(long)]
     offsets: Option<PathBuf>,
+    /// Without `--offsets`: a network-like field instead, 6 cm of hair plus noise uniform in
+    /// `+-NOISE` on every coordinate ([`rig::synthetic::network_offsets`]).
+    #[arg(long, value_name = "NOISE", conflicts_with = "offsets")]
+    noise: Option<f64>,
     /// Refinement iterations.
     #[arg(long, default_value_t = 1)]
     iterations: usize,
@@ -74,12 +91,16 @@ pub fn run(args: RerigArgs) -> Result<(), CliError> {
     if let Some(l) = &args.limits {
         params.limits = read_limits(l)?;
     }
+    if let Some(u) = args.uniform_limit {
+        params.limits = crate::avatar::uniform_limits(u)?;
+    }
     let opts = RerigOptions {
         iterations: args.iterations,
         params,
     };
     let v = rerig_files(
         &args.model,
+        &args.side.files()?,
         &args.offsets,
         &args.out,
         args.mesh.as_deref(),
@@ -89,6 +110,7 @@ pub fn run(args: RerigArgs) -> Result<(), CliError> {
     if args.json {
         print_json(&v)?;
     } else {
+        crate::avatar::print_warnings(&v);
         out!(
             "{} -> {}: {} -> {} vertices in {} iteration(s), {} offsets clipped, regressor {} \
              (residual {:.3e} m) ({:.3} s)",
@@ -115,14 +137,15 @@ pub fn run(args: RerigArgs) -> Result<(), CliError> {
 /// factorisations of the model are built in the untimed warm-up call and kept, as a training
 /// loop that keeps its [`RegressorCache`] would.
 pub fn bench_rerig(args: BenchRerigArgs) -> Result<BenchReport, CliError> {
-    let model = if args.model == "flame-size" {
-        rig::synthetic::flame_size_head(1, rig::synthetic::ExtraBases::Noise)
-    } else {
-        load_model(&args.model).map_err(pipeline::Error::from)?
+    let model = match args.model.as_str() {
+        "flame-size" => rig::synthetic::flame_size_head(1, rig::synthetic::ExtraBases::Noise),
+        "flame-like" => rig::synthetic::flame_like_head(1),
+        _ => load_model_with(&args.model, &args.side.files()?).map_err(pipeline::Error::from)?,
     };
-    let fields = match &args.offsets {
-        Some(p) => read_offsets(p)?,
-        None => vec![rig::synthetic::hair_offsets(&model, 0.05)],
+    let fields = match (&args.offsets, args.noise) {
+        (Some(p), _) => read_offsets(p)?,
+        (None, Some(noise)) => vec![rig::synthetic::network_offsets(&model, 0.06, noise, 7)],
+        (None, None) => vec![rig::synthetic::hair_offsets(&model, 0.05)],
     };
     let opts = RerigOptions {
         iterations: Some(args.iterations),

@@ -1,6 +1,7 @@
 //! `meshlam transfer SOURCE TARGET.obj --out RIG.npz [--smoothing-passes N] [--json]`: carries
 //! the rig of `SOURCE` onto a mesh of any topology ([`netbridge::pipeline::transfer_files`]).
 
+use crate::model_args::SideArgs;
 use crate::output::{print_json, CliError};
 use netbridge::pipeline;
 use rig::transfer::TransferParams;
@@ -11,6 +12,9 @@ use std::path::PathBuf;
 pub struct TransferArgs {
     /// The rig to carry: `builtin`, a FLAME `.pkl` or an open-layout `.npz` / `.safetensors`.
     source: String,
+    /// FLAME side files for a model.
+    #[command(flatten)]
+    side: SideArgs,
     /// The target mesh (OBJ); its vertex order is kept.
     target: PathBuf,
     /// The rig on the target (open npz layout).
@@ -32,6 +36,7 @@ pub fn run(args: TransferArgs) -> Result<(), CliError> {
     };
     let v = serde_json::to_value(pipeline::transfer_files(
         &args.source,
+        &args.side.files()?,
         &args.target,
         &args.out,
         &params,

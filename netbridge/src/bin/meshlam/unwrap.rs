@@ -6,6 +6,7 @@
 //! `meshlam bench unwrap`.
 
 use crate::bench::{time_op, BenchReport};
+use crate::model_args::SideArgs;
 use crate::output::{print_json, CliError};
 use meshcore::raster::UnwrapOptions;
 use netbridge::pipeline;
@@ -17,6 +18,9 @@ pub struct UnwrapArgs {
     /// A mesh (OBJ with `vt`), or a model with UVs: `builtin`, a FLAME `.pkl`, an open-layout
     /// `.npz` / `.safetensors`.
     input: String,
+    /// FLAME side files for a model.
+    #[command(flatten)]
+    side: SideArgs,
     /// The photo (PNG or JPEG), taken by `--camera`.
     #[arg(long)]
     image: PathBuf,
@@ -56,6 +60,7 @@ pub fn run(args: UnwrapArgs) -> Result<(), CliError> {
     };
     let report = pipeline::unwrap_file(
         &args.input,
+        &args.side.files()?,
         &args.image,
         &args.camera,
         args.params.as_deref(),
@@ -84,6 +89,9 @@ pub fn run(args: UnwrapArgs) -> Result<(), CliError> {
 pub struct BenchUnwrapArgs {
     /// A mesh (OBJ with `vt`) or a model, as for `meshlam unwrap`.
     input: String,
+    /// FLAME side files for a model.
+    #[command(flatten)]
+    side: SideArgs,
     /// The photo.
     #[arg(long)]
     image: PathBuf,
@@ -103,6 +111,7 @@ pub struct BenchUnwrapArgs {
 pub fn bench(args: BenchUnwrapArgs) -> Result<BenchReport, CliError> {
     let p = pipeline::prepare_unwrap(
         &args.input,
+        &args.side.files()?,
         None,
         &args.camera,
         &args.image,
