@@ -45,6 +45,10 @@ use meshcore::{BuildError, Mesh};
 use sprs::CsMat;
 use std::time::Instant;
 
+/// The most iterations [`rerig_loop`] runs (the paper uses 2; more than this is a typo, not a
+/// request).
+pub const MAX_ITERATIONS: usize = 1000;
+
 /// Parameters of [`rerig_step`] and [`rerig_loop`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct RerigParams {
@@ -180,6 +184,12 @@ pub enum RerigError {
         iteration: usize,
         /// The callback's message.
         message: String,
+    },
+    /// More iterations than [`MAX_ITERATIONS`] asked for.
+    #[error("iterations: {given} exceeds {MAX_ITERATIONS}")]
+    Iterations {
+        /// The iterations asked for.
+        given: usize,
     },
     /// An offset field fits neither the original vertices nor the current mesh.
     #[error(
@@ -443,6 +453,9 @@ pub fn rerig_loop_cached<E: std::fmt::Display>(
     cache: &mut RegressorCache,
     mut offsets_for: impl FnMut(IterationInput<'_>) -> Result<IterationOffsets, E>,
 ) -> Result<Rerig, RerigError> {
+    if iterations > MAX_ITERATIONS {
+        return Err(RerigError::Iterations { given: iterations });
+    }
     let targets = JointTargets::of(model);
     let n0 = model.n_vertices();
     let mut owned: Option<HeadModel> = None;
@@ -502,4 +515,24 @@ pub fn rerig_loop_cached<E: std::fmt::Display>(
         clipped_offsets,
         steps,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_absurd_iteration_count_is_refused_before_any_work() {
+        let head = crate::procedural::builtin_head();
+        let mut asked = 0;
+        let r = rerig_loop(head, MAX_ITERATIONS + 1, &RerigParams::default(), |_| {
+            asked += 1;
+            Ok::<_, String>(IterationOffsets::Original(vec![
+                [0.0; 3];
+                head.n_vertices()
+            ]))
+        });
+        assert!(matches!(r, Err(RerigError::Iterations { given }) if given == MAX_ITERATIONS + 1));
+        assert_eq!(asked, 0);
+    }
 }

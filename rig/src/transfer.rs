@@ -51,7 +51,8 @@ pub struct TransferParams {
     pub max_distance_ratio: f64,
     /// The largest angle between a target normal and the interpolated source normal, degrees.
     pub max_normal_angle_deg: f64,
-    /// Smoothing passes over the inpainted vertices and their neighbours (0: none).
+    /// Smoothing passes over the inpainted vertices and their neighbours (0: none; at most
+    /// [`MAX_SMOOTHING_PASSES`]).
     pub smoothing_passes: usize,
     /// The smoothing step `alpha`.
     pub smoothing_alpha: f64,
@@ -172,6 +173,10 @@ fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
+/// The most smoothing passes [`TransferParams::smoothing_passes`] accepts (each is one pass over
+/// the inpainted vertices; more than this is a typo, not a request).
+pub const MAX_SMOOTHING_PASSES: usize = 1000;
+
 /// The closest source point of every target vertex and whether it matches (step 1 of the
 /// module docs).
 pub fn match_target(
@@ -181,6 +186,12 @@ pub fn match_target(
 ) -> Result<(Vec<SourcePoint>, f64), TransferError> {
     let (sp, sf) = source;
     let (tp, tf) = target;
+    if params.smoothing_passes > MAX_SMOOTHING_PASSES {
+        return Err(TransferError::Parameter {
+            name: "smoothing_passes",
+            reason: format!("{} exceeds {MAX_SMOOTHING_PASSES}", params.smoothing_passes),
+        });
+    }
     for (name, x) in [
         ("max_distance_ratio", params.max_distance_ratio),
         ("max_normal_angle_deg", params.max_normal_angle_deg),
@@ -835,6 +846,18 @@ mod tests {
         assert!(matches!(
             transfer_weights((&sv, &sf), &wt.to_csr(), (&sv, &sf), &p),
             Err(TransferError::Parameter { .. })
+        ));
+        // An absurd pass count is refused before any work.
+        let p = TransferParams {
+            smoothing_passes: 1_000_000_000,
+            ..TransferParams::default()
+        };
+        assert!(matches!(
+            transfer_weights((&sv, &sf), &wt.to_csr(), (&sv, &sf), &p),
+            Err(TransferError::Parameter {
+                name: "smoothing_passes",
+                ..
+            })
         ));
     }
 }

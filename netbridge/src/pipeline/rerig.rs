@@ -196,8 +196,7 @@ pub fn run_loop_cached(
         return Err(Error::rig_refused("the offsets file holds no field"));
     }
     let iterations = opts.iterations.unwrap_or(fields.len());
-    /// More refinement iterations than any pipeline runs (the paper uses 2).
-    const MAX_ITERATIONS: usize = 1000;
+    use rig::rerig::MAX_ITERATIONS;
     if iterations > MAX_ITERATIONS {
         return Err(Error::Input(format!(
             "--iterations {iterations} exceeds {MAX_ITERATIONS}"

@@ -559,8 +559,8 @@ class Model:
         Where a field's row count equals the original model's it is read as on the original
         vertices (as ``meshlam rerig`` reads its file); a callable's result is read as on the
         current mesh when its row count fits that mesh, else as on the original vertices."""
-        if iterations is not None and int(iterations) < 1:
-            raise ValueError(f"iterations: must be at least 1, got {iterations}")
+        if iterations is not None and not 1 <= int(iterations) <= 1000:
+            raise ValueError(f"iterations: must be in 1..=1000, got {iterations}")
         if callable(offsets):
             if iterations is None:
                 raise ValueError("iterations: required with a callable")
