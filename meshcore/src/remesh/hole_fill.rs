@@ -6,7 +6,7 @@
 //! projection's rounding would make slivers of them). Planning only: the caller applies the
 //! plan.
 
-use crate::handles::{FaceId, HalfedgeId, VertexId};
+use crate::handles::{EdgeId, FaceId, HalfedgeId, VertexId};
 use crate::mesh::Mesh;
 use crate::vector::{area_vector, cross, dot, sub};
 use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
@@ -206,16 +206,56 @@ pub(crate) fn plan_hole(
     min_area: f64,
 ) -> Option<HolePlan> {
     let seed = *around.first()?;
-    let mut faces = region(mesh, around, rings, crowded)?;
+    let faces = region(mesh, around, rings, crowded)?;
+    let disk = close_disk(mesh, faces, blocked)?;
+    let lp = trace_loop(mesh, &disk.out_of)?;
+    let loop_v: Vec<VertexId> = lp.iter().map(|&h| mesh.from_vertex(h)).collect();
+    let pts: Vec<[f64; 3]> = loop_v.iter().map(|&v| mesh.position(v)).collect();
+    if box_too_small(&pts, min_area) {
+        return None;
+    }
+    let (normal, poly) = project_loop(mesh, &disk.faces, &pts, min_area)?;
+    if !is_simple_counter_clockwise(&poly) {
+        return None;
+    }
+    let tris = triangulate_polygon(&poly)?;
+    let (fill, fill_corners) = fill_triangles(mesh, tris, &loop_v, &lp, normal, valid)?;
+    if !diagonals_are_new(mesh, &fill, &disk.edges) || doubles_an_outside_face(mesh, &lp) {
+        return None;
+    }
+    Some(HolePlan {
+        seed,
+        removed: disk.faces,
+        fill,
+        fill_corners,
+    })
+}
+
+/// A region of faces that is a topological disk, with what the plan needs of it.
+struct Disk {
+    /// The faces, sorted.
+    faces: Vec<FaceId>,
+    /// The edges of the faces, sorted.
+    edges: Vec<EdgeId>,
+    /// The loop halfedges sorted by their first vertex: halfedges of region faces whose twin is
+    /// outside the region (or a boundary halfedge: a region at the border keeps the border
+    /// edges in its loop). The third field is the order of discovery.
+    out_of: Vec<(VertexId, HalfedgeId, usize)>,
+}
+
+/// The region `faces` (sorted) grown until its loop does not touch itself, if it is then a
+/// disk with a loop of 3 to [`MAX_LOOP`] edges and at most [`MAX_REGION_FACES`] faces, none
+/// with a `blocked` vertex. A loop that touches itself at a vertex (the region pinched there)
+/// takes in the faces around that vertex, a few times at most: the vertex whose second loop
+/// halfedge comes first in face order.
+fn close_disk(
+    mesh: &Mesh,
+    mut faces: Vec<FaceId>,
+    blocked: &dyn Fn(VertexId) -> bool,
+) -> Option<Disk> {
     let mut verts = Vec::new();
     let mut edges = Vec::new();
-    // Loop halfedges, by their first vertex: halfedges of region faces whose twin is outside
-    // the region (or a boundary halfedge: a region at the border keeps the border edges in its
-    // loop). The third field is the order of discovery.
     let mut out_of: Vec<(VertexId, HalfedgeId, usize)> = Vec::new();
-    // A loop that touches itself at a vertex (the region pinched there) takes in the faces
-    // around that vertex, a few times at most: the vertex whose second loop halfedge comes
-    // first in face order.
     let mut closings = 0;
     loop {
         if faces.len() > MAX_REGION_FACES {
@@ -254,13 +294,23 @@ pub(crate) fn plan_hole(
     }
     sort_unique(&mut verts);
     sort_unique(&mut edges);
-    let n_loop = out_of.len();
     // A disk: V - E + F = 1.
     if verts.len() as i64 - edges.len() as i64 + faces.len() as i64 != 1
-        || !(3..=MAX_LOOP).contains(&n_loop)
+        || !(3..=MAX_LOOP).contains(&out_of.len())
     {
         return None;
     }
+    Some(Disk {
+        faces,
+        edges,
+        out_of,
+    })
+}
+
+/// The loop halfedges in order around the loop, from the first of `out_of` (sorted by first
+/// vertex, each vertex starting one); `None` when they form more than one loop.
+fn trace_loop(mesh: &Mesh, out_of: &[(VertexId, HalfedgeId, usize)]) -> Option<Vec<HalfedgeId>> {
+    let n_loop = out_of.len();
     let (start, h0, _) = *out_of.first()?;
     let mut lp = vec![h0];
     let mut v = mesh.to_vertex(h0);
@@ -276,10 +326,12 @@ pub(crate) fn plan_hole(
     if lp.len() != n_loop {
         return None; // more than one loop
     }
-    let loop_v: Vec<VertexId> = lp.iter().map(|&h| mesh.from_vertex(h)).collect();
-    let pts: Vec<[f64; 3]> = loop_v.iter().map(|&v| mesh.position(v)).collect();
-    // No triangle whose sides are at most the loop's box diagonal d is larger than sqrt(3)/4 d^2
-    // (the equilateral one): below `min_area`, every fill triangle would fail `valid`.
+    Some(lp)
+}
+
+/// Whether no triangle on `pts` can reach `min_area`: no triangle whose sides are at most the
+/// box diagonal d of the points is larger than sqrt(3)/4 d^2 (the equilateral one).
+fn box_too_small(pts: &[[f64; 3]], min_area: f64) -> bool {
     let (lo, hi) = pts.iter().fold(
         ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]),
         |(lo, hi), p| {
@@ -290,19 +342,27 @@ pub(crate) fn plan_hole(
         },
     );
     let d = sub(hi, lo);
-    if 3f64.sqrt() / 4.0 * dot(d, d) * (1.0 + 1e-9) < min_area {
-        return None;
-    }
-    // Best-fit plane: the covariance eigenvector of the smallest eigenvalue, oriented like the
-    // removed faces.
-    let (c, eigenvalues, axes) = principal_axes(&pts);
+    3f64.sqrt() / 4.0 * dot(d, d) * (1.0 + 1e-9) < min_area
+}
+
+/// The loop `pts` projected on its best-fit plane: the plane's unit normal (the covariance
+/// eigenvector of the smallest eigenvalue, oriented like the summed area vectors of `faces`)
+/// and the 2D points in an orthonormal frame of the plane. `None` when the loop is too thin
+/// for any triangle of `min_area` (a needle region has no valid fill).
+fn project_loop(
+    mesh: &Mesh,
+    faces: &[FaceId],
+    pts: &[[f64; 3]],
+    min_area: f64,
+) -> Option<([f64; 3], Vec<[f64; 2]>)> {
+    let (c, eigenvalues, axes) = principal_axes(pts);
     let (imin, _) = eigenvalues
         .iter()
         .enumerate()
         .min_by(|a, b| a.1.total_cmp(b.1))?;
     let mut normal = axes[imin];
     let mut sum = [0.0; 3];
-    for &f in &faces {
+    for &f in faces {
         let a = mesh.face_area_vector(f);
         sum = [sum[0] + a[0], sum[1] + a[1], sum[2] + a[2]];
     }
@@ -325,10 +385,15 @@ pub(crate) fn plan_hole(
             [dot(d, e1), dot(d, e2)]
         })
         .collect();
-    // A thin loop (a needle region) has no valid fill: found before any triangulation.
-    if largest_triangle_bound(&pts, [e1, e2, normal]) < min_area {
+    if largest_triangle_bound(pts, [e1, e2, normal]) < min_area {
         return None;
     }
+    Some((normal, poly))
+}
+
+/// Whether the closed polygon `poly` winds counter-clockwise (a positive signed area) and no
+/// two of its sides that are not neighbours meet.
+fn is_simple_counter_clockwise(poly: &[[f64; 2]]) -> bool {
     let m = poly.len();
     let signed: f64 = (0..m)
         .map(|i| {
@@ -337,7 +402,7 @@ pub(crate) fn plan_hole(
         })
         .sum();
     if signed.is_nan() || signed <= 0.0 {
-        return None;
+        return false;
     }
     for i in 0..m {
         for j in i + 2..m {
@@ -345,10 +410,20 @@ pub(crate) fn plan_hole(
                 continue;
             }
             if segments_cross(poly[i], poly[(i + 1) % m], poly[j], poly[(j + 1) % m]) {
-                return None;
+                return false;
             }
         }
     }
+    true
+}
+
+/// Triangles over the indices of the simple counter-clockwise polygon `poly`, each
+/// counter-clockwise: the constrained Delaunay triangulation of its corners that are not on
+/// the straight line through their neighbours, with the straight ones fanned in afterwards.
+/// `None` when fewer than three corners turn, two project to the same point, or a side
+/// cannot be a constraint.
+fn triangulate_polygon(poly: &[[f64; 2]]) -> Option<Vec<[usize; 3]>> {
+    let m = poly.len();
     // Loop vertices on the straight line through their neighbours (a side of the region along
     // a flat stretch) are left out of the triangulation, which the rounding of the projection
     // would give slivers there, and put back by fanning the fill triangle on their chord.
@@ -362,10 +437,18 @@ pub(crate) fn plan_hole(
         })
         .collect();
     let kept: Vec<usize> = (0..m).filter(|&i| !straight[i]).collect();
-    let r = kept.len();
-    if r < 3 {
+    if kept.len() < 3 {
         return None;
     }
+    let mut tris = constrained_delaunay(poly, &kept)?;
+    fan_straight_vertices(&mut tris, &kept, m)?;
+    Some(tris)
+}
+
+/// The constrained Delaunay triangles inside the polygon of the points `poly[kept[..]]`, over
+/// indices of `poly`, each counter-clockwise.
+fn constrained_delaunay(poly: &[[f64; 2]], kept: &[usize]) -> Option<Vec<[usize; 3]>> {
+    let r = kept.len();
     let reduced: Vec<[f64; 2]> = kept.iter().map(|&i| poly[i]).collect();
     let mut cdt = ConstrainedDelaunayTriangulation::<Point2<f64>>::new();
     let mut handles = Vec::with_capacity(r);
@@ -383,8 +466,7 @@ pub(crate) fn plan_hole(
         }
         cdt.add_constraint(a, b);
     }
-    // Triangles over loop indices, counter-clockwise in the projection.
-    let mut tris: Vec<[usize; 3]> = Vec::with_capacity(m - 2);
+    let mut tris: Vec<[usize; 3]> = Vec::with_capacity(poly.len() - 2);
     for face in cdt.inner_faces() {
         let idx = face.vertices().map(|v| kept[v.fix().index()]);
         let q = idx.map(|i| poly[i]);
@@ -401,8 +483,14 @@ pub(crate) fn plan_hole(
             [idx[0], idx[2], idx[1]]
         });
     }
-    // Each chord (kept[j], kept[j + 1]) that skips straight vertices is an edge of exactly one
-    // triangle: fan it from that triangle's third vertex.
+    Some(tris)
+}
+
+/// Puts the polygon corners left out of `kept` (of `m`) back into `tris`: each chord
+/// (kept[j], kept[j + 1]) that skips corners is an edge of exactly one triangle, fanned from
+/// that triangle's third vertex. `None` when a chord has no triangle.
+fn fan_straight_vertices(tris: &mut Vec<[usize; 3]>, kept: &[usize], m: usize) -> Option<()> {
+    let r = kept.len();
     for j in 0..r {
         let (a, c) = (kept[j], kept[(j + 1) % r]);
         let skipped: Vec<usize> = (1..m)
@@ -424,6 +512,24 @@ pub(crate) fn plan_hole(
             prev = b;
         }
     }
+    Some(())
+}
+
+/// Per fill triangle and corner: the removed face's corner at the same vertex.
+type Corners = [HalfedgeId; 3];
+
+/// The fill triangles over the loop vertices `loop_v` (loop halfedges `lp`) from the triangles
+/// `tris` over loop indices, with the removed faces' corner at each of their corners. `None`
+/// unless there are `m - 2` of them, each facing along `normal` and passing `valid`.
+fn fill_triangles(
+    mesh: &Mesh,
+    tris: Vec<[usize; 3]>,
+    loop_v: &[VertexId],
+    lp: &[HalfedgeId],
+    normal: [f64; 3],
+    valid: TriangleCheck<'_>,
+) -> Option<(Vec<[VertexId; 3]>, Vec<Corners>)> {
+    let m = loop_v.len();
     let mut fill = Vec::with_capacity(tris.len());
     let mut fill_corners = Vec::with_capacity(tris.len());
     // The corner at loop vertex i: the removed face's halfedge pointing to it (lp[i - 1]).
@@ -440,30 +546,32 @@ pub(crate) fn plan_hole(
     if fill.len() != m - 2 {
         return None;
     }
-    // A diagonal must not exist already outside the region (that would make it non-manifold).
-    for t in &fill {
+    Some((fill, fill_corners))
+}
+
+/// Whether no diagonal of `fill` exists already outside the region of the sorted `edges`
+/// (that would make it non-manifold).
+fn diagonals_are_new(mesh: &Mesh, fill: &[[VertexId; 3]], edges: &[EdgeId]) -> bool {
+    for t in fill {
         for k in 0..3 {
             if let Some(h) = mesh.find_halfedge(t[k], t[(k + 1) % 3])
                 && edges.binary_search(&h.edge()).is_err()
             {
-                return None;
+                return false;
             }
         }
     }
-    // A loop of three edges that all border one outside face: its fill would double that
-    // triangle (the last two faces of a closed component shrunk below a tetrahedron).
-    if m == 3 {
-        let across: Vec<Option<FaceId>> = lp.iter().map(|&h| mesh.face(h.twin())).collect();
-        if across[0].is_some() && across.iter().all(|&g| g == across[0]) {
-            return None;
-        }
+    true
+}
+
+/// Whether the loop `lp` has three edges that all border one outside face: its fill would
+/// double that triangle (the last two faces of a closed component shrunk below a tetrahedron).
+fn doubles_an_outside_face(mesh: &Mesh, lp: &[HalfedgeId]) -> bool {
+    if lp.len() != 3 {
+        return false;
     }
-    Some(HolePlan {
-        seed,
-        removed: faces,
-        fill,
-        fill_corners,
-    })
+    let across: Vec<Option<FaceId>> = lp.iter().map(|&h| mesh.face(h.twin())).collect();
+    across[0].is_some() && across.iter().all(|&g| g == across[0])
 }
 
 /// Applies `plan` in place: deletes the removed faces, their inner edges and the interior
