@@ -1,5 +1,6 @@
 //! Parameter checks, the input surface, the remeshing loop and the assembly of the result.
 
+use super::flat::FlatFaces;
 use super::passes::{angles, Kind, Remesher};
 use super::surface::{Chains, FaceNeighbours, Location, Surface};
 use super::transfer;
@@ -11,7 +12,7 @@ use crate::spatial::{FaceBvh, SpatialError};
 use crate::union_find::UnionFind;
 use crate::vector::{dot, sub};
 use rayon::prelude::*;
-use sprs::TriMat;
+use sprs::{CsMat, TriMat};
 
 /// Checks the parameters and the input; returns the estimated output face count.
 fn check(mesh: &Mesh, params: &IsotropicParams) -> Result<f64, IsotropicError> {
@@ -311,111 +312,11 @@ pub(crate) fn run(
     let (positions, faces) = work.to_triangles();
     let bvh = FaceBvh::new(&positions, &faces).map_err(surface_error)?;
 
-    let mut feature = match params.feature_angle_deg {
-        Some(deg) => feature_edges(&work, deg),
-        None => vec![false; work.edge_capacity()],
-    };
-    let shortest = params.adaptive.map_or(params.target_edge, |s| s.min_edge);
-    prune_short_features(&work, &mut feature, MIN_FEATURE_LINE * shortest);
-    join_line_ends(&work, &mut feature, JOIN_GAP * shortest);
-    let feature_count = feature.iter().filter(|&&f| f).count();
-    // UV seams are kept like features (after the pruning: a seam is exact, however short).
-    // With corner columns, the input as it is now and its seams (found once, here) are kept
-    // for the corner transfer at the end.
-    let corner_input = corner_attrs.has_columns().then(|| transfer::CornerInput {
-        seams: crate::remesh::seams::seam_edges(&work, &corner_attrs),
-        mesh: work.clone(),
-    });
-    let mut seam_count = 0;
-    if let (true, Some(ci)) = (params.keep_seams, &corner_input) {
-        for (f, &s) in feature.iter_mut().zip(&ci.seams) {
-            if s && !*f {
-                *f = true;
-                seam_count += 1;
-            }
-        }
-    }
-    let segments: Vec<[u32; 2]> = work
-        .edges()
-        .filter(|&e| feature[e.index()] || work.is_boundary_edge(e))
-        .map(|e| work.edge_vertices(e).map(|v| v.0))
-        .collect();
-    let mut chains = Chains::new(n_in, segments);
-    let corner_cos = params
-        .feature_angle_deg
-        .unwrap_or(DEFAULT_CORNER_DEG)
-        .to_radians()
-        .cos();
-    let mut locked = vec![false; n_in];
-    for (old, &l) in params.locked.iter().enumerate() {
-        let v = maps.vertices[old];
-        if l && v.is_valid() {
-            locked[v.index()] = true;
-        }
-    }
-    let kind: Vec<Kind> = (0..n_in)
-        .map(|i| {
-            let v = VertexId(i as u32);
-            if locked[i] || work.is_isolated(v) {
-                return Kind::Fixed;
-            }
-            match chains.degree(v.0) {
-                0 => Kind::Free,
-                2 if !line_corner(&chains, &positions, v.0, corner_cos) => {
-                    Kind::Slide(chains.incident(v.0)[0])
-                }
-                _ => Kind::Fixed,
-            }
-        })
-        .collect();
-    // A vertex sliding along a line stops at the fixed vertices: past a corner it would cut
-    // the corner off (and flatten a lone triangle whose one vertex slides).
-    chains.end_at(|v| kind[v as usize] == Kind::Fixed);
-    let sizing = match params.adaptive {
-        Some(s) => sizing_field(&work, &positions, &faces, s),
-        None => Vec::new(),
-    };
-    let neighbours = FaceNeighbours::new(&work, &faces);
-    // The lowest face at each vertex (0 for an isolated one).
-    let vertex_face = (0..n_in)
-        .map(|v| neighbours.faces_around.get(v).first().copied().unwrap_or(0))
-        .collect();
-    let surf = Surface {
-        neighbours,
-        vertex_face,
-        positions,
-        faces,
-        bvh,
-        chains,
-        sizing,
-    };
-
-    let size: Vec<f64> = if surf.sizing.is_empty() {
-        vec![params.target_edge; n_in]
-    } else {
-        surf.sizing.clone()
-    };
-    let max_size = size.iter().copied().fold(params.target_edge, f64::max);
-    let mut r = Remesher {
-        mesh: work,
-        surf: &surf,
-        kind,
-        loc: (0..n_in as u32).map(Location::Vertex).collect(),
-        size,
-        locked,
-        feature,
-        target: params.target_edge,
-        radius: 4.0 * max_size,
-        tolerance: params
-            .surface_tolerance
-            .filter(|t| *t > 0.0)
-            .unwrap_or(f64::INFINITY),
-        splits: 0,
-        collapses: 0,
-        flips: 0,
-        cap_flips: 0,
-        face_cap,
-    };
+    let lines = constraint_lines(&work, params, &corner_attrs);
+    let locked = locked_vertices(params, &maps.vertices, n_in);
+    let (chains, kind) = vertex_kinds(&work, params, &positions, &lines.feature, &locked);
+    let surf = input_surface(&work, params, positions, faces, bvh, chains);
+    let mut r = new_remesher(work, &surf, kind, locked, lines.feature, params, face_cap);
     for iteration in 1..=params.iterations {
         r.split_long();
         if r.mesh.n_faces() >= face_cap {
@@ -437,20 +338,7 @@ pub(crate) fn run(
             faces: r.mesh.n_faces(),
         });
     }
-    if params.remove_caps {
-        r.remove_caps();
-        // Sliver collapses may move a vertex to an edge midpoint: put it back on the input.
-        if r.remove_slivers() > 0 && params.project {
-            r.project();
-        }
-    }
-    let flat = r.remove_flat_faces();
-    if !params.project {
-        // Locate the vertices without moving them: P is then the closest point on the input.
-        let moved = r.mesh.positions.clone();
-        r.project();
-        r.mesh.positions = moved;
-    }
+    let flat = final_passes(&mut r, params);
 
     let mut out = r.mesh;
     let out_maps = out.compact();
@@ -464,35 +352,11 @@ pub(crate) fn run(
         }
     }
     let rows: Vec<Vec<(u32, f64)>> = loc.iter().map(|&l| surf.row(l)).collect();
-    let mut tri = TriMat::with_capacity((n_out, n_in), rows.iter().map(Vec::len).sum());
-    for (i, row) in rows.iter().enumerate() {
-        for &(c, w) in row {
-            tri.add_triplet(i, c as usize, w);
-        }
-    }
-    let provenance = tri.to_csr();
-    // The input face under each output face's centroid: a walk from the first corner's face,
-    // confirmed by the BVH when it ends far from the surface (as in the projection).
-    let face_provenance: Vec<u32> = (0..out.n_faces())
-        .into_par_iter()
-        .with_min_len(256)
-        .map_init(crate::spatial::ClosestScratch::new, |scratch, i| {
-            let vs = out.face_vertices(crate::handles::FaceId(i as u32));
-            let p = vs.map(|v| out.position(v));
-            let c = [0, 1, 2].map(|k| (p[0][k] + p[1][k] + p[2][k]) / 3.0);
-            let hint = surf.hint_face(loc[vs[0].index()]);
-            let (f, _, d) = surf.closest_local(c, hint);
-            let far = 0.25 * size[vs[0].index()];
-            if d > far * far {
-                surf.closest_from(c, f, scratch).0
-            } else {
-                f
-            }
-        })
-        .collect();
+    let provenance = provenance_matrix(&rows, n_out, n_in);
+    let face_provenance = face_provenance(&out, &surf, &loc, &size);
     out.vertex_attrs = transfer::vertex_attributes(vertex_attrs, &rows);
     out.face_attrs = transfer::face_attributes(face_attrs, &face_provenance);
-    out.corner_attrs = match &corner_input {
+    out.corner_attrs = match &lines.corner_input {
         Some(ci) => {
             transfer::corner_attributes(corner_attrs, ci, &surf, &out, &loc, &face_provenance)
         }
@@ -511,8 +375,8 @@ pub(crate) fn run(
         flat_removals: flat.removals,
         flat_faces: flat.left,
         iterations: params.iterations,
-        feature_edges: feature_count,
-        seam_edges: seam_count,
+        feature_edges: lines.feature_count,
+        seam_edges: lines.seam_count,
         ..Default::default()
     };
     quality(&out, &size, &mut report);
@@ -522,6 +386,236 @@ pub(crate) fn run(
         face_provenance,
         report,
     })
+}
+
+/// The lines the remeshing keeps: feature edges and UV seams.
+struct ConstraintLines {
+    /// Per edge slot: a feature edge or a kept seam.
+    feature: Vec<bool>,
+    /// Feature edges after pruning and joining (seams not counted).
+    feature_count: usize,
+    /// Seam edges that were not feature edges already.
+    seam_count: usize,
+    /// With corner columns: the input as it is now and its seams, for the corner transfer.
+    corner_input: Option<transfer::CornerInput>,
+}
+
+/// The feature edges of the compact input `work` (dihedral angle above the parameter's, short
+/// lines pruned and line ends joined) and, when `params.keep_seams`, its UV seams.
+fn constraint_lines(
+    work: &Mesh,
+    params: &IsotropicParams,
+    corner_attrs: &Attributes,
+) -> ConstraintLines {
+    let mut feature = match params.feature_angle_deg {
+        Some(deg) => feature_edges(work, deg),
+        None => vec![false; work.edge_capacity()],
+    };
+    let shortest = params.adaptive.map_or(params.target_edge, |s| s.min_edge);
+    prune_short_features(work, &mut feature, MIN_FEATURE_LINE * shortest);
+    join_line_ends(work, &mut feature, JOIN_GAP * shortest);
+    let feature_count = feature.iter().filter(|&&f| f).count();
+    // UV seams are kept like features (after the pruning: a seam is exact, however short).
+    // With corner columns, the input as it is now and its seams (found once, here) are kept
+    // for the corner transfer at the end.
+    let corner_input = corner_attrs.has_columns().then(|| transfer::CornerInput {
+        seams: crate::remesh::seams::seam_edges(work, corner_attrs),
+        mesh: work.clone(),
+    });
+    let mut seam_count = 0;
+    if let (true, Some(ci)) = (params.keep_seams, &corner_input) {
+        for (f, &s) in feature.iter_mut().zip(&ci.seams) {
+            if s && !*f {
+                *f = true;
+                seam_count += 1;
+            }
+        }
+    }
+    ConstraintLines {
+        feature,
+        feature_count,
+        seam_count,
+        corner_input,
+    }
+}
+
+/// Per vertex of the compact input (`n_in` of them): locked by `params.locked`, given per
+/// vertex slot of the original input (`to_compact` maps those slots).
+fn locked_vertices(params: &IsotropicParams, to_compact: &[VertexId], n_in: usize) -> Vec<bool> {
+    let mut locked = vec![false; n_in];
+    for (old, &l) in params.locked.iter().enumerate() {
+        let v = to_compact[old];
+        if l && v.is_valid() {
+            locked[v.index()] = true;
+        }
+    }
+    locked
+}
+
+/// The constraint chains (feature and boundary edges) and what each vertex may do: fixed
+/// (locked, isolated, a line corner or end, or where lines meet), sliding along its line, or
+/// free.
+fn vertex_kinds(
+    work: &Mesh,
+    params: &IsotropicParams,
+    positions: &[[f64; 3]],
+    feature: &[bool],
+    locked: &[bool],
+) -> (Chains, Vec<Kind>) {
+    let n_in = locked.len();
+    let segments: Vec<[u32; 2]> = work
+        .edges()
+        .filter(|&e| feature[e.index()] || work.is_boundary_edge(e))
+        .map(|e| work.edge_vertices(e).map(|v| v.0))
+        .collect();
+    let mut chains = Chains::new(n_in, segments);
+    let corner_cos = params
+        .feature_angle_deg
+        .unwrap_or(DEFAULT_CORNER_DEG)
+        .to_radians()
+        .cos();
+    let kind: Vec<Kind> = (0..n_in)
+        .map(|i| {
+            let v = VertexId(i as u32);
+            if locked[i] || work.is_isolated(v) {
+                return Kind::Fixed;
+            }
+            match chains.degree(v.0) {
+                0 => Kind::Free,
+                2 if !line_corner(&chains, positions, v.0, corner_cos) => {
+                    Kind::Slide(chains.incident(v.0)[0])
+                }
+                _ => Kind::Fixed,
+            }
+        })
+        .collect();
+    // A vertex sliding along a line stops at the fixed vertices: past a corner it would cut
+    // the corner off (and flatten a lone triangle whose one vertex slides).
+    chains.end_at(|v| kind[v as usize] == Kind::Fixed);
+    (chains, kind)
+}
+
+/// The input surface the remeshing projects onto: its triangles, face neighbourhoods, BVH,
+/// constraint chains and (adaptive) sizing field.
+fn input_surface(
+    work: &Mesh,
+    params: &IsotropicParams,
+    positions: Vec<[f64; 3]>,
+    faces: Vec<[u32; 3]>,
+    bvh: FaceBvh,
+    chains: Chains,
+) -> Surface {
+    let sizing = match params.adaptive {
+        Some(s) => sizing_field(work, &positions, &faces, s),
+        None => Vec::new(),
+    };
+    let neighbours = FaceNeighbours::new(work, &faces);
+    // The lowest face at each vertex (0 for an isolated one).
+    let vertex_face = (0..work.n_vertices())
+        .map(|v| neighbours.faces_around.get(v).first().copied().unwrap_or(0))
+        .collect();
+    Surface {
+        neighbours,
+        vertex_face,
+        positions,
+        faces,
+        bvh,
+        chains,
+        sizing,
+    }
+}
+
+/// The remesher at its start: every vertex at its own input vertex, targets from the sizing
+/// field (or uniform), no edit counted yet.
+fn new_remesher<'s>(
+    work: Mesh,
+    surf: &'s Surface,
+    kind: Vec<Kind>,
+    locked: Vec<bool>,
+    feature: Vec<bool>,
+    params: &IsotropicParams,
+    face_cap: usize,
+) -> Remesher<'s> {
+    let n_in = work.n_vertices();
+    let size: Vec<f64> = if surf.sizing.is_empty() {
+        vec![params.target_edge; n_in]
+    } else {
+        surf.sizing.clone()
+    };
+    let max_size = size.iter().copied().fold(params.target_edge, f64::max);
+    Remesher {
+        mesh: work,
+        surf,
+        kind,
+        loc: (0..n_in as u32).map(Location::Vertex).collect(),
+        size,
+        locked,
+        feature,
+        target: params.target_edge,
+        radius: 4.0 * max_size,
+        tolerance: params
+            .surface_tolerance
+            .filter(|t| *t > 0.0)
+            .unwrap_or(f64::INFINITY),
+        splits: 0,
+        collapses: 0,
+        flips: 0,
+        cap_flips: 0,
+        face_cap,
+    }
+}
+
+/// The passes after the iterations: caps and slivers (when asked), the flat faces, and the
+/// location of every vertex on the input when the iterations did not project.
+fn final_passes(r: &mut Remesher<'_>, params: &IsotropicParams) -> FlatFaces {
+    if params.remove_caps {
+        r.remove_caps();
+        // Sliver collapses may move a vertex to an edge midpoint: put it back on the input.
+        if r.remove_slivers() > 0 && params.project {
+            r.project();
+        }
+    }
+    let flat = r.remove_flat_faces();
+    if !params.project {
+        // Locate the vertices without moving them: P is then the closest point on the input.
+        let moved = r.mesh.positions.clone();
+        r.project();
+        r.mesh.positions = moved;
+    }
+    flat
+}
+
+/// The `n_out x n_in` provenance matrix with the given rows.
+fn provenance_matrix(rows: &[Vec<(u32, f64)>], n_out: usize, n_in: usize) -> CsMat<f64> {
+    let mut tri = TriMat::with_capacity((n_out, n_in), rows.iter().map(Vec::len).sum());
+    for (i, row) in rows.iter().enumerate() {
+        for &(c, w) in row {
+            tri.add_triplet(i, c as usize, w);
+        }
+    }
+    tri.to_csr()
+}
+
+/// The input face under each output face's centroid: a walk from the first corner's face,
+/// confirmed by the BVH when it ends far from the surface (as in the projection).
+fn face_provenance(out: &Mesh, surf: &Surface, loc: &[Location], size: &[f64]) -> Vec<u32> {
+    (0..out.n_faces())
+        .into_par_iter()
+        .with_min_len(256)
+        .map_init(crate::spatial::ClosestScratch::new, |scratch, i| {
+            let vs = out.face_vertices(crate::handles::FaceId(i as u32));
+            let p = vs.map(|v| out.position(v));
+            let c = [0, 1, 2].map(|k| (p[0][k] + p[1][k] + p[2][k]) / 3.0);
+            let hint = surf.hint_face(loc[vs[0].index()]);
+            let (f, _, d) = surf.closest_local(c, hint);
+            let far = 0.25 * size[vs[0].index()];
+            if d > far * far {
+                surf.closest_from(c, f, scratch).0
+            } else {
+                f
+            }
+        })
+        .collect()
 }
 
 /// Edge-length and angle statistics of a compact mesh; `size` is the target per vertex.
