@@ -48,6 +48,7 @@ mod rounds;
 mod state;
 
 use super::orient::inward_faces;
+use crate::edit::CompactionMaps;
 use crate::handles::FaceId;
 use crate::mesh::Mesh;
 use sprs::CsMat;
@@ -257,9 +258,65 @@ pub fn correct_topology(
     let work = compacted.as_ref().map_or(mesh, |(w, _)| w);
     let n_in = work.n_vertices();
     let f_in = work.n_faces();
-    // Per-vertex inputs are given for the input's vertex slots; bring them to the compact order.
-    let slot = |i: usize| match &compacted {
-        Some((_, maps)) => maps.vertices.get(i).is_some_and(|v| v.is_valid()),
+    let (reference, locked) =
+        per_vertex_inputs(mesh, compacted.as_ref().map(|(_, maps)| maps), params)?;
+    let min_area = min_face_area(params);
+    check_budget(work, params)?;
+    let room = Room::for_splits(work, params.max_edge, params.max_faces);
+    // The copy and the search for inward components read the input only: side by side on
+    // meshes big enough to pay for waking another thread.
+    let new_state = || State::new(work, reference, locked, 3 * f_in, room);
+    let (inward, mut s) = if f_in < PARALLEL_SETUP_FACES {
+        (inward_faces(work), new_state())
+    } else {
+        rayon::join(|| inward_faces(work), new_state)
+    };
+    drop(compacted);
+    let mut report = CorrectionReport {
+        vertices_in: n_in,
+        faces_in: f_in,
+        ..Default::default()
+    };
+    report.rewound_faces = s.orient_outward(inward);
+    let mut initial = s.invalid_faces(min_area);
+    if !initial.is_empty() {
+        initial = s.repair_before_splits(params, min_area, &mut report, initial);
+    }
+    let unsplit = s.rounds(params, min_area, &mut report, initial, None);
+    let bad = remove_and_repair(&mut s, params, min_area, &mut report, unsplit);
+    if s.split_limit_reached() {
+        return Err(CorrectionError::TooManySplits {
+            limit: room.split_cap,
+        });
+    }
+    for &f in &bad {
+        if s.is_tiny(f, min_area) {
+            report.tiny_faces_remaining += 1;
+        }
+        if s.is_folded(f) {
+            report.folds_remaining += 1;
+        }
+    }
+    if s.mesh.has_garbage() {
+        s.compact();
+    }
+    report.locked_long_edges = s.mark_pinned(params.max_edge);
+    report_output_edges(&s, params.max_edge, &mut report);
+    Ok(into_correction(s, n_in, f_in, report))
+}
+
+/// Reference positions, one per vertex.
+type Reference = Vec<[f64; 3]>;
+
+/// The reference positions and locked flags of `params`, checked against the input's vertex
+/// slots and brought to the compact order of `maps` (when the input had tombstones).
+fn per_vertex_inputs(
+    mesh: &Mesh,
+    maps: Option<&CompactionMaps>,
+    params: &CorrectionParams,
+) -> Result<(Option<Reference>, Vec<bool>), CorrectionError> {
+    let slot = |i: usize| match maps {
+        Some(maps) => maps.vertices.get(i).is_some_and(|v| v.is_valid()),
         None => true,
     };
     let live: Vec<usize> = (0..mesh.vertex_capacity()).filter(|&i| slot(i)).collect();
@@ -289,8 +346,13 @@ pub fn correct_topology(
         }
         live.iter().map(|&i| params.locked[i]).collect()
     };
-    // Never below the shared degeneracy test: with every edge at most max_edge, a face that
-    // test calls flat is then tiny.
+    Ok((reference, locked))
+}
+
+/// The area below which a face is tiny: the tolerance (never below the shared degeneracy
+/// test's: with every edge at most max_edge, a face that test calls flat is then tiny) times
+/// `max_edge` squared.
+fn min_face_area(params: &CorrectionParams) -> f64 {
     let tolerance = if params.area_tolerance.is_finite() {
         params
             .area_tolerance
@@ -298,9 +360,12 @@ pub fn correct_topology(
     } else {
         crate::degeneracy::DEFAULT_RELATIVE_AREA
     };
-    let min_area = tolerance * params.max_edge * params.max_edge;
-    // Refused up front: a max_edge below the coordinates' resolution, or one that would make
-    // more faces than the limit.
+    tolerance * params.max_edge * params.max_edge
+}
+
+/// Refuses up front a `max_edge` below the coordinates' resolution, or one that would make
+/// more faces than the limit.
+fn check_budget(work: &Mesh, params: &CorrectionParams) -> Result<(), CorrectionError> {
     let (magnitude, floor) = super::budget::resolution_floor(work);
     if params.max_edge < floor {
         return Err(CorrectionError::BelowResolution {
@@ -317,31 +382,21 @@ pub fn correct_topology(
             limit: params.max_faces,
         });
     }
-    let room = Room::for_splits(work, params.max_edge, params.max_faces);
-    // The copy and the search for inward components read the input only: side by side on
-    // meshes big enough to pay for waking another thread.
-    let new_state = || State::new(work, reference, locked, 3 * f_in, room);
-    let (inward, mut s) = if f_in < PARALLEL_SETUP_FACES {
-        (inward_faces(work), new_state())
-    } else {
-        rayon::join(|| inward_faces(work), new_state)
-    };
-    drop(compacted);
-    let mut report = CorrectionReport {
-        vertices_in: n_in,
-        faces_in: f_in,
-        ..Default::default()
-    };
-    report.rewound_faces = s.orient_outward(inward);
-    let mut initial = s.invalid_faces(min_area);
-    if !initial.is_empty() {
-        initial = s.repair_before_splits(params, min_area, &mut report, initial);
-    }
-    let mut unsplit = s.rounds(params, min_area, &mut report, initial, None);
-    // Then, at most REMOVAL_PASSES times: a last split pass (collapses may have lengthened
-    // edges), and the faces still folded or tiny are removed with their neighbourhood and the
-    // holes filled, after which the faces the fill touched, and those that could not be
-    // removed, are repaired again (until neither a fill nor a repair changes anything).
+    Ok(())
+}
+
+/// After the rounds (`unsplit`: what they returned), at most [`REMOVAL_PASSES`] times: a
+/// last split pass (collapses may have lengthened edges), and the faces still folded or tiny
+/// are removed with their neighbourhood and the holes filled, after which the faces the fill
+/// touched, and those that could not be removed, are repaired again (until neither a fill
+/// nor a repair changes anything). Returns the faces left folded or tiny.
+fn remove_and_repair(
+    s: &mut State,
+    params: &CorrectionParams,
+    min_area: f64,
+    report: &mut CorrectionReport,
+    mut unsplit: Vec<FaceId>,
+) -> Vec<FaceId> {
     let mut bad;
     let mut passes = 0;
     loop {
@@ -367,41 +422,24 @@ pub fn correct_topology(
             report.folds_fixed_by_flip + report.folds_fixed_by_collapse + report.removed_faces;
         let mut touched = s.take_touched();
         touched.extend(bad.iter().copied().filter(|&f| s.mesh.is_valid_face(f)));
-        unsplit = s.rounds(
-            params,
-            min_area,
-            &mut report,
-            touched.clone(),
-            Some(touched),
-        );
+        unsplit = s.rounds(params, min_area, report, touched.clone(), Some(touched));
         let after =
             report.folds_fixed_by_flip + report.folds_fixed_by_collapse + report.removed_faces;
         if filled == 0 && after == before {
             break;
         }
     }
-    if s.split_limit_reached() {
-        return Err(CorrectionError::TooManySplits {
-            limit: room.split_cap,
-        });
-    }
-    for &f in &bad {
-        if s.is_tiny(f, min_area) {
-            report.tiny_faces_remaining += 1;
-        }
-        if s.is_folded(f) {
-            report.folds_remaining += 1;
-        }
-    }
-    if s.mesh.has_garbage() {
-        s.compact();
-    }
-    report.locked_long_edges = s.mark_pinned(params.max_edge);
+    bad
+}
+
+/// The output counts and edge lengths of the report: the longest edge, the longest one that
+/// is not pinned, and the pinned edges longer than `max_edge`.
+fn report_output_edges(s: &State, max_edge: f64, report: &mut CorrectionReport) {
     let m = &s.mesh;
     report.vertices_out = m.n_vertices();
     report.faces_out = m.n_faces();
     // (max, max unpinned, pinned long count) over the edges; max is exact in any order.
-    let max2 = params.max_edge * params.max_edge;
+    let max2 = max_edge * max_edge;
     let (mut max_all, mut max_unpinned, mut pinned_long) = (0.0f64, 0.0f64, 0usize);
     for e in m.edges() {
         let l2 = s.edge_length2(e);
@@ -416,6 +454,12 @@ pub fn correct_topology(
     report.max_edge_out = max_all;
     report.max_unlocked_edge_out = max_unpinned;
     report.pinned_long_edges += pinned_long;
+}
+
+/// The correction's result from the compact final state: the mesh and its provenance
+/// matrices over the `n_in` input vertices and the corners of the `f_in` input faces.
+fn into_correction(s: State, n_in: usize, f_in: usize, report: CorrectionReport) -> Correction {
+    let m = &s.mesh;
     // The mesh is compact: its vertices are the slots 0..n_vertices, its faces 0..n_faces.
     let vertices: Vec<u32> = (0..m.n_vertices() as u32).collect();
     let mut corners: Vec<u32> = Vec::with_capacity(3 * m.n_faces());
@@ -428,13 +472,13 @@ pub fn correct_topology(
         || s.crow.to_csr(&corners, 3 * f_in),
     );
     let face_provenance = s.src_face;
-    Ok(Correction {
+    Correction {
         mesh: s.mesh,
         provenance,
         face_provenance,
         corner_provenance,
         report,
-    })
+    }
 }
 
 #[cfg(test)]
