@@ -38,7 +38,7 @@
 //! assert!(r.mesh.validate().is_ok());
 //! ```
 
-use super::defects::{analyze, DefectReport};
+use super::defects::{analyze, Analysis, DefectReport};
 use super::edge_table::{runs_forward, EdgeTable};
 use super::fans::split_fans;
 use super::input::{widen_faces, widen_positions, Coordinate, FaceIndex};
@@ -241,11 +241,96 @@ pub(crate) fn repair_arrays(
     {
         return Err(ImportError::Array(crate::arrays::ArrayError::Coordinate(e)));
     }
-    let before = a.report;
     let m = faces.len();
 
     // 1. Drops.
-    let mut reason: Vec<Option<DropReason>> = vec![None; m];
+    let reason = drop_reasons(&a, positions, also_dropped);
+    let before = a.report;
+    let dropped_faces: Vec<DroppedFace> = (0..m)
+        .filter_map(|f| {
+            reason[f].map(|reason| DroppedFace {
+                face: f as u32,
+                reason,
+            })
+        })
+        .collect();
+    let face_map: Vec<u32> = (0..m)
+        .filter(|&f| reason[f].is_none())
+        .map(|f| f as u32)
+        .collect();
+    let kept: Vec<[u32; 3]> = face_map.iter().map(|&f| a.tris[f as usize]).collect();
+
+    // 2. Vertex splitting; `to_input` maps the current vertices to input vertices.
+    let mut detached = vec![false; kept.len()];
+    let split = split_fans(&kept, |_| true);
+
+    // 3. Orientation by BFS over faces; conflicting edges are cut.
+    let oriented = orient_and_cut(split.tris, split.old_of_new, &face_map);
+    let mut flip = oriented.flip;
+    let (mut tris, mut to_input) = (oriented.tris, oriented.to_input);
+    let table = detach_inconsistent(&mut tris, &mut to_input, &mut detached)?;
+
+    // 4. Outward orientation of closed components.
+    let outward = orient_outward(positions, &tris, &to_input, &table);
+    let mut outward_flipped_components = Vec::new();
+    for (comp_faces, smallest) in outward {
+        outward_flipped_components.push(face_map[smallest as usize]);
+        for f in comp_faces {
+            flip[f as usize] = !flip[f as usize];
+            let t = tris[f as usize];
+            tris[f as usize] = [t[0], t[2], t[1]];
+        }
+    }
+    outward_flipped_components.sort_unstable();
+
+    // 5. Output arrays and the report.
+    let out_positions: Vec<[f64; 3]> = to_input.iter().map(|&v| positions[v as usize]).collect();
+    let corner_map: Vec<[u8; 3]> = flip
+        .iter()
+        .map(|&fl| if fl { [0, 2, 1] } else { [0, 1, 2] })
+        .collect();
+    let flipped_faces: Vec<u32> = (0..face_map.len())
+        .filter(|&f| flip[f])
+        .map(|f| face_map[f])
+        .collect();
+    let detached_faces: Vec<u32> = (0..face_map.len())
+        .filter(|&f| detached[f])
+        .map(|f| face_map[f])
+        .collect();
+    let (split_vertices, dropped_vertices) = vertex_copies(&to_input, positions.len());
+    let out_faces_i64: Vec<[i64; 3]> = tris.iter().map(|t| t.map(i64::from)).collect();
+    let after = analyze(&out_positions, &out_faces_i64, opts)?.report;
+    let report = RepairReport {
+        before,
+        after,
+        dropped_faces,
+        split_vertices,
+        detached_faces,
+        cut_edges: oriented.cut_edges,
+        flipped_faces,
+        outward_flipped_components,
+        dropped_vertices,
+    };
+    Ok(RepairedArrays {
+        positions: out_positions,
+        tris,
+        report,
+        vertex_map: to_input,
+        face_map,
+        corner_map,
+    })
+}
+
+/// Step 1: why each input face is dropped (`None`: kept), the first reason in the order of
+/// the steps: an out-of-range index, a repeated vertex, a non-finite vertex, `also_dropped`,
+/// zero area, and every duplicate but the first kept one of its group.
+fn drop_reasons(
+    a: &Analysis,
+    positions: &[[f64; 3]],
+    also_dropped: &[DroppedFace],
+) -> Vec<Option<DropReason>> {
+    let before = &a.report;
+    let mut reason: Vec<Option<DropReason>> = vec![None; a.tris.len()];
     for d in &before.out_of_range_indices {
         reason[d.face as usize].get_or_insert(DropReason::OutOfRange {
             corner: d.corner,
@@ -284,28 +369,26 @@ pub(crate) fn repair_arrays(
             }
         }
     }
-    let dropped_faces: Vec<DroppedFace> = (0..m)
-        .filter_map(|f| {
-            reason[f].map(|reason| DroppedFace {
-                face: f as u32,
-                reason,
-            })
-        })
-        .collect();
-    let face_map: Vec<u32> = (0..m)
-        .filter(|&f| reason[f].is_none())
-        .map(|f| f as u32)
-        .collect();
-    let kept: Vec<[u32; 3]> = face_map.iter().map(|&f| a.tris[f as usize]).collect();
+    reason
+}
 
-    // 2. Vertex splitting; `to_input` maps the current vertices to input vertices.
-    let mut detached = vec![false; kept.len()];
-    let split = split_fans(&kept, |_| true);
-    let mut tris = split.tris;
-    let mut to_input = split.old_of_new;
+/// The triangles after step 3, not yet flipped.
+struct Oriented {
+    /// The triangles, with the vertices of the cut edges split.
+    tris: Vec<[u32; 3]>,
+    /// The input vertex of every current vertex.
+    to_input: Vec<u32>,
+    /// Per face: whether its winding is to be reversed.
+    flip: Vec<bool>,
+    /// The cut edges in input indices, sorted by faces then vertices.
+    cut_edges: Vec<CutEdge>,
+}
 
-    // 3. Orientation by BFS over faces; conflicting edges are cut.
-    let (mut flip, cuts) = orient_bfs(&tris);
+/// Step 3 on the split triangles `tris` (`to_input`: the input vertex of each of their
+/// vertices; `face_map`: the input face of each): the orientation search, and the edges where
+/// it met a conflict cut by splitting their vertices again.
+fn orient_and_cut(mut tris: Vec<[u32; 3]>, mut to_input: Vec<u32>, face_map: &[u32]) -> Oriented {
+    let (flip, cuts) = orient_bfs(&tris);
     let mut cut_edges = Vec::new();
     if !cuts.is_empty() {
         for &(lo, hi, f, g) in &cuts {
@@ -325,69 +408,62 @@ pub(crate) fn repair_arrays(
         tris = s.tris;
     }
     cut_edges.sort_by_key(|c| (c.faces, c.vertices));
-    let mut oriented: Vec<[u32; 3]> = tris
+    let tris = tris
         .iter()
         .zip(&flip)
         .map(|(t, &fl)| flipped(*t, fl))
         .collect();
+    Oriented {
+        tris,
+        to_input,
+        flip,
+        cut_edges,
+    }
+}
 
-    // Safety net: anything still not a consistently oriented manifold is detached and re-split.
-    let mut table = EdgeTable::new(&oriented, |_| true);
-    let bad = inconsistent_faces(&oriented, &table);
-    if !bad.is_empty() {
-        for &f in &bad {
-            detached[f as usize] = true;
-            for v in oriented[f as usize].iter_mut() {
-                let old = *v;
-                *v = to_input.len() as u32;
-                to_input.push(to_input[old as usize]);
-            }
-        }
-        let s = split_fans(&oriented, |_| true);
-        to_input = s.old_of_new.iter().map(|&v| to_input[v as usize]).collect();
-        oriented = s.tris;
-        table = EdgeTable::new(&oriented, |_| true);
-        if !inconsistent_faces(&oriented, &table).is_empty() {
-            return Err(ImportError::Internal(
-                "repair left an inconsistent face".into(),
-            ));
+/// The safety net after step 3: faces of `tris` that are still not a consistently oriented
+/// manifold are detached (given their own vertices, marked in `detached`) and the fans split
+/// again. Returns the edge table of the result.
+fn detach_inconsistent(
+    tris: &mut Vec<[u32; 3]>,
+    to_input: &mut Vec<u32>,
+    detached: &mut [bool],
+) -> Result<EdgeTable, ImportError> {
+    let table = EdgeTable::new(tris, |_| true);
+    let bad = inconsistent_faces(tris, &table);
+    if bad.is_empty() {
+        return Ok(table);
+    }
+    for &f in &bad {
+        detached[f as usize] = true;
+        for v in tris[f as usize].iter_mut() {
+            let old = *v;
+            *v = to_input.len() as u32;
+            to_input.push(to_input[old as usize]);
         }
     }
-
-    // 4. Outward orientation of closed components.
-    let outward = orient_outward(positions, &oriented, &to_input, &table);
-    let mut outward_flipped_components = Vec::new();
-    for (comp_faces, smallest) in outward {
-        outward_flipped_components.push(face_map[smallest as usize]);
-        for f in comp_faces {
-            flip[f as usize] = !flip[f as usize];
-            let t = oriented[f as usize];
-            oriented[f as usize] = [t[0], t[2], t[1]];
-        }
+    let s = split_fans(tris, |_| true);
+    *to_input = s.old_of_new.iter().map(|&v| to_input[v as usize]).collect();
+    *tris = s.tris;
+    let table = EdgeTable::new(tris, |_| true);
+    if !inconsistent_faces(tris, &table).is_empty() {
+        return Err(ImportError::Internal(
+            "repair left an inconsistent face".into(),
+        ));
     }
-    outward_flipped_components.sort_unstable();
+    Ok(table)
+}
 
-    // 5. Output arrays and the report.
-    let out_positions: Vec<[f64; 3]> = to_input.iter().map(|&v| positions[v as usize]).collect();
-    let corner_map: Vec<[u8; 3]> = flip
-        .iter()
-        .map(|&fl| if fl { [0, 2, 1] } else { [0, 1, 2] })
-        .collect();
-    let flipped_faces: Vec<u32> = (0..face_map.len())
-        .filter(|&f| flip[f])
-        .map(|f| face_map[f])
-        .collect();
-    let detached_faces: Vec<u32> = (0..face_map.len())
-        .filter(|&f| detached[f])
-        .map(|f| face_map[f])
-        .collect();
+/// From the input vertex of every output vertex (`to_input`, over `n_input` input vertices):
+/// the input vertices with several copies, and those with none (dropped), both ascending.
+fn vertex_copies(to_input: &[u32], n_input: usize) -> (Vec<SplitVertex>, Vec<u32>) {
     let mut copies: Vec<(u32, u32)> = to_input
         .iter()
         .enumerate()
         .map(|(o, &i)| (i, o as u32))
         .collect();
     copies.sort_unstable();
-    let mut present = vec![false; positions.len()];
+    let mut present = vec![false; n_input];
     let mut split_vertices = Vec::new();
     let mut i = 0;
     while i < copies.len() {
@@ -404,31 +480,11 @@ pub(crate) fn repair_arrays(
         }
         i = j;
     }
-    let dropped_vertices: Vec<u32> = (0..positions.len())
+    let dropped_vertices: Vec<u32> = (0..n_input)
         .filter(|&v| !present[v])
         .map(|v| v as u32)
         .collect();
-    let out_faces_i64: Vec<[i64; 3]> = oriented.iter().map(|t| t.map(i64::from)).collect();
-    let after = analyze(&out_positions, &out_faces_i64, opts)?.report;
-    let report = RepairReport {
-        before,
-        after,
-        dropped_faces,
-        split_vertices,
-        detached_faces,
-        cut_edges,
-        flipped_faces,
-        outward_flipped_components,
-        dropped_vertices,
-    };
-    Ok(RepairedArrays {
-        positions: out_positions,
-        tris: oriented,
-        report,
-        vertex_map: to_input,
-        face_map,
-        corner_map,
-    })
+    (split_vertices, dropped_vertices)
 }
 
 /// `t` with its winding reversed when `flip` (the first corner stays first).
