@@ -344,8 +344,31 @@ pub(crate) fn analyze(
         .filter(|&v| finite[v] && crate::range::check_point(v, positions[v]).is_err())
         .map(|v| v as u32)
         .collect();
+    let (tris, valid) = classify_faces(positions, faces, &finite, opts, &mut r);
+    r.duplicate_faces = duplicate_groups(&tris, &valid);
+    let boundary_loops = edge_defects(n, &tris, &valid, &mut r);
+    r.components = count_components(n, &tris, &valid);
+    r.boundary_loops = boundary_loops;
+    r.euler_characteristic = n as i64 - r.edges as i64 + r.valid_faces as i64;
+    Ok(Analysis {
+        report: r,
+        tris,
+        valid,
+    })
+}
 
-    // Per-face classification.
+/// The per-face classification into `r` (out-of-range indices, repeated vertices, degenerate
+/// faces among those with finite vertices, the valid and the unreferenced counts): the faces
+/// as `u32` and whether each has three distinct in-range indices.
+fn classify_faces(
+    positions: &[[f64; 3]],
+    faces: &[[i64; 3]],
+    finite: &[bool],
+    opts: &ImportOptions,
+    r: &mut DefectReport,
+) -> (Vec<[u32; 3]>, Vec<bool>) {
+    let n = positions.len();
+    let m = faces.len();
     let mut referenced = vec![false; n];
     let mut tris = vec![[0u32; 3]; m];
     let mut valid = vec![false; m];
@@ -397,12 +420,16 @@ pub(crate) fn analyze(
         .filter(|&v| !referenced[v])
         .map(|v| v as u32)
         .collect();
-    r.duplicate_faces = duplicate_groups(&tris, &valid);
+    (tris, valid)
+}
 
-    // Edges: counts, boundary, non-manifold, orientation; fans are unioned across every shared edge.
-    let table = EdgeTable::new(&tris, |f| valid[f]);
+/// The edge defects of the valid faces into `r`: edge and boundary edge counts, orientation
+/// conflicts, non-manifold edges and (fans unioned across every shared edge) non-manifold
+/// vertices. Returns the number of boundary loops over the `n` vertices.
+fn edge_defects(n: usize, tris: &[[u32; 3]], valid: &[bool], r: &mut DefectReport) -> usize {
+    let table = EdgeTable::new(tris, |f| valid[f]);
     r.edges = table.n_edges();
-    let mut fans = UnionFind::new(3 * m);
+    let mut fans = UnionFind::new(3 * tris.len());
     let mut boundary = UnionFind::new(n);
     let mut on_boundary = vec![false; n];
     for e in table.iter() {
@@ -445,7 +472,7 @@ pub(crate) fn analyze(
     }
     r.non_manifold_edges.sort_by_key(|e| e.vertices);
     r.orientation_conflicts.sort_by_key(|c| c.faces);
-    r.non_manifold_vertices = count_fans(n, &tris, &valid, &mut fans)
+    r.non_manifold_vertices = count_fans(n, tris, valid, &mut fans)
         .into_iter()
         .enumerate()
         .filter(|&(_, k)| k > 1)
@@ -454,8 +481,13 @@ pub(crate) fn analyze(
             fans: k,
         })
         .collect();
+    (0..n)
+        .filter(|&v| on_boundary[v] && boundary.find(v as u32) == v as u32)
+        .count()
+}
 
-    // Components through shared vertices, over referenced (by valid faces) vertices.
+/// Components through shared vertices, over the vertices the valid faces use.
+fn count_components(n: usize, tris: &[[u32; 3]], valid: &[bool]) -> usize {
     let mut comp = UnionFind::new(n);
     let mut used = vec![false; n];
     for (fi, t) in tris.iter().enumerate() {
@@ -467,18 +499,9 @@ pub(crate) fn analyze(
             }
         }
     }
-    r.components = (0..n)
+    (0..n)
         .filter(|&v| used[v] && comp.find(v as u32) == v as u32)
-        .count();
-    r.boundary_loops = (0..n)
-        .filter(|&v| on_boundary[v] && boundary.find(v as u32) == v as u32)
-        .count();
-    r.euler_characteristic = n as i64 - r.edges as i64 + r.valid_faces as i64;
-    Ok(Analysis {
-        report: r,
-        tris,
-        valid,
-    })
+        .count()
 }
 
 /// Groups of valid faces with the same sorted vertex triple (bucketed by smallest vertex).
