@@ -87,26 +87,11 @@ impl Mesh {
         let n = positions.len();
         let nf = faces.len();
         crate::arrays::check_arrays(&positions, faces)?;
-        for (f, t) in faces.iter().enumerate() {
-            if t[0] == t[1] || t[0] == t[2] {
-                return Err(BuildError::RepeatedVertex {
-                    face: f as u32,
-                    vertex: t[0],
-                });
-            }
-            if t[1] == t[2] {
-                return Err(BuildError::RepeatedVertex {
-                    face: f as u32,
-                    vertex: t[1],
-                });
-            }
-        }
+        check_repeated_vertices(faces)?;
 
         // Directed halfedge d = 3f + k points to corner k, from corner k + 2 (mod 3).
         let nd = 3 * nf;
         let fv = faces.as_flattened();
-        let to_of = |d: usize| fv[d];
-        let from_of = |d: usize| fv[d - d % 3 + (d % 3 + 2) % 3];
 
         // Outgoing directed halfedges per vertex (ascending d within a vertex). Every vertex
         // starts as many directed halfedges as end at it, so the sizes come straight from `fv`.
@@ -114,94 +99,14 @@ impl Mesh {
         for &v in fv {
             sizes.count(v);
         }
-        let out = sizes.into_buckets((0..nd).map(|d| (from_of(d), d as u32)));
-        let outgoing = |v: usize| out.get(v);
+        let out = sizes.into_buckets((0..nd).map(|d| (from_of(fv, d), d as u32)));
 
-        // The twin of every directed halfedge (UNSET: none, on the boundary), vertex by vertex:
-        // the twin of `a -> b` enters `a`, so it is the halfedge entering `a` in one of the faces
-        // around `a`, and everything needed sits in those faces' three entries.
-        const UNSET: u32 = u32::MAX;
-        let next_d = |d: usize| d - d % 3 + (d % 3 + 1) % 3;
-        let prev_d = |d: usize| d - d % 3 + (d % 3 + 2) % 3;
-        // Edges are numbered in the order they are first met, vertex by vertex: halfedge 2e is
-        // the first directed halfedge met, 2e + 1 its twin or a new boundary halfedge.
-        let mut hid = vec![UNSET; nd];
-        let mut n_edges = 0u32;
-        let mut boundary: Vec<(u32, u32)> = Vec::new(); // (edge, its only directed halfedge)
-        let mut targets: Vec<(u32, u32)> = Vec::with_capacity(16);
-        let mut sources: Vec<(u32, u32)> = Vec::with_capacity(16);
-        for a in 0..n {
-            targets.clear();
-            sources.clear();
-            for &d in outgoing(a) {
-                let d = d as usize;
-                targets.push((to_of(d), d as u32));
-                // The halfedge entering `a` in the same face comes from the face's third vertex.
-                sources.push((to_of(next_d(d)), prev_d(d) as u32));
-            }
-            for (i, &(b, d)) in targets.iter().enumerate() {
-                if targets[i + 1..].iter().any(|&(c, _)| c == b) {
-                    return Err(conflict_error(d as usize, faces, &out));
-                }
-                let mut matches = sources.iter().filter(|&&(c, _)| c == b);
-                let twin = match matches.next() {
-                    Some(&(_, p)) => {
-                        if matches.next().is_some() {
-                            return Err(conflict_error(p as usize, faces, &out));
-                        }
-                        p
-                    }
-                    None => UNSET,
-                };
-                // The twin relation is symmetric, so an edge met from its other end already has
-                // both halfedges numbered.
-                if hid[d as usize] == UNSET {
-                    hid[d as usize] = 2 * n_edges;
-                    if twin == UNSET {
-                        boundary.push((n_edges, d));
-                    } else {
-                        hid[twin as usize] = 2 * n_edges + 1;
-                    }
-                    n_edges += 1;
-                }
-            }
-        }
-        let n_edges = n_edges as usize;
+        let edges = number_edges(faces, &out)?;
+        let n_edges = edges.n_edges;
         let nh = 2 * n_edges;
-        // Boundary halfedges: each starts at the vertex its interior twin ends at. A vertex with
-        // two boundary halfedges leaving it is a bowtie.
-        let mut boundary_out = vec![HalfedgeId::INVALID; n];
-        for &(e, d) in &boundary {
-            let b = to_of(d as usize) as usize;
-            if boundary_out[b].is_valid() {
-                return Err(BuildError::NonManifoldVertex { vertex: b as u32 });
-            }
-            boundary_out[b] = HalfedgeId(2 * e + 1);
-        }
-
-        let mut he_to = vec![VertexId::INVALID; nh];
-        let mut he_face = vec![FaceId::INVALID; nh];
-        let mut he_next = vec![HalfedgeId::INVALID; nh];
-        let mut he_prev = vec![HalfedgeId::INVALID; nh];
-        for f in 0..nf {
-            let h = [hid[3 * f], hid[3 * f + 1], hid[3 * f + 2]];
-            for k in 0..3 {
-                let hk = h[k] as usize;
-                he_to[hk] = VertexId(fv[3 * f + k]);
-                he_face[hk] = FaceId(f as u32);
-                he_next[hk] = HalfedgeId(h[(k + 1) % 3]);
-                he_prev[hk] = HalfedgeId(h[(k + 2) % 3]);
-            }
-        }
-        for &(e, d) in &boundary {
-            he_to[2 * e as usize + 1] = VertexId(from_of(d as usize));
-        }
-        for &(e, _) in &boundary {
-            let bh = HalfedgeId(2 * e + 1);
-            let next = boundary_out[he_to[bh.index()].index()];
-            he_next[bh.index()] = next;
-            he_prev[next.index()] = bh;
-        }
+        let boundary_out = boundary_outgoing(n, fv, &edges.boundary)?;
+        let links = link_halfedges(fv, &edges, &boundary_out);
+        let hid = &edges.hid;
         let f_halfedge: Vec<HalfedgeId> = (0..nf).map(|f| HalfedgeId(hid[3 * f])).collect();
         let v_out: Vec<HalfedgeId> = (0..n)
             .into_par_iter()
@@ -209,7 +114,7 @@ impl Mesh {
             .map(|v| {
                 if boundary_out[v].is_valid() {
                     boundary_out[v]
-                } else if let Some(&d) = outgoing(v).first() {
+                } else if let Some(&d) = out.get(v).first() {
                     HalfedgeId(hid[d as usize])
                 } else {
                     HalfedgeId::INVALID
@@ -218,10 +123,10 @@ impl Mesh {
             .collect();
 
         let mesh = Mesh {
-            he_next,
-            he_prev,
-            he_to,
-            he_face,
+            he_next: links.next,
+            he_prev: links.prev,
+            he_to: links.to,
+            he_face: links.face,
             v_out,
             positions,
             v_deleted: vec![false; n],
@@ -235,32 +140,211 @@ impl Mesh {
             face_attrs: Attributes::with_len(nf),
             corner_attrs: Attributes::with_len(nh),
         };
-
-        // Single-fan check: circulating from the outgoing halfedge must meet every incident face.
-        let bowtie = (0..n).into_par_iter().with_min_len(4096).find_first(|&v| {
-            let degree = outgoing(v).len();
-            degree != 0
-                && mesh
-                    .outgoing_halfedges(VertexId(v as u32))
-                    .filter(|&h| !mesh.is_boundary_halfedge(h))
-                    .count()
-                    != degree
-        });
-        if let Some(v) = bowtie {
+        if let Some(v) = first_split_fan(&mesh, &out) {
             return Err(BuildError::NonManifoldVertex { vertex: v as u32 });
         }
         Ok(mesh)
     }
 }
 
+/// The first face that names a vertex twice.
+fn check_repeated_vertices(faces: &[[u32; 3]]) -> Result<(), BuildError> {
+    for (f, t) in faces.iter().enumerate() {
+        if t[0] == t[1] || t[0] == t[2] {
+            return Err(BuildError::RepeatedVertex {
+                face: f as u32,
+                vertex: t[0],
+            });
+        }
+        if t[1] == t[2] {
+            return Err(BuildError::RepeatedVertex {
+                face: f as u32,
+                vertex: t[1],
+            });
+        }
+    }
+    Ok(())
+}
+
+/// The vertex directed halfedge `d` points to (the flat face list `fv`).
+#[inline]
+fn to_of(fv: &[u32], d: usize) -> u32 {
+    fv[d]
+}
+
+/// The vertex directed halfedge `d` starts at: its face's previous corner.
+#[inline]
+fn from_of(fv: &[u32], d: usize) -> u32 {
+    fv[prev_d(d)]
+}
+
+/// The next directed halfedge in `d`'s face.
+#[inline]
+fn next_d(d: usize) -> usize {
+    d - d % 3 + (d % 3 + 1) % 3
+}
+
+/// The previous directed halfedge in `d`'s face.
+#[inline]
+fn prev_d(d: usize) -> usize {
+    d - d % 3 + (d % 3 + 2) % 3
+}
+
+/// No halfedge number yet, or no twin (on the boundary).
+const UNSET: u32 = u32::MAX;
+
+/// The halfedge number of every directed halfedge.
+struct EdgeNumbering {
+    /// Per directed halfedge: its halfedge (`2e` or `2e + 1`).
+    hid: Vec<u32>,
+    /// The number of edges.
+    n_edges: usize,
+    /// Per boundary edge: the edge and its only directed halfedge.
+    boundary: Vec<(u32, u32)>,
+}
+
+/// Numbers the edges in the order they are first met, vertex by vertex: halfedge 2e is the
+/// first directed halfedge met, 2e + 1 its twin or a new boundary halfedge. The twin of
+/// `a -> b` enters `a`, so it is the halfedge entering `a` in one of the faces around `a`
+/// (`out`: the outgoing directed halfedges per vertex), and everything needed sits in those
+/// faces' three entries. An edge used twice in one direction or by more than two faces is an
+/// error.
+fn number_edges(faces: &[[u32; 3]], out: &Buckets<u32>) -> Result<EdgeNumbering, BuildError> {
+    let fv = faces.as_flattened();
+    let mut hid = vec![UNSET; fv.len()];
+    let mut n_edges = 0u32;
+    let mut boundary: Vec<(u32, u32)> = Vec::new(); // (edge, its only directed halfedge)
+    let mut targets: Vec<(u32, u32)> = Vec::with_capacity(16);
+    let mut sources: Vec<(u32, u32)> = Vec::with_capacity(16);
+    for a in 0..out.n_keys() {
+        targets.clear();
+        sources.clear();
+        for &d in out.get(a) {
+            let d = d as usize;
+            targets.push((to_of(fv, d), d as u32));
+            // The halfedge entering `a` in the same face comes from the face's third vertex.
+            sources.push((to_of(fv, next_d(d)), prev_d(d) as u32));
+        }
+        for (i, &(b, d)) in targets.iter().enumerate() {
+            if targets[i + 1..].iter().any(|&(c, _)| c == b) {
+                return Err(conflict_error(d as usize, faces, out));
+            }
+            let mut matches = sources.iter().filter(|&&(c, _)| c == b);
+            let twin = match matches.next() {
+                Some(&(_, p)) => {
+                    if matches.next().is_some() {
+                        return Err(conflict_error(p as usize, faces, out));
+                    }
+                    p
+                }
+                None => UNSET,
+            };
+            // The twin relation is symmetric, so an edge met from its other end already has
+            // both halfedges numbered.
+            if hid[d as usize] == UNSET {
+                hid[d as usize] = 2 * n_edges;
+                if twin == UNSET {
+                    boundary.push((n_edges, d));
+                } else {
+                    hid[twin as usize] = 2 * n_edges + 1;
+                }
+                n_edges += 1;
+            }
+        }
+    }
+    Ok(EdgeNumbering {
+        hid,
+        n_edges: n_edges as usize,
+        boundary,
+    })
+}
+
+/// Per vertex (of `n`), the boundary halfedge leaving it, if any: each starts at the vertex
+/// its interior twin ends at. A vertex with two boundary halfedges leaving it is a bowtie.
+fn boundary_outgoing(
+    n: usize,
+    fv: &[u32],
+    boundary: &[(u32, u32)],
+) -> Result<Vec<HalfedgeId>, BuildError> {
+    let mut boundary_out = vec![HalfedgeId::INVALID; n];
+    for &(e, d) in boundary {
+        let b = to_of(fv, d as usize) as usize;
+        if boundary_out[b].is_valid() {
+            return Err(BuildError::NonManifoldVertex { vertex: b as u32 });
+        }
+        boundary_out[b] = HalfedgeId(2 * e + 1);
+    }
+    Ok(boundary_out)
+}
+
+/// The per-halfedge connectivity arrays.
+struct HalfedgeLinks {
+    to: Vec<VertexId>,
+    face: Vec<FaceId>,
+    next: Vec<HalfedgeId>,
+    prev: Vec<HalfedgeId>,
+}
+
+/// The connectivity of every halfedge: the face halfedges from their face, the boundary
+/// halfedges chained through `boundary_out` (the boundary halfedge leaving each vertex).
+fn link_halfedges(fv: &[u32], edges: &EdgeNumbering, boundary_out: &[HalfedgeId]) -> HalfedgeLinks {
+    let nh = 2 * edges.n_edges;
+    let hid = &edges.hid;
+    let mut he_to = vec![VertexId::INVALID; nh];
+    let mut he_face = vec![FaceId::INVALID; nh];
+    let mut he_next = vec![HalfedgeId::INVALID; nh];
+    let mut he_prev = vec![HalfedgeId::INVALID; nh];
+    for f in 0..fv.len() / 3 {
+        let h = [hid[3 * f], hid[3 * f + 1], hid[3 * f + 2]];
+        for k in 0..3 {
+            let hk = h[k] as usize;
+            he_to[hk] = VertexId(fv[3 * f + k]);
+            he_face[hk] = FaceId(f as u32);
+            he_next[hk] = HalfedgeId(h[(k + 1) % 3]);
+            he_prev[hk] = HalfedgeId(h[(k + 2) % 3]);
+        }
+    }
+    for &(e, d) in &edges.boundary {
+        he_to[2 * e as usize + 1] = VertexId(from_of(fv, d as usize));
+    }
+    for &(e, _) in &edges.boundary {
+        let bh = HalfedgeId(2 * e + 1);
+        let next = boundary_out[he_to[bh.index()].index()];
+        he_next[bh.index()] = next;
+        he_prev[next.index()] = bh;
+    }
+    HalfedgeLinks {
+        to: he_to,
+        face: he_face,
+        next: he_next,
+        prev: he_prev,
+    }
+}
+
+/// The first vertex whose faces are not a single fan: circulating from its outgoing halfedge
+/// does not meet every incident face (`out`: the outgoing directed halfedges per vertex).
+fn first_split_fan(mesh: &Mesh, out: &Buckets<u32>) -> Option<usize> {
+    (0..mesh.vertex_capacity())
+        .into_par_iter()
+        .with_min_len(4096)
+        .find_first(|&v| {
+            let degree = out.get(v).len();
+            degree != 0
+                && mesh
+                    .outgoing_halfedges(VertexId(v as u32))
+                    .filter(|&h| !mesh.is_boundary_halfedge(h))
+                    .count()
+                    != degree
+        })
+}
+
 /// The error for the first directed halfedge `d` whose edge is used twice in one direction or
 /// by more than two faces (the slow path, taken only on invalid input).
 fn conflict_error(d: usize, faces: &[[u32; 3]], out: &Buckets<u32>) -> BuildError {
     let fv = faces.as_flattened();
-    let to_of = |d: usize| fv[d];
-    let from_of = |d: usize| fv[d - d % 3 + (d % 3 + 2) % 3];
+    let to_of = |d: usize| to_of(fv, d);
     let outgoing = |v: usize| out.get(v);
-    let (a, b) = (from_of(d), to_of(d));
+    let (a, b) = (from_of(fv, d), to_of(d));
     let same: Vec<u32> = outgoing(a as usize)
         .iter()
         .copied()
