@@ -405,368 +405,420 @@ impl<'a> Machine<'a> {
                 }
             };
             self.pos += 1;
-            match op {
-                b'.' => {
-                    let v = self.pop("STOP")?;
-                    return self.resolve(&v, 0);
-                }
-                0x80 => {
-                    let p = self.u8("PROTO")?;
-                    if p > MAX_PROTOCOL {
-                        return Err(PickleError::Unsupported {
-                            offset: self.op_offset,
-                            opcode: "PROTO".into(),
-                            reason: "protocol above 5",
-                        });
-                    }
-                }
-                0x95 => {
-                    // FRAME: a length hint; the framed opcodes follow inline.
-                    let n = self.u64("FRAME")?;
-                    let remaining = (self.input.len() - self.pos) as u64;
-                    if n > remaining {
-                        return Err(PickleError::DeclaredLength {
-                            offset: self.op_offset,
-                            opcode: "FRAME",
-                            declared: n,
-                            remaining,
-                        });
-                    }
-                }
-                b'(' => self.marks.push(self.stack.len()),
-                b'0' => {
-                    if self.marks.last() == Some(&self.stack.len()) {
-                        self.marks.pop();
-                    } else {
-                        self.pop("POP")?;
-                    }
-                }
-                b'1' => {
-                    self.pop_mark("POP_MARK")?;
-                }
-                b'2' => {
-                    let v = self.top("DUP")?.clone();
-                    self.stack.push(v);
-                }
-                b'N' => self.stack.push(V::None),
-                0x88 => self.stack.push(V::Bool(true)),
-                0x89 => self.stack.push(V::Bool(false)),
-                b'J' => {
-                    let v = self.u32("BININT")? as i32;
-                    self.stack.push(V::Int(i64::from(v)));
-                }
-                b'K' => {
-                    let v = self.u8("BININT1")?;
-                    self.stack.push(V::Int(i64::from(v)));
-                }
-                b'M' => {
-                    let v = self.u16("BININT2")?;
-                    self.stack.push(V::Int(i64::from(v)));
-                }
-                0x8a => {
-                    let n = self.u8("LONG1")?;
-                    let b = self.counted(u64::from(n), "LONG1")?;
-                    self.push_long(b, "LONG1")?;
-                }
-                0x8b => {
-                    let n = self.u32("LONG4")? as i32;
-                    if n < 0 {
-                        return Err(self.err("LONG4", "negative length"));
-                    }
-                    let b = self.counted(n as u64, "LONG4")?;
-                    self.push_long(b, "LONG4")?;
-                }
-                b'I' => {
-                    let s = self.line_str("INT")?;
-                    let v = match s {
-                        "01" => V::Bool(true),
-                        "00" => V::Bool(false),
-                        _ => V::Int(self.text_int(s, "INT")?),
-                    };
-                    self.stack.push(v);
-                }
-                b'L' => {
-                    let s = self.line_str("LONG")?;
-                    let v = self.text_int(s, "LONG")?;
-                    self.stack.push(V::Int(v));
-                }
-                b'G' => {
-                    let b = self.take(8, "BINFLOAT")?;
-                    let mut a = [0u8; 8];
-                    a.copy_from_slice(b);
-                    self.stack.push(V::Float(f64::from_be_bytes(a)));
-                }
-                b'F' => {
-                    let s = self.line_str("FLOAT")?;
-                    let v: f64 = s
-                        .trim()
-                        .parse()
-                        .map_err(|_| self.err("FLOAT", format!("{s:?} is not a float")))?;
-                    self.stack.push(V::Float(v));
-                }
-                b'S' => {
-                    let l = self.line("STRING")?;
-                    let l = l.strip_suffix(b"\r").unwrap_or(l);
-                    let b = decode_py_string_literal(l)
-                        .ok_or_else(|| self.err("STRING", "malformed string literal"))?;
-                    self.stack.push(V::Str2(b.into()));
-                }
-                b'T' => {
-                    let n = self.u32("BINSTRING")? as i32;
-                    if n < 0 {
-                        return Err(self.err("BINSTRING", "negative length"));
-                    }
-                    let b = self.counted(n as u64, "BINSTRING")?;
-                    self.stack.push(V::Str2(b.into()));
-                }
-                b'U' => {
-                    let n = self.u8("SHORT_BINSTRING")?;
-                    let b = self.counted(u64::from(n), "SHORT_BINSTRING")?;
-                    self.stack.push(V::Str2(b.into()));
-                }
-                b'V' => {
-                    let l = self.line("UNICODE")?;
-                    let s = decode_raw_unicode_escape(l)
-                        .ok_or_else(|| self.err("UNICODE", "malformed raw-unicode-escape"))?;
-                    self.stack.push(V::Str(s.into()));
-                }
-                b'X' | 0x8c | 0x8d => {
-                    let (name, n) = match op {
-                        b'X' => ("BINUNICODE", u64::from(self.u32("BINUNICODE")?)),
-                        0x8c => ("SHORT_BINUNICODE", u64::from(self.u8("SHORT_BINUNICODE")?)),
-                        _ => ("BINUNICODE8", self.u64("BINUNICODE8")?),
-                    };
-                    let b = self.counted(n, name)?;
-                    let s = std::str::from_utf8(b).map_err(|_| self.err(name, "invalid UTF-8"))?;
-                    self.stack.push(V::Str(s.into()));
-                }
-                b'B' | b'C' | 0x8e | 0x96 => {
-                    let (name, n) = match op {
-                        b'B' => ("BINBYTES", u64::from(self.u32("BINBYTES")?)),
-                        b'C' => ("SHORT_BINBYTES", u64::from(self.u8("SHORT_BINBYTES")?)),
-                        0x8e => ("BINBYTES8", self.u64("BINBYTES8")?),
-                        _ => ("BYTEARRAY8", self.u64("BYTEARRAY8")?),
-                    };
-                    let b = self.counted(n, name)?;
-                    self.stack.push(V::Bytes(b.into()));
-                }
-                0x97 => {
+            if op == b'.' {
+                let v = self.pop("STOP")?;
+                return self.resolve(&v, 0);
+            }
+            let known = self.stack_op(op)?
+                || self.scalar_op(op)?
+                || self.bytes_op(op)?
+                || self.container_op(op)?
+                || self.object_op(op)?
+                || self.memo_op(op)?;
+            if !known {
+                return Err(self.unsupported(op));
+            }
+        }
+    }
+
+    /// The stack and framing opcodes: PROTO, FRAME, MARK, POP, POP_MARK, DUP. Returns whether `op` is one of them.
+    fn stack_op(&mut self, op: u8) -> Result<bool, PickleError> {
+        match op {
+            0x80 => {
+                let p = self.u8("PROTO")?;
+                if p > MAX_PROTOCOL {
                     return Err(PickleError::Unsupported {
                         offset: self.op_offset,
-                        opcode: "NEXT_BUFFER".into(),
-                        reason: "out-of-band buffers are not available",
-                    });
-                }
-                0x98 => {
-                    self.top("READONLY_BUFFER")?;
-                }
-                b')' => {
-                    let t = self.tuple(Vec::new())?;
-                    self.stack.push(t);
-                }
-                b't' => {
-                    let items = self.pop_mark("TUPLE")?;
-                    let t = self.tuple(items)?;
-                    self.stack.push(t);
-                }
-                0x85..=0x87 => {
-                    let n = usize::from(op - 0x84);
-                    let name = ["TUPLE1", "TUPLE2", "TUPLE3"][n - 1];
-                    let mut items = Vec::with_capacity(n);
-                    for _ in 0..n {
-                        items.push(self.pop(name)?);
-                    }
-                    items.reverse();
-                    let t = self.tuple(items)?;
-                    self.stack.push(t);
-                }
-                b']' => {
-                    let v = self.alloc(Obj::List(Vec::new()));
-                    self.stack.push(v);
-                }
-                b'l' => {
-                    let items = self.pop_mark("LIST")?;
-                    let v = self.alloc(Obj::List(items));
-                    self.stack.push(v);
-                }
-                b'}' => {
-                    let v = self.alloc(Obj::Dict(Dict::default()));
-                    self.stack.push(v);
-                }
-                b'd' => {
-                    let items = self.pop_mark("DICT")?;
-                    if items.len() % 2 != 0 {
-                        return Err(self.err("DICT", "odd number of items"));
-                    }
-                    let mut pairs = Vec::with_capacity(items.len() / 2);
-                    let mut it = items.into_iter();
-                    while let (Some(k), Some(v)) = (it.next(), it.next()) {
-                        pairs.push((k, v));
-                    }
-                    let v = self.new_dict(pairs);
-                    self.stack.push(v);
-                }
-                0x8f => {
-                    let v = self.alloc(Obj::Set(Vec::new()));
-                    self.stack.push(v);
-                }
-                0x91 => {
-                    let items = self.pop_mark("FROZENSET")?;
-                    let v = self.alloc(Obj::Set(items));
-                    self.stack.push(v);
-                }
-                b'a' => {
-                    let v = self.pop("APPEND")?;
-                    let id = self.top_obj("APPEND")?;
-                    match self.obj_mut(id) {
-                        Obj::List(l) => l.push(v),
-                        _ => return Err(self.err("APPEND", "target is not a list")),
-                    }
-                }
-                b'e' => {
-                    let items = self.pop_mark("APPENDS")?;
-                    let id = self.top_obj("APPENDS")?;
-                    match self.obj_mut(id) {
-                        Obj::List(l) => l.extend(items),
-                        _ => return Err(self.err("APPENDS", "target is not a list")),
-                    }
-                }
-                0x90 => {
-                    let items = self.pop_mark("ADDITEMS")?;
-                    let id = self.top_obj("ADDITEMS")?;
-                    match self.obj_mut(id) {
-                        Obj::Set(s) => s.extend(items),
-                        _ => return Err(self.err("ADDITEMS", "target is not a set")),
-                    }
-                }
-                b's' => {
-                    let v = self.pop("SETITEM")?;
-                    let k = self.pop("SETITEM")?;
-                    self.setitems("SETITEM", vec![(k, v)])?;
-                }
-                b'u' => {
-                    let items = self.pop_mark("SETITEMS")?;
-                    if items.len() % 2 != 0 {
-                        return Err(self.err("SETITEMS", "odd number of items"));
-                    }
-                    let mut pairs = Vec::with_capacity(items.len() / 2);
-                    let mut it = items.into_iter();
-                    while let (Some(k), Some(v)) = (it.next(), it.next()) {
-                        pairs.push((k, v));
-                    }
-                    self.setitems("SETITEMS", pairs)?;
-                }
-                b'c' => {
-                    let module = self.line_str("GLOBAL")?.to_string();
-                    let name = self.line_str("GLOBAL")?.to_string();
-                    let g = self.global(&module, &name)?;
-                    self.stack.push(g);
-                }
-                0x93 => {
-                    let name = self.pop("STACK_GLOBAL")?;
-                    let module = self.pop("STACK_GLOBAL")?;
-                    let (m, n) = match (&module, &name) {
-                        (V::Str(m), V::Str(n)) => (m.to_string(), n.to_string()),
-                        _ => return Err(self.err("STACK_GLOBAL", "module and name must be str")),
-                    };
-                    let g = self.global(&m, &n)?;
-                    self.stack.push(g);
-                }
-                b'R' => {
-                    let args = self.pop("REDUCE")?;
-                    let callable = self.pop("REDUCE")?;
-                    let v = self.reduce(callable, args)?;
-                    self.stack.push(v);
-                }
-                0x81 => {
-                    let _args = self.pop("NEWOBJ")?;
-                    let cls = self.pop("NEWOBJ")?;
-                    let v = self.newobj(cls, "NEWOBJ")?;
-                    self.stack.push(v);
-                }
-                0x92 => {
-                    let _kwargs = self.pop("NEWOBJ_EX")?;
-                    let _args = self.pop("NEWOBJ_EX")?;
-                    let cls = self.pop("NEWOBJ_EX")?;
-                    let v = self.newobj(cls, "NEWOBJ_EX")?;
-                    self.stack.push(v);
-                }
-                b'i' => {
-                    let module = self.line_str("INST")?.to_string();
-                    let name = self.line_str("INST")?.to_string();
-                    let g = self.global(&module, &name)?;
-                    let args = self.pop_mark("INST")?;
-                    let args = self.tuple(args)?;
-                    let v = self.reduce(g, args)?;
-                    self.stack.push(v);
-                }
-                b'o' => {
-                    let mut items = self.pop_mark("OBJ")?;
-                    if items.is_empty() {
-                        return Err(self.err("OBJ", "no class"));
-                    }
-                    let cls = items.remove(0);
-                    let args = self.tuple(items)?;
-                    let v = self.reduce(cls, args)?;
-                    self.stack.push(v);
-                }
-                b'b' => {
-                    let state = self.pop("BUILD")?;
-                    let target = self.top("BUILD")?.clone();
-                    self.build(&target, state)?;
-                }
-                b'p' => {
-                    let s = self.line_str("PUT")?;
-                    let k = self.text_int(s, "PUT")?;
-                    self.memo_put(k as u64)?;
-                }
-                b'q' => {
-                    let k = self.u8("BINPUT")?;
-                    self.memo_put(u64::from(k))?;
-                }
-                b'r' => {
-                    let k = self.u32("LONG_BINPUT")?;
-                    self.memo_put(u64::from(k))?;
-                }
-                0x94 => {
-                    let k = self.memo.len() as u64;
-                    self.memo_put(k)?;
-                }
-                b'g' => {
-                    let s = self.line_str("GET")?;
-                    let k = self.text_int(s, "GET")?;
-                    self.memo_get(k as u64, "GET")?;
-                }
-                b'h' => {
-                    let k = self.u8("BINGET")?;
-                    self.memo_get(u64::from(k), "BINGET")?;
-                }
-                b'j' => {
-                    let k = self.u32("LONG_BINGET")?;
-                    self.memo_get(u64::from(k), "LONG_BINGET")?;
-                }
-                b'P' | b'Q' => {
-                    return Err(PickleError::Unsupported {
-                        offset: self.op_offset,
-                        opcode: if op == b'P' { "PERSID" } else { "BINPERSID" }.into(),
-                        reason: "persistent ids are not supported",
-                    });
-                }
-                0x82..=0x84 => {
-                    return Err(PickleError::Unsupported {
-                        offset: self.op_offset,
-                        opcode: format!("EXT{}", [1, 2, 4][usize::from(op - 0x82)]),
-                        reason: "the extension registry is not supported",
-                    });
-                }
-                other => {
-                    return Err(PickleError::Unsupported {
-                        offset: self.op_offset,
-                        opcode: format!("0x{other:02x}"),
-                        reason: "unknown opcode",
+                        opcode: "PROTO".into(),
+                        reason: "protocol above 5",
                     });
                 }
             }
+            0x95 => {
+                // FRAME: a length hint; the framed opcodes follow inline.
+                let n = self.u64("FRAME")?;
+                let remaining = (self.input.len() - self.pos) as u64;
+                if n > remaining {
+                    return Err(PickleError::DeclaredLength {
+                        offset: self.op_offset,
+                        opcode: "FRAME",
+                        declared: n,
+                        remaining,
+                    });
+                }
+            }
+            b'(' => self.marks.push(self.stack.len()),
+            b'0' => {
+                if self.marks.last() == Some(&self.stack.len()) {
+                    self.marks.pop();
+                } else {
+                    self.pop("POP")?;
+                }
+            }
+            b'1' => {
+                self.pop_mark("POP_MARK")?;
+            }
+            b'2' => {
+                let v = self.top("DUP")?.clone();
+                self.stack.push(v);
+            }
+            _ => return Ok(false),
+        }
+        Ok(true)
+    }
+
+    /// The opcodes that push a scalar: None, booleans, integers and floats. Returns whether `op` is one of them.
+    fn scalar_op(&mut self, op: u8) -> Result<bool, PickleError> {
+        match op {
+            b'N' => self.stack.push(V::None),
+            0x88 => self.stack.push(V::Bool(true)),
+            0x89 => self.stack.push(V::Bool(false)),
+            b'J' => {
+                let v = self.u32("BININT")? as i32;
+                self.stack.push(V::Int(i64::from(v)));
+            }
+            b'K' => {
+                let v = self.u8("BININT1")?;
+                self.stack.push(V::Int(i64::from(v)));
+            }
+            b'M' => {
+                let v = self.u16("BININT2")?;
+                self.stack.push(V::Int(i64::from(v)));
+            }
+            0x8a => {
+                let n = self.u8("LONG1")?;
+                let b = self.counted(u64::from(n), "LONG1")?;
+                self.push_long(b, "LONG1")?;
+            }
+            0x8b => {
+                let n = self.u32("LONG4")? as i32;
+                if n < 0 {
+                    return Err(self.err("LONG4", "negative length"));
+                }
+                let b = self.counted(n as u64, "LONG4")?;
+                self.push_long(b, "LONG4")?;
+            }
+            b'I' => {
+                let s = self.line_str("INT")?;
+                let v = match s {
+                    "01" => V::Bool(true),
+                    "00" => V::Bool(false),
+                    _ => V::Int(self.text_int(s, "INT")?),
+                };
+                self.stack.push(v);
+            }
+            b'L' => {
+                let s = self.line_str("LONG")?;
+                let v = self.text_int(s, "LONG")?;
+                self.stack.push(V::Int(v));
+            }
+            b'G' => {
+                let b = self.take(8, "BINFLOAT")?;
+                let mut a = [0u8; 8];
+                a.copy_from_slice(b);
+                self.stack.push(V::Float(f64::from_be_bytes(a)));
+            }
+            b'F' => {
+                let s = self.line_str("FLOAT")?;
+                let v: f64 = s
+                    .trim()
+                    .parse()
+                    .map_err(|_| self.err("FLOAT", format!("{s:?} is not a float")))?;
+                self.stack.push(V::Float(v));
+            }
+            _ => return Ok(false),
+        }
+        Ok(true)
+    }
+
+    /// The opcodes that push a string or bytes, and READONLY_BUFFER (a no-op on its operand). Returns whether `op` is one of them.
+    fn bytes_op(&mut self, op: u8) -> Result<bool, PickleError> {
+        match op {
+            b'S' => {
+                let l = self.line("STRING")?;
+                let l = l.strip_suffix(b"\r").unwrap_or(l);
+                let b = decode_py_string_literal(l)
+                    .ok_or_else(|| self.err("STRING", "malformed string literal"))?;
+                self.stack.push(V::Str2(b.into()));
+            }
+            b'T' => {
+                let n = self.u32("BINSTRING")? as i32;
+                if n < 0 {
+                    return Err(self.err("BINSTRING", "negative length"));
+                }
+                let b = self.counted(n as u64, "BINSTRING")?;
+                self.stack.push(V::Str2(b.into()));
+            }
+            b'U' => {
+                let n = self.u8("SHORT_BINSTRING")?;
+                let b = self.counted(u64::from(n), "SHORT_BINSTRING")?;
+                self.stack.push(V::Str2(b.into()));
+            }
+            b'V' => {
+                let l = self.line("UNICODE")?;
+                let s = decode_raw_unicode_escape(l)
+                    .ok_or_else(|| self.err("UNICODE", "malformed raw-unicode-escape"))?;
+                self.stack.push(V::Str(s.into()));
+            }
+            b'X' | 0x8c | 0x8d => {
+                let (name, n) = match op {
+                    b'X' => ("BINUNICODE", u64::from(self.u32("BINUNICODE")?)),
+                    0x8c => ("SHORT_BINUNICODE", u64::from(self.u8("SHORT_BINUNICODE")?)),
+                    _ => ("BINUNICODE8", self.u64("BINUNICODE8")?),
+                };
+                let b = self.counted(n, name)?;
+                let s = std::str::from_utf8(b).map_err(|_| self.err(name, "invalid UTF-8"))?;
+                self.stack.push(V::Str(s.into()));
+            }
+            b'B' | b'C' | 0x8e | 0x96 => {
+                let (name, n) = match op {
+                    b'B' => ("BINBYTES", u64::from(self.u32("BINBYTES")?)),
+                    b'C' => ("SHORT_BINBYTES", u64::from(self.u8("SHORT_BINBYTES")?)),
+                    0x8e => ("BINBYTES8", self.u64("BINBYTES8")?),
+                    _ => ("BYTEARRAY8", self.u64("BYTEARRAY8")?),
+                };
+                let b = self.counted(n, name)?;
+                self.stack.push(V::Bytes(b.into()));
+            }
+            0x98 => {
+                self.top("READONLY_BUFFER")?;
+            }
+            _ => return Ok(false),
+        }
+        Ok(true)
+    }
+
+    /// The opcodes that build or fill tuples, lists, dicts and sets. Returns whether `op` is one of them.
+    fn container_op(&mut self, op: u8) -> Result<bool, PickleError> {
+        match op {
+            b')' => {
+                let t = self.tuple(Vec::new())?;
+                self.stack.push(t);
+            }
+            b't' => {
+                let items = self.pop_mark("TUPLE")?;
+                let t = self.tuple(items)?;
+                self.stack.push(t);
+            }
+            0x85..=0x87 => {
+                let n = usize::from(op - 0x84);
+                let name = ["TUPLE1", "TUPLE2", "TUPLE3"][n - 1];
+                let mut items = Vec::with_capacity(n);
+                for _ in 0..n {
+                    items.push(self.pop(name)?);
+                }
+                items.reverse();
+                let t = self.tuple(items)?;
+                self.stack.push(t);
+            }
+            b']' => {
+                let v = self.alloc(Obj::List(Vec::new()));
+                self.stack.push(v);
+            }
+            b'l' => {
+                let items = self.pop_mark("LIST")?;
+                let v = self.alloc(Obj::List(items));
+                self.stack.push(v);
+            }
+            b'}' => {
+                let v = self.alloc(Obj::Dict(Dict::default()));
+                self.stack.push(v);
+            }
+            b'd' => {
+                let items = self.pop_mark("DICT")?;
+                if items.len() % 2 != 0 {
+                    return Err(self.err("DICT", "odd number of items"));
+                }
+                let mut pairs = Vec::with_capacity(items.len() / 2);
+                let mut it = items.into_iter();
+                while let (Some(k), Some(v)) = (it.next(), it.next()) {
+                    pairs.push((k, v));
+                }
+                let v = self.new_dict(pairs);
+                self.stack.push(v);
+            }
+            0x8f => {
+                let v = self.alloc(Obj::Set(Vec::new()));
+                self.stack.push(v);
+            }
+            0x91 => {
+                let items = self.pop_mark("FROZENSET")?;
+                let v = self.alloc(Obj::Set(items));
+                self.stack.push(v);
+            }
+            b'a' => {
+                let v = self.pop("APPEND")?;
+                let id = self.top_obj("APPEND")?;
+                match self.obj_mut(id) {
+                    Obj::List(l) => l.push(v),
+                    _ => return Err(self.err("APPEND", "target is not a list")),
+                }
+            }
+            b'e' => {
+                let items = self.pop_mark("APPENDS")?;
+                let id = self.top_obj("APPENDS")?;
+                match self.obj_mut(id) {
+                    Obj::List(l) => l.extend(items),
+                    _ => return Err(self.err("APPENDS", "target is not a list")),
+                }
+            }
+            0x90 => {
+                let items = self.pop_mark("ADDITEMS")?;
+                let id = self.top_obj("ADDITEMS")?;
+                match self.obj_mut(id) {
+                    Obj::Set(s) => s.extend(items),
+                    _ => return Err(self.err("ADDITEMS", "target is not a set")),
+                }
+            }
+            b's' => {
+                let v = self.pop("SETITEM")?;
+                let k = self.pop("SETITEM")?;
+                self.setitems("SETITEM", vec![(k, v)])?;
+            }
+            b'u' => {
+                let items = self.pop_mark("SETITEMS")?;
+                if items.len() % 2 != 0 {
+                    return Err(self.err("SETITEMS", "odd number of items"));
+                }
+                let mut pairs = Vec::with_capacity(items.len() / 2);
+                let mut it = items.into_iter();
+                while let (Some(k), Some(v)) = (it.next(), it.next()) {
+                    pairs.push((k, v));
+                }
+                self.setitems("SETITEMS", pairs)?;
+            }
+            _ => return Ok(false),
+        }
+        Ok(true)
+    }
+
+    /// The opcodes that name a global, call one or build an object. Returns whether `op` is one of them.
+    fn object_op(&mut self, op: u8) -> Result<bool, PickleError> {
+        match op {
+            b'c' => {
+                let module = self.line_str("GLOBAL")?.to_string();
+                let name = self.line_str("GLOBAL")?.to_string();
+                let g = self.global(&module, &name)?;
+                self.stack.push(g);
+            }
+            0x93 => {
+                let name = self.pop("STACK_GLOBAL")?;
+                let module = self.pop("STACK_GLOBAL")?;
+                let (m, n) = match (&module, &name) {
+                    (V::Str(m), V::Str(n)) => (m.to_string(), n.to_string()),
+                    _ => return Err(self.err("STACK_GLOBAL", "module and name must be str")),
+                };
+                let g = self.global(&m, &n)?;
+                self.stack.push(g);
+            }
+            b'R' => {
+                let args = self.pop("REDUCE")?;
+                let callable = self.pop("REDUCE")?;
+                let v = self.reduce(callable, args)?;
+                self.stack.push(v);
+            }
+            0x81 => {
+                let _args = self.pop("NEWOBJ")?;
+                let cls = self.pop("NEWOBJ")?;
+                let v = self.newobj(cls, "NEWOBJ")?;
+                self.stack.push(v);
+            }
+            0x92 => {
+                let _kwargs = self.pop("NEWOBJ_EX")?;
+                let _args = self.pop("NEWOBJ_EX")?;
+                let cls = self.pop("NEWOBJ_EX")?;
+                let v = self.newobj(cls, "NEWOBJ_EX")?;
+                self.stack.push(v);
+            }
+            b'i' => {
+                let module = self.line_str("INST")?.to_string();
+                let name = self.line_str("INST")?.to_string();
+                let g = self.global(&module, &name)?;
+                let args = self.pop_mark("INST")?;
+                let args = self.tuple(args)?;
+                let v = self.reduce(g, args)?;
+                self.stack.push(v);
+            }
+            b'o' => {
+                let mut items = self.pop_mark("OBJ")?;
+                if items.is_empty() {
+                    return Err(self.err("OBJ", "no class"));
+                }
+                let cls = items.remove(0);
+                let args = self.tuple(items)?;
+                let v = self.reduce(cls, args)?;
+                self.stack.push(v);
+            }
+            b'b' => {
+                let state = self.pop("BUILD")?;
+                let target = self.top("BUILD")?.clone();
+                self.build(&target, state)?;
+            }
+            _ => return Ok(false),
+        }
+        Ok(true)
+    }
+
+    /// The memo opcodes: PUT, BINPUT, LONG_BINPUT, MEMOIZE, GET, BINGET, LONG_BINGET. Returns whether `op` is one of them.
+    fn memo_op(&mut self, op: u8) -> Result<bool, PickleError> {
+        match op {
+            b'p' => {
+                let s = self.line_str("PUT")?;
+                let k = self.text_int(s, "PUT")?;
+                self.memo_put(k as u64)?;
+            }
+            b'q' => {
+                let k = self.u8("BINPUT")?;
+                self.memo_put(u64::from(k))?;
+            }
+            b'r' => {
+                let k = self.u32("LONG_BINPUT")?;
+                self.memo_put(u64::from(k))?;
+            }
+            0x94 => {
+                let k = self.memo.len() as u64;
+                self.memo_put(k)?;
+            }
+            b'g' => {
+                let s = self.line_str("GET")?;
+                let k = self.text_int(s, "GET")?;
+                self.memo_get(k as u64, "GET")?;
+            }
+            b'h' => {
+                let k = self.u8("BINGET")?;
+                self.memo_get(u64::from(k), "BINGET")?;
+            }
+            b'j' => {
+                let k = self.u32("LONG_BINGET")?;
+                self.memo_get(u64::from(k), "LONG_BINGET")?;
+            }
+            _ => return Ok(false),
+        }
+        Ok(true)
+    }
+
+    /// The error for an opcode this reader does not run: out-of-band buffers, persistent ids,
+    /// the extension registry and unknown opcodes.
+    fn unsupported(&self, op: u8) -> PickleError {
+        let (opcode, reason) = match op {
+            0x97 => (
+                "NEXT_BUFFER".into(),
+                "out-of-band buffers are not available",
+            ),
+            b'P' | b'Q' => (
+                if op == b'P' { "PERSID" } else { "BINPERSID" }.into(),
+                "persistent ids are not supported",
+            ),
+            0x82..=0x84 => (
+                format!("EXT{}", [1, 2, 4][usize::from(op - 0x82)]),
+                "the extension registry is not supported",
+            ),
+            other => (format!("0x{other:02x}"), "unknown opcode"),
+        };
+        PickleError::Unsupported {
+            offset: self.op_offset,
+            opcode,
+            reason,
         }
     }
 
