@@ -118,20 +118,20 @@ fn obj_repair_carries_uvs_through_flips() {
     }
 }
 
-/// The FLAME template, read only when `FLAME_TEMPLATE_OBJ` names it (licensed data, never copied).
+/// The FLAME template, read from the path in `FLAME_TEMPLATE_OBJ` (licensed data, never
+/// copied); run with `--ignored`, and fails without the variable.
 #[test]
+#[ignore = "needs FLAME_TEMPLATE_OBJ (the licensed FLAME template)"]
 fn flame_template_keeps_every_seam_and_round_trips() {
-    let Ok(path) = std::env::var("FLAME_TEMPLATE_OBJ") else {
-        eprintln!("FLAME_TEMPLATE_OBJ not set: skipped");
-        return;
-    };
+    let path = std::env::var("FLAME_TEMPLATE_OBJ")
+        .expect("FLAME_TEMPLATE_OBJ must name the FLAME template OBJ");
     let d = read_obj(&path).unwrap();
     let tf = d.texcoord_faces.clone().unwrap();
     assert_eq!(
         (d.positions.len(), d.texcoords.len(), d.faces.len()),
         (5023, 5118, 9976)
     );
-    // Counts from libigl / pymeshlab (see the oracle notes): 14995 edges, 3 components,
+    // The counts libigl and pymeshlab give for the template: 14995 edges, 3 components,
     // 2 boundary loops, Euler characteristic 4.
     let r = inspect(&d.positions, &d.faces, &opts()).unwrap();
     assert!(r.is_clean(), "{r}");
