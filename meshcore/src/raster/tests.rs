@@ -222,9 +222,10 @@ fn interpolated_positions_are_the_points_the_pixel_rays_hit() {
 
 #[test]
 fn huge_orthographic_coordinates_are_clipped_exactly_to_the_guard_band() {
-    // Found by the raster fuzz target: an intersection with the band computed from coordinates
-    // near 1e37 landed far outside it, overflowing the integer edge functions.
-    let s = 1e32;
+    // Coordinates near the top of the supported range (2^100) put the face's corners about
+    // 1e33 pixels off screen: each intersection with the guard band must land on the band
+    // (else the integer edge functions overflow) and stay a combination of the face's corners.
+    let s = 1e28;
     let v: Vec<[f64; 3]> = [(55, -1, 95), (95, -21, -21), (-21, -21, -21), (18, -21, -1)]
         .iter()
         .map(|&(x, y, z)| [x as f64 * s, y as f64 * s, z as f64 * s])
@@ -235,7 +236,42 @@ fn huge_orthographic_coordinates_are_clipped_exactly_to_the_guard_band() {
     cam.rotation = [[r[0], r[1], r[2]], [r[3], r[4], r[5]], [r[6], r[7], r[8]]];
     cam.translation = [-s, -s, 55.0 * s];
     cam.projection = Projection::Orthographic;
-    let _ = rasterize(&v, &f, &cam, &RasterOptions::default());
+    let r = rasterize(&v, &f, &cam, &RasterOptions::default()).unwrap();
+    // The face on screen (orthographic: affine in camera space), its corners near 1e38
+    // pixels. The image lies deep inside it, so the face clipped to the guard band is the band
+    // square itself and covers every pixel; its clipped corners combine the face's corners
+    // with the weights of points within 2^21 pixels of the image, which agree with the
+    // barycentric coordinates of any pixel centre to far below f64 precision at this scale.
+    let c = f[0].map(|i| cam.to_camera(v[i as usize]));
+    let screen = c.map(|p| [cam.fx * p[0] + cam.cx, cam.fy * p[1] + cam.cy]);
+    let cross = |a: [f64; 2], b: [f64; 2], p: [f64; 2]| {
+        (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0])
+    };
+    let area = cross(screen[0], screen[1], screen[2]);
+    let centre = [85.0, 85.0];
+    let expected =
+        [0, 1, 2].map(|k| cross(screen[(k + 1) % 3], screen[(k + 2) % 3], centre) / area);
+    let depth = (0..3).map(|k| expected[k] * c[k][2]).sum::<f64>();
+    for corner in [[0.0, 0.0], [170.0, 0.0], [0.0, 170.0], [170.0, 170.0]] {
+        let inside = (0..3).map(|k| cross(screen[(k + 1) % 3], screen[(k + 2) % 3], corner) / area);
+        assert!(
+            inside.into_iter().all(|w| w > 0.0),
+            "the image corner {corner:?} is inside"
+        );
+    }
+    for (i, &id) in r.face_id.iter().enumerate() {
+        assert_eq!(id, 0, "pixel {i}");
+        let b = r.barycentric[i];
+        assert!(
+            b.iter().zip(expected).all(|(x, e)| (x - e).abs() < 1e-9),
+            "pixel {i}: {b:?}, expected {expected:?}"
+        );
+        assert!(
+            (r.depth[i] - depth).abs() <= 1e-9 * depth.abs(),
+            "pixel {i}: {}",
+            r.depth[i]
+        );
+    }
 }
 
 #[test]
