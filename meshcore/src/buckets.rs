@@ -185,7 +185,7 @@ mod tests {
     }
 
     #[test]
-    #[should_panic]
+    #[should_panic(expected = "index out of bounds")]
     fn a_key_out_of_range_panics() {
         Buckets::from_pairs(2, [(0, 1u32), (2, 2)]);
     }
