@@ -2,8 +2,8 @@
 //! 10978 f):
 //! - `hair_eps_0.01`: the hair-like deformation (scalp vertices pushed along their area-weighted
 //!   normals by up to 0.05 with a smoothstep over the lowest 30 % of the scalp's height), the
-//!   rest positions as reference, `max_edge` 0.01. This is the input of the comparison
-//!   with pymeshlab's midpoint subdivision.
+//!   rest positions as reference, `max_edge` 0.01. This is the input of the comparison
+//!   with pymeshlab's midpoint subdivision (`benches/compare/correct_vs_pymeshlab.py`).
 //! - `hair_noise_eps_0.01`: the same plus noise of up to one mean rest edge on every
 //!   coordinate of every vertex (uniform, a fixed seed), as a network predicts early in
 //!   training: about a quarter of the faces fold (repaired before the splits).

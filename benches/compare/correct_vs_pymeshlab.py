@@ -3,7 +3,7 @@
 subdivision with the same edge threshold (`meshing_surface_subdivision_midpoint`), on the same
 inputs, in the same run, and compares the output vertex counts.
 
-1. The hair-like head (the issue's benchmark input): the built-in procedural head from
+1. The hair-like head (the benchmark input): the built-in procedural head from
    `meshlam convert-model builtin OUT.npz` (`v_template`, `f`, `region_scalp`), every scalp vertex
    pushed along its rest normal by 0.05 w (w = smoothstep of the height over the lowest 30 % of
    the scalp's y range; see `hair_like` in tests/oracles/correct_oracle.py), eps = 0.01, the rest
@@ -30,7 +30,7 @@ the mesh its filter returns. On the heads both are timed in R alternating rounds
 5: pymeshlab's N runs, then ours), each round gives a ratio of its two medians, and the ratio
 reported is the median of the round ratios (the range is printed too): on a machine whose speed
 drifts, two medians taken seconds apart compare better than two taken a minute apart. The tori
-get one round. Ratio = pymeshlab / ours (the issue's goal: >= 20 on the head, with fewer output
+get one round. Ratio = pymeshlab / ours (the target: >= 20 on the head, with fewer output
 vertices). A slow ratio is reported, never a failure: the exit code
 is non-zero only on errors.
 

@@ -13,7 +13,7 @@ joints computed once, not timed): joints `J = J_shaped + J_E psi`, Rodrigues, th
 feature, `v = v_shaped + expr_basis @ psi + posedirs @ feature`, the kinematic chain,
 `T = W @ A`, `v' = T (v, 1)`. Several numpy formulations are timed and the fastest is the
 reference (listed as `numpy frame`). The batch reference blends 64 frames with `np.einsum`
-(as the issue asks) and, for comparison, with a BLAS matrix product, then skins them batched.
+(the formulation network code uses) and, for comparison, with a BLAS matrix product, then skins them batched.
 Our binary prints the time of a memcpy of the bytes a frame reads, measured in the same
 process interleaved with the frames (its `lbs_memcpy` line).
 

@@ -8,7 +8,7 @@ edge length, both with feature angle 30 (pymeshlab's default, see below). Ours i
 OBJ is imported once, one warm-up run, then the median of N timed runs of isotropic_remesh
 only). pymeshlab: the mesh is loaded once as a `pymeshlab.Mesh`; each of N timed runs gets a
 fresh MeshSet with that mesh added outside the timer, and only the filter call is timed. The
-table prints both medians, the ratio pymeshlab / ours (the issue's goal: >= 2 at 100K and 1M)
+table prints both medians, the ratio pymeshlab / ours (the target: >= 2 at 100K and 1M)
 and the seconds per million input faces (linear growth = a flat column).
 
 Quality: on an icosphere (pymeshlab's `create_sphere(subdiv=5)`, 20480 faces, L = 1.5 x its mean

@@ -210,7 +210,7 @@ def from_micro(x) -> np.ndarray:
 
 
 def hair_like(rest: np.ndarray, faces: np.ndarray, scalp: np.ndarray) -> np.ndarray:
-    """The issue's hair-like deformation: every scalp vertex is pushed along its rest normal by
+    """The hair-like deformation: every scalp vertex is pushed along its rest normal by
     0.05 w, w = smoothstep(t), t = clamp((y - y_min) / (0.3 (y_max - y_min)), 0, 1) over the
     scalp's y range; the other vertices stay."""
     n = vertex_normals(rest, faces)[scalp]
@@ -294,7 +294,7 @@ def head_case(binary: str | None) -> Case:
         "displacement_sum": repr(float(np.linalg.norm(deformed - rest, axis=1).sum())),
     }
     desc = ("the built-in procedural head (meshlam convert-model builtin) with the hair-like "
-            f"deformation of the issue (scalp pushed along its rest normals by up to 0.05): {long_edges} edges "
+            f"deformation (scalp pushed along its rest normals by up to 0.05): {long_edges} edges "
             f"longer than eps = {HAIR_EPS}")
     return Case("head_hair", desc, deformed, faces, rest, HAIR_EPS, kind="builtin_head_hair", head=head)
 

@@ -1,5 +1,5 @@
 """Deterministic generation of the topology corpus: small clean meshes and one mesh per defect
-class of the meshcore foundation issue. Pure numpy, no external data, no randomness.
+class that `meshlam inspect` reports. Pure numpy, no external data, no randomness.
 
 Every coordinate is rounded to float32 and then kept as float64, so the OBJ text (written with
 Python's shortest round-trip repr of the float64 value) parses to the same value whether a reader

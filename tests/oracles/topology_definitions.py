@@ -1,11 +1,11 @@
-"""The topology quantities of `meshlam inspect --json`, computed directly from the definitions of
-the meshcore foundation issue, in plain Python/numpy, on the RAW face list.
+"""The topology quantities of `meshlam inspect --json`, computed directly from the definitions
+below, in plain Python/numpy, on the RAW face list.
 
 This is the "definition" oracle: every value is also computed by libigl / OpenMesh / pymeshlab /
 trimesh where they compute the same thing (see topology_oracle.py, which records agreement and
 explains every disagreement).
 
-Conventions (documented here because the issue leaves them open):
+Conventions:
 - A face is *index-valid* when its three indices are in [0, V). Faces that are not are listed in
   `out_of_range_indices` (as [face, corner]) and ignored by everything else.
 - A face is *topological* when it is index-valid and its three indices are distinct. Faces
@@ -153,7 +153,7 @@ def boundary_loop_count(ef) -> tuple[int, bool]:
 
 
 def definitions(positions: np.ndarray, faces: np.ndarray, zero_area_tolerance: float) -> dict:
-    """Every key of the issue's `inspect --json` object, with element lists."""
+    """Every key of the `inspect --json` object, with element lists."""
     nv, nf = len(positions), len(faces)
     out_of_range = [[i, k] for i, f in enumerate(faces) for k in range(3) if not 0 <= f[k] < nv]
     index_valid = [i for i, f in enumerate(faces) if all(0 <= x < nv for x in f)]

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Topology oracle: generates the corpus of topology_corpus.py and, for every mesh, records what
-libigl, OpenMesh, pymeshlab and trimesh compute of it next to the values of the issue's
-definitions (topology_definitions.py), plus the reference orientation fix and repair.
+libigl, OpenMesh, pymeshlab and trimesh compute of it next to the values by
+definition (topology_definitions.py), plus the reference orientation fix and repair.
 
 Usage (inside the repo-root .venv, see setup_venv.sh):
     topology_oracle.py [--out DIR]      write NAME.obj + NAME.oracle.json (default tests/fixtures/topology)
@@ -17,7 +17,7 @@ Schema of NAME.oracle.json (the Rust test tests/tests/oracle_topology.rs reads i
                                           "nan", "inf", "-inf"), parsed exactly by str::parse
     faces                                 M x 3 raw 0-based indices (may be negative / out of range)
     zero_area_tolerance                   the area tolerance used for zero_area_faces
-    expected                              the issue's `inspect --json` keys, by definition
+    expected                              the `inspect --json` keys, by definition
     oracles.{libigl,openmesh,pymeshlab,trimesh}   what each library reports (null: not applicable)
     agreement                             per expected key: which oracles report the same value,
                                           and for each disagreement the reason
@@ -200,7 +200,7 @@ def agreement(expected, libigl, openmesh, pymeshlab, trimesh, igl_unseen: int, e
     # The euler check below adds back the vertices igl cannot see; what remains is exact.
     if libigl:
         check("euler_characteristic", "libigl", libigl["euler_characteristic"] + igl_unseen, e["euler_characteristic"],
-              "igl.euler_characteristic counts vertices up to max(F); the issue counts every vertex of the file")
+              "igl.euler_characteristic counts vertices up to max(F); the definition counts every vertex of the file")
         check("edges", "libigl", libigl["edges"], e["edges"], "unexpected")
         check("non_manifold_edges", "libigl", libigl["non_manifold_edges"], e["non_manifold_edges"], "unexpected")
         check("non_manifold_vertices", "libigl", libigl["non_manifold_vertices"], e["non_manifold_vertices"],
@@ -215,7 +215,7 @@ def agreement(expected, libigl, openmesh, pymeshlab, trimesh, igl_unseen: int, e
         # OpenMesh holds only the faces add_face accepted. When it refuses the neighbours of a
         # face wound against them (flipped sphere, Moebius strip), that face is left touching
         # the rest only at its corners, which OpenMesh then reports as non-manifold; on the full
-        # face list (the issue's definition) those vertices have one fan.
+        # face list (the definition) those vertices have one fan.
         check("non_manifold_vertices", "openmesh", openmesh["non_manifold_vertices"], e["non_manifold_vertices"],
               "OpenMesh holds only the accepted faces: a face whose neighbours it refused touches the rest "
               "only at its corners")
@@ -226,7 +226,7 @@ def agreement(expected, libigl, openmesh, pymeshlab, trimesh, igl_unseen: int, e
         check("boundary_edges", "pymeshlab", pm["boundary_edges"], e["boundary_edges"], "unexpected")
         check("unreferenced_vertices", "pymeshlab", pm["unreferenced_vertices"], n_unref, "unexpected")
         check("components", "pymeshlab", pm["connected_components_number"], e["components"],
-              "pymeshlab links faces through edges, the issue through vertices (they differ at a bowtie)")
+              "pymeshlab links faces through edges, the definition through vertices (they differ at a bowtie)")
         # pymeshlab counts a non-manifold edge once per incident face (a 3-face edge counts 3).
         ef_counts = e["non_manifold_edge_face_counts"]
         check("non_manifold_edges", "pymeshlab", pm["non_two_manifold_edges"], sum(ef_counts), "unexpected")

@@ -62,7 +62,7 @@ pub fn files_with_suffix(dir: &Path, suffix: &str) -> Result<Vec<PathBuf>, Strin
     Ok(files)
 }
 
-/// The hair-like deformation of a head (shared by the topology-correction oracle test and
+/// The hair-like deformation of a head (shared by the topology-correction oracle test and
 /// the benchmarks): every vertex listed in `scalp` moves along its rest normal `n_v` (the
 /// normalised sum of the cross products of its incident faces) by `0.05 w`, with
 /// `w = t^2 (3 - 2 t)`, `t = clamp((y_v - y_min) / (0.3 (y_max - y_min)), 0, 1)` over the scalp's

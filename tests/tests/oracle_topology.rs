@@ -1,7 +1,7 @@
 //! Oracle checks of `meshcore::import` on the topology corpus.
 //!
 //! `tests/oracles/topology_oracle.py` writes, for every generated mesh, `NAME.obj` and
-//! `NAME.oracle.json`: the raw arrays, the values of the definitions (cross-checked
+//! `NAME.oracle.json`: the raw arrays, the values by definition (cross-checked
 //! against libigl, OpenMesh, pymeshlab and trimesh, see the script), what OpenMesh's `add_face`
 //! refused, and libigl's reference orientation fix (`bfs_orient` + `orient_outward`) with the
 //! pymeshlab measures of the reference repair. The committed fixtures are in
@@ -377,7 +377,7 @@ fn clean_for(fx: &Fixture, unseen: &str) -> bool {
         .all(|d| d == "orientation_inward" || d == unseen)
 }
 
-/// `meshlam inspect --json` on the fixture's OBJ file: the counts of the keys and the
+/// `meshlam inspect --json` on the fixture's OBJ file: the counts of its keys and the
 /// indices under `details`. (The CLI uses the default, relative degeneracy test: its
 /// `degenerate_faces` are the oracle's `flat_faces`.)
 #[test]
