@@ -22,6 +22,9 @@
 //!   kept, each recording the provenance of every new vertex as a sparse matrix.
 //! - [`ops`]: differential operators (Laplacians, mass matrices, curvature, losses, smoothing).
 //! - [`spatial`]: BVH closest-point and ray queries.
+//! - [`vector`]: 3-vector arithmetic on `[f64; 3]` (`sub`, `dot`, `cross`, `area_vector`, ...),
+//!   the same bits wherever it is used.
+//! - [`union_find`]: a disjoint-set forest over `u32` elements.
 //! - [`raster`]: the paper's R and U operators: rasterization through a camera (face id,
 //!   barycentrics, depth per pixel), unwrapping a photo into a UV atlas, rendering, UV maps
 //!   sampled at the vertices.
@@ -60,9 +63,9 @@ pub mod remesh;
 pub mod spatial;
 #[cfg(test)]
 mod test_support;
-mod union_find;
+pub mod union_find;
 pub mod validate;
-mod vector;
+pub mod vector;
 
 pub use attributes::{AttributeError, AttributeRule, AttributeValue, Attributes};
 pub use build::BuildError;
