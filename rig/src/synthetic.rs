@@ -4,6 +4,7 @@
 //! model.
 
 use crate::model::{Basis, HeadModel, HeadModelParts};
+use meshcore::vector::{dot, norm};
 use sprs::TriMat;
 
 pub use meshcore::random::SplitMix64;
@@ -249,9 +250,7 @@ pub fn flame_size_head(seed: u64, extra: ExtraBases) -> HeadModel {
                     let waves: [([f64; 3], f64, [f64; 3]); 3] = std::array::from_fn(|_| {
                         let k = 2.0 * std::f64::consts::PI / (0.03 + 0.27 * rng.uniform());
                         let dir = [rng.symmetric(1.0), rng.symmetric(1.0), rng.symmetric(1.0)];
-                        let len = (dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2])
-                            .sqrt()
-                            .max(1e-9);
+                        let len = norm(dir).max(1e-9);
                         let phase = rng.symmetric(std::f64::consts::PI);
                         let amp = [
                             rng.symmetric(1e-3),
@@ -264,9 +263,7 @@ pub fn flame_size_head(seed: u64, extra: ExtraBases) -> HeadModel {
                         for a in 0..3 {
                             d[(3 * v + a) * l + have + c] = waves
                                 .iter()
-                                .map(|(w, phase, amp)| {
-                                    amp[a] * (w[0] * p[0] + w[1] * p[1] + w[2] * p[2] + phase).sin()
-                                })
+                                .map(|(w, phase, amp)| amp[a] * (dot(*w, *p) + phase).sin())
                                 .sum();
                         }
                     }

@@ -7,6 +7,7 @@ use super::build::{layout, Built, Side, Tag};
 use super::ear::ear_centre;
 use super::eyes::eye_centre;
 use super::surface::{smoothstep, V3};
+use meshcore::vector::dot;
 use std::f64::consts::TAU;
 
 /// Names of the identity components, in basis order.
@@ -62,7 +63,7 @@ fn gauss(p: &V3, c: [f64; 3], s: [f64; 3]) -> f64 {
         (p.y - c[1]) / s[1],
         (p.z - c[2]) / s[2],
     ];
-    (-(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])).exp()
+    (-dot(d, d)).exp()
 }
 
 /// A flat-topped bump (`exp(-d^4)`): near its centre it moves everything alike, so the mouth
