@@ -10,8 +10,9 @@
 //! - [`build`]: strict construction from triangle arrays ([`Mesh::from_triangles`]).
 //! - [`edit`]: `split_edge`, `flip_edge`, `collapse_edge`, `delete_face`, `compact`.
 //! - [`validate`](mod@validate): the complete invariant check.
-//! - [`generate`]: grids, icospheres, tori for tests and benchmarks.
-//! - [`random`]: the seeded pseudo-random stream tests and benchmarks share.
+//! - `generate`: grids, icospheres, tori for tests and benchmarks (feature `test-support`).
+//! - `random`: the seeded pseudo-random stream tests and benchmarks share (feature
+//!   `test-support`).
 //! - [`arrays`]: the checks every entry point runs on raw position and face arrays.
 //! - [`range`](mod@range): the coordinate range every geometric entry point accepts.
 //! - [`degeneracy`]: when a triangle is degenerate (flat), the one test import, repair and the
@@ -50,12 +51,14 @@ mod buckets;
 pub mod build;
 pub mod degeneracy;
 pub mod edit;
+#[cfg(any(test, feature = "test-support"))]
 pub mod generate;
 pub mod handles;
 pub mod import;
 pub mod mesh;
 pub mod ops;
 pub mod queries;
+#[cfg(any(test, feature = "test-support"))]
 pub mod random;
 pub mod range;
 pub mod raster;

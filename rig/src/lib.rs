@@ -6,6 +6,9 @@
 //! ([`carry`]), a joint regressor refitted so the skeleton stays put ([`regressor`]) and the
 //! refinement loop that ties them to the topology correction ([`rerig`]); for meshes without a
 //! provenance, robust skin-weight transfer of every channel ([`transfer`]).
+//!
+//! The feature `test-support` adds `synthetic`: head models of any size with pseudo-random
+//! bases and smooth offset fields, for tests, benchmarks, fuzzing and demo data.
 #![forbid(unsafe_code)]
 // Index loops over x/y/z and small fixed matrices read more clearly than iterator chains.
 #![allow(clippy::needless_range_loop)]
@@ -20,5 +23,6 @@ pub mod pickle;
 pub mod procedural;
 pub mod regressor;
 pub mod rerig;
+#[cfg(feature = "test-support")]
 pub mod synthetic;
 pub mod transfer;
