@@ -10,8 +10,9 @@
 //! - [`build`]: strict construction from triangle arrays ([`Mesh::from_triangles`]).
 //! - [`edit`]: `split_edge`, `flip_edge`, `collapse_edge`, `delete_face`, `compact`.
 //! - [`validate`](mod@validate): the complete invariant check.
-//! - [`generate`]: grids, icospheres, tori for tests and benchmarks.
-//! - [`random`]: the seeded pseudo-random stream tests and benchmarks share.
+//! - `generate`: grids, icospheres, tori for tests and benchmarks (feature `test-support`).
+//! - `random`: the seeded pseudo-random stream tests and benchmarks share (feature
+//!   `test-support`).
 //! - [`arrays`]: the checks every entry point runs on raw position and face arrays.
 //! - [`range`](mod@range): the coordinate range every geometric entry point accepts.
 //! - [`degeneracy`]: when a triangle is degenerate (flat), the one test import, repair and the
@@ -22,6 +23,9 @@
 //!   kept, each recording the provenance of every new vertex as a sparse matrix.
 //! - [`ops`]: differential operators (Laplacians, mass matrices, curvature, losses, smoothing).
 //! - [`spatial`]: BVH closest-point and ray queries.
+//! - [`vector`]: 3-vector arithmetic on `[f64; 3]` (`sub`, `dot`, `cross`, `area_vector`, ...),
+//!   the same bits wherever it is used.
+//! - [`union_find`]: a disjoint-set forest over `u32` elements.
 //! - [`raster`]: the paper's R and U operators: rasterization through a camera (face id,
 //!   barycentrics, depth per pixel), unwrapping a photo into a UV atlas, rendering, UV maps
 //!   sampled at the vertices.
@@ -47,12 +51,14 @@ mod buckets;
 pub mod build;
 pub mod degeneracy;
 pub mod edit;
+#[cfg(any(test, feature = "test-support"))]
 pub mod generate;
 pub mod handles;
 pub mod import;
 pub mod mesh;
 pub mod ops;
 pub mod queries;
+#[cfg(any(test, feature = "test-support"))]
 pub mod random;
 pub mod range;
 pub mod raster;
@@ -60,9 +66,9 @@ pub mod remesh;
 pub mod spatial;
 #[cfg(test)]
 mod test_support;
-mod union_find;
+pub mod union_find;
 pub mod validate;
-mod vector;
+pub mod vector;
 
 pub use attributes::{AttributeError, AttributeRule, AttributeValue, Attributes};
 pub use build::BuildError;
