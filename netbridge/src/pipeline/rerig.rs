@@ -28,10 +28,13 @@
 //! `clipped_offsets_2`, ... (later iterations, on that iteration's input mesh).
 //!
 //! ```no_run
+//! use netbridge::model_io::SideFiles;
 //! use netbridge::pipeline::{rerig_files, RerigOptions};
 //! use std::path::Path;
 //! let opts = RerigOptions::default();
-//! let report = rerig_files("builtin", Path::new("d.npy"), Path::new("rig.npz"), None, &opts).unwrap();
+//! let side = SideFiles::default();
+//! let report =
+//!     rerig_files("builtin", &side, Path::new("d.npy"), Path::new("rig.npz"), None, &opts).unwrap();
 //! assert!(report.result.regressor_exact);
 //! ```
 

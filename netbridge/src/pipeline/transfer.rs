@@ -6,7 +6,7 @@
 //! ```no_run
 //! use std::path::Path;
 //! let report = netbridge::pipeline::transfer_files(
-//!     "builtin", Path::new("scan.obj"), Path::new("rig.npz"), &Default::default(),
+//!     "builtin", &Default::default(), Path::new("scan.obj"), Path::new("rig.npz"), &Default::default(),
 //! ).unwrap();
 //! println!("{} of {} vertices matched", report.transfer.matched, report.transfer.vertices);
 //! ```

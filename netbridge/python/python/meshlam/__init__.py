@@ -22,6 +22,7 @@ True
 from __future__ import annotations
 
 import json
+import os
 from dataclasses import dataclass
 from typing import Any, Callable, Optional, Sequence, Union
 
@@ -616,7 +617,7 @@ def load_model(spec: str, masks=None, uvs=None, eyelids=None) -> Model:
     ``uvs`` a ``FLAME_texture.npz`` (``vt``, ``ft``), ``eyelids`` a pair of ``.npy`` files
     (left, right)."""
     if eyelids is not None:
-        if isinstance(eyelids, (str, bytes)) or len(eyelids) != 2:
+        if isinstance(eyelids, (str, bytes, os.PathLike)) or len(eyelids) != 2:
             raise InputError("eyelids: expected two paths (left, right)")
         eyelids = (str(eyelids[0]), str(eyelids[1]))
     return Model(_native.load_model(
