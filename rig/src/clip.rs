@@ -24,6 +24,7 @@
 //! ```
 
 use crate::model::HeadModel;
+use meshcore::vector::norm;
 
 /// How an offset is brought under its limit.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -334,10 +335,6 @@ pub enum ClipError {
         /// Its limit.
         limit: f64,
     },
-}
-
-fn norm(v: [f64; 3]) -> f64 {
-    (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
 }
 
 /// Clips `offsets` (one per vertex of `model`, `f32` or `f64`) to the limits of their parts.

@@ -40,6 +40,8 @@ use meshcore::ops::{
     NormalWeighting, OpsError,
 };
 use meshcore::spatial::{ClosestScratch, FaceBvh, SpatialError};
+use meshcore::union_find::UnionFind;
+use meshcore::vector::dot;
 use rayon::prelude::*;
 use sprs::{CsMat, TriMat};
 use std::collections::BTreeMap;
@@ -169,10 +171,6 @@ fn ops(mesh: &'static str) -> impl Fn(OpsError) -> TransferError {
     move |source| TransferError::Ops { mesh, source }
 }
 
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
 /// The most smoothing passes [`TransferParams::smoothing_passes`] accepts (each is one pass over
 /// the inpainted vertices; more than this is a typo, not a request).
 pub const MAX_SMOOTHING_PASSES: usize = 1000;
@@ -299,26 +297,13 @@ impl Inpainting {
         let llm: CsMat<f64> = (&l * &minv_l).to_csr();
         let q: CsMat<f64> = (&llm - &l).to_csr();
         // Components over the faces.
-        let mut parent: Vec<usize> = (0..n).collect();
-        fn find(p: &mut [usize], mut x: usize) -> usize {
-            while p[x] != x {
-                p[x] = p[p[x]];
-                x = p[x];
-            }
-            x
-        }
+        let mut components = UnionFind::new(n);
         for t in faces {
             for k in 0..3 {
-                let (a, b) = (
-                    find(&mut parent, t[k] as usize),
-                    find(&mut parent, t[(k + 1) % 3] as usize),
-                );
-                if a != b {
-                    parent[a.max(b)] = a.min(b);
-                }
+                components.union(t[k], t[(k + 1) % 3]);
             }
         }
-        let roots: Vec<usize> = (0..n).map(|i| find(&mut parent, i)).collect();
+        let roots: Vec<usize> = (0..n).map(|i| components.find(i as u32) as usize).collect();
         let mut has_match = vec![false; n];
         let mut is_root = vec![false; n];
         for i in 0..n {

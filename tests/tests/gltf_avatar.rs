@@ -6,7 +6,7 @@
 //! Eyelid frames are bounded separately (glTF morphs apply before skinning, FLAME's eyelids
 //! after). Also: the file size of the built-in head's avatar, sparse targets, texture passing.
 
-use netbridge::avatar::{build_avatar, eval::play_frame, AvatarOptions, Clip, Texture};
+use netbridge::avatar::{build_avatar, eval::play_frame, Animation, AvatarOptions, Texture};
 use rig::lbs::{forward, Params};
 use rig::model::{HeadModel, HeadModelParts};
 use sprs::TriMat;
@@ -74,7 +74,7 @@ fn compare(model: &HeadModel, options: &AvatarOptions) -> (f64, f64, f64) {
 fn the_builtin_avatar_plays_like_the_rig() {
     let head = rig::procedural::builtin_head();
     let options = AvatarOptions {
-        clip: Some(Clip::demo(head)),
+        clip: Some(Animation::demo(head)),
         identity: vec![0.5, -0.3, 0.2],
         ..AvatarOptions::default()
     };
@@ -112,7 +112,7 @@ fn a_rerigged_avatar_plays_like_its_pruned_rig_and_pruning_stays_small() {
     let model = out.model;
     // Two influences (the rig has up to three): pruning happens and is measured.
     let options = AvatarOptions {
-        clip: Some(Clip::demo(&model)),
+        clip: Some(Animation::demo(&model)),
         max_influences: 2,
         ..AvatarOptions::default()
     };

@@ -4,7 +4,7 @@
 use crate::convert::{
     batch_out, bounded, csr_out, engine, faces_out, points, points_out, vec_out, CsrParts,
 };
-use netbridge::avatar::{build_avatar, AvatarOptions, Clip, Texture};
+use netbridge::avatar::{build_avatar, Animation, AvatarOptions, Texture};
 use netbridge::pipeline::{loop_summary, run_loop_cached, RerigOptions};
 use numpy::{PyArray2, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
@@ -411,8 +411,8 @@ impl Model {
             .transpose()?;
         let clip = match animation.as_deref() {
             None => None,
-            Some("demo") => Some(Clip::demo(m)),
-            Some(p) => Some(Clip::read_npz(std::path::Path::new(p), m).map_err(engine)?),
+            Some("demo") => Some(Animation::demo(m)),
+            Some(p) => Some(Animation::read_npz(std::path::Path::new(p), m).map_err(engine)?),
         };
         let options = AvatarOptions {
             identity: identity.unwrap_or_default(),

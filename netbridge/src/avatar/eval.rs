@@ -5,9 +5,9 @@
 //! check an exported file against `rig::lbs`.
 //!
 //! ```
-//! use netbridge::avatar::{build_avatar, eval::play_frame, AvatarOptions, Clip};
+//! use netbridge::avatar::{build_avatar, eval::play_frame, AvatarOptions, Animation};
 //! let head = rig::procedural::builtin_head();
-//! let options = AvatarOptions { clip: Some(Clip::demo(head)), ..AvatarOptions::default() };
+//! let options = AvatarOptions { clip: Some(Animation::demo(head)), ..AvatarOptions::default() };
 //! let glb = build_avatar(head, &options).unwrap().to_glb().unwrap();
 //! let v = play_frame(&glb, 10).unwrap();
 //! assert!(!v.is_empty());

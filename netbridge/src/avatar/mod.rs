@@ -15,7 +15,7 @@
 //!   parent), inverse bind matrices `T(-J_k)`;
 //! - a material with the base-colour texture when one is given (PNG or JPEG bytes, stored as
 //!   they are);
-//! - an animation when a [`Clip`] is given: per frame, every joint's rotation (the quaternion of
+//! - an animation when an [`Animation`] is given: per frame, every joint's rotation (the quaternion of
 //!   FLAME's Rodrigues matrix), the root's translation (rest joint plus the frame's
 //!   translation) and one morph-weight channel with the expression coefficients, the pose
 //!   features `R - I` (unclamped) and the eyelid coefficients; linear interpolation.
@@ -37,12 +37,12 @@
 // Index loops over joints, axes and matrix entries read more clearly than iterator chains.
 #![allow(clippy::needless_range_loop)]
 
+mod animation;
 mod buffer;
-mod clip;
 pub mod eval;
 pub mod paint;
 
-pub use clip::Clip;
+pub use animation::Animation;
 
 use buffer::{Builder, ViewTarget};
 use gltf::json;
@@ -93,7 +93,7 @@ pub struct AvatarOptions {
     /// The base-colour texture.
     pub texture: Option<Texture>,
     /// The animation.
-    pub clip: Option<Clip>,
+    pub clip: Option<Animation>,
     /// The name of the mesh, node and scene.
     pub name: String,
 }
@@ -150,7 +150,7 @@ pub enum AvatarError {
     Texture(String),
     /// The animation clip does not fit the rig.
     #[error("animation: {0}")]
-    Clip(String),
+    Animation(String),
     /// The JSON could not be serialised.
     #[error("glTF JSON: {0}")]
     Json(#[from] json::Error),
@@ -416,7 +416,7 @@ pub fn build_avatar(model: &HeadModel, options: &AvatarOptions) -> Result<GltfAv
     let mut frames = 0;
     if let Some(clip) = &options.clip {
         frames = clip.frames.len();
-        clip::write_animation(
+        animation::write_animation(
             &mut b,
             model,
             clip,

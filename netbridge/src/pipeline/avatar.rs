@@ -3,18 +3,18 @@
 //! the glTF export of [`crate::avatar`] with the optional texture (PNG or JPEG, stored as it is,
 //! or painted by code) and animation (an npz with per-frame `pose`,
 //! `expression`, `translation`, `eyelids` and a scalar `fps`, see
-//! [`crate::avatar::Clip::read_npz`], or the built-in clip), and optionally the carried rig as
+//! [`crate::avatar::Animation::read_npz`], or the built-in clip), and optionally the carried rig as
 //! `meshlam rerig` writes it.
 //!
 //! The demo: the built-in head with a hair-like offset field made by code
 //! ([`rig::synthetic::hair_offsets`] at the hair limit, 8 cm: smooth, outward over the scalp,
 //! longer at the back, stretching its edges far past eps), 2 iterations at eps 0.01, a painted
-//! texture and the built-in 4-second animation ([`crate::avatar::Clip::demo`]: talking jaw,
+//! texture and the built-in 4-second animation ([`crate::avatar::Animation::demo`]: talking jaw,
 //! blinks, a brow raise, a smile, a neck turn, eye gaze).
 
 use super::rerig::{rerig_npz, run_loop, RerigOptions};
 use super::Error;
-use crate::avatar::{build_avatar, AvatarOptions, AvatarReport, Clip, Texture};
+use crate::avatar::{build_avatar, Animation, AvatarOptions, AvatarReport, Texture};
 use crate::model_io::npz_compression_for;
 use crate::tensor::write_npz;
 use rig::model::HeadModel;
@@ -35,7 +35,7 @@ pub struct AvatarJob<'a> {
     /// The texture, given or to paint (`Err(size)`: paint one of that size).
     pub texture: Option<Result<Texture, usize>>,
     /// The animation, read or built.
-    pub clip: Option<ClipSource>,
+    pub clip: Option<AnimationSource>,
     /// The avatar file.
     pub out: &'a Path,
     /// The rig file.
@@ -45,10 +45,10 @@ pub struct AvatarJob<'a> {
 }
 
 /// Where the animation comes from.
-pub enum ClipSource {
+pub enum AnimationSource {
     /// An npz sequence.
     File(PathBuf),
-    /// The built-in demo clip of [`Clip::demo`].
+    /// The built-in demo clip of [`Animation::demo`].
     Demo,
 }
 
@@ -86,8 +86,8 @@ pub fn run_job(job: AvatarJob<'_>, progress: &mut dyn FnMut(&str)) -> Result<Ava
     let paint_seconds = t.elapsed().as_secs_f64();
     let clip = match job.clip {
         None => None,
-        Some(ClipSource::Demo) => Some(Clip::demo(&result.model)),
-        Some(ClipSource::File(p)) => Some(Clip::read_npz(&p, &result.model)?),
+        Some(AnimationSource::Demo) => Some(Animation::demo(&result.model)),
+        Some(AnimationSource::File(p)) => Some(Animation::read_npz(&p, &result.model)?),
     };
     progress("meshlam: writing the glTF ...");
     let t = Instant::now();
@@ -268,7 +268,7 @@ pub fn demo_job<'a>(
             params: RerigParams::default(),
         },
         texture: Some(Err(texture_size)),
-        clip: Some(ClipSource::Demo),
+        clip: Some(AnimationSource::Demo),
         out,
         rig,
         texture_out,

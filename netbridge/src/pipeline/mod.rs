@@ -33,7 +33,7 @@ mod unwrap;
 mod test_support;
 
 pub use avatar::{
-    demo_job, read_texture, run_job, AvatarJob, AvatarSeconds, AvatarSummary, ClipSource,
+    demo_job, read_texture, run_job, AnimationSource, AvatarJob, AvatarSeconds, AvatarSummary,
     IterationSummary, PartClip,
 };
 pub use closest::{bench_points, closest_file, read_points, ClosestSummary};

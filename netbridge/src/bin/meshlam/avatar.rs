@@ -8,7 +8,7 @@ use crate::model_args::SideArgs;
 use crate::output::{print_json, CliError};
 use crate::progress::ProgressLine;
 use netbridge::model_io::load_model_with;
-use netbridge::pipeline::{self, AvatarJob, ClipSource, RerigOptions};
+use netbridge::pipeline::{self, AnimationSource, AvatarJob, RerigOptions};
 use rig::rerig::RerigParams;
 use serde_json::Value;
 use std::io::IsTerminal;
@@ -131,7 +131,7 @@ pub fn run(args: AvatarArgs) -> Result<(), CliError> {
             params,
         },
         texture,
-        clip: args.anim.clone().map(ClipSource::File),
+        clip: args.anim.clone().map(AnimationSource::File),
         out: &args.out,
         rig: args.rig.as_deref(),
         texture_out: None,

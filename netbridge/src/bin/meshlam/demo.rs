@@ -3,7 +3,7 @@
 //! ([`rig::synthetic::hair_offsets`] at the hair limit, 8 cm: smooth, outward over the scalp,
 //! longer at the back, stretching its edges far past eps), 2 iterations of clip, correct, carry
 //! and refit at eps 0.01, a procedurally painted texture
-//! (netbridge paints it) and the built-in 4-second animation ([`netbridge::avatar::Clip::demo`]:
+//! (netbridge paints it) and the built-in 4-second animation ([`netbridge::avatar::Animation::demo`]:
 //! talking jaw, blinks, a brow raise, a smile, a neck turn, eye gaze), written as a glTF avatar.
 
 use crate::avatar::{print_summary, run_job};

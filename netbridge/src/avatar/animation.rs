@@ -1,5 +1,5 @@
 //! Animation clips: a parameter sequence (per frame: pose, expression, translation, eyelids)
-//! at a frame rate, read from an npz or made by code ([`Clip::demo`]), and its glTF channels.
+//! at a frame rate, read from an npz or made by code ([`Animation::demo`]), and its glTF channels.
 
 // Index loops over joints, axes and matrix entries read more clearly than iterator chains.
 #![allow(clippy::needless_range_loop)]
@@ -17,21 +17,22 @@ use std::path::Path;
 
 /// A parameter sequence at a frame rate.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Clip {
+pub struct Animation {
     /// Frames per second.
     pub fps: f64,
     /// One parameter set per frame (identity excluded: the avatar is one person).
     pub frames: Vec<Frame>,
 }
 
-impl Clip {
+impl Animation {
     /// A clip from a tensor file (`.npz` or `.safetensors`) with per-frame `pose` (F x 3K), `expression` (F x E), `translation`
     /// (F x 3), `eyelids` (F x 2) and a scalar `fps` (every key but `fps` optional; at least one
     /// must give the frame count).
     pub fn read_npz(path: &Path, model: &HeadModel) -> Result<Self, AvatarError> {
         let name = path.display().to_string();
-        let bad = |m: String| AvatarError::Clip(format!("{name}: {m}"));
-        let z = crate::tensor::read_tensors(path).map_err(|e| AvatarError::Clip(e.to_string()))?;
+        let bad = |m: String| AvatarError::Animation(format!("{name}: {m}"));
+        let z =
+            crate::tensor::read_tensors(path).map_err(|e| AvatarError::Animation(e.to_string()))?;
         let fps = match z.get("fps") {
             Some(a) => {
                 let v = a.to_f64_vec().map_err(|e| bad(e.to_string()))?;
@@ -116,7 +117,7 @@ impl Clip {
                 }
             })
             .collect();
-        Ok(Clip { fps, frames })
+        Ok(Animation { fps, frames })
     }
 
     /// The built-in 4-second clip at 30 fps for a five-joint FLAME-style rig: talking (the jaw
@@ -173,7 +174,7 @@ impl Clip {
                 }
             })
             .collect();
-        Clip { fps, frames }
+        Animation { fps, frames }
     }
 }
 
@@ -188,32 +189,32 @@ fn quaternion(r: &[f64]) -> [f64; 4] {
 pub(crate) fn write_animation(
     b: &mut Builder,
     model: &HeadModel,
-    clip: &Clip,
+    clip: &Animation,
     rest_joints: &[[f64; 3]],
     first_node: u32,
     mesh_node: json::Index<json::Node>,
     n_targets: usize,
 ) -> Result<(), AvatarError> {
     if !(clip.fps.is_finite() && clip.fps > 0.0) {
-        return Err(AvatarError::Clip(format!(
+        return Err(AvatarError::Animation(format!(
             "fps {} is not positive",
             clip.fps
         )));
     }
     if clip.frames.is_empty() {
-        return Err(AvatarError::Clip("the clip has no frames".into()));
+        return Err(AvatarError::Animation("the clip has no frames".into()));
     }
     let k = model.n_joints();
     for (f, fr) in clip.frames.iter().enumerate() {
         if !fr.pose.is_empty() && fr.pose.len() != 3 * k {
-            return Err(AvatarError::Clip(format!(
+            return Err(AvatarError::Animation(format!(
                 "frame {f}: {} pose values, expected {}",
                 fr.pose.len(),
                 3 * k
             )));
         }
         if fr.expression.len() > model.n_expression() {
-            return Err(AvatarError::Clip(format!(
+            return Err(AvatarError::Animation(format!(
                 "frame {f}: {} expression values, the rig has {}",
                 fr.expression.len(),
                 model.n_expression()
