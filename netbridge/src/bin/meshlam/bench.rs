@@ -89,12 +89,12 @@ enum BenchOp {
     Mass(super::operator::BenchMeshArgs),
     /// Rasterization of a mesh or posed model through a camera (loading not timed).
     Rasterize(super::rasterize::BenchRasterizeArgs),
-    /// The unwrap of a photo into a UV atlas (loading, raster and texel map not timed).
-    Unwrap(super::unwrap::BenchUnwrapArgs),
     /// Isotropic remeshing (import not timed).
     Remesh(super::remesh::BenchRemeshArgs),
     /// The refinement loop on a rig: clip, correct, carry, refit the regressor.
     Rerig(super::rerig::BenchRerigArgs),
+    /// The unwrap of a photo into a UV atlas (loading, raster and texel map not timed).
+    Unwrap(super::unwrap::BenchUnwrapArgs),
 }
 
 /// Arguments of `meshlam bench build`.
@@ -119,9 +119,9 @@ pub(crate) fn run(args: BenchArgs) -> Result<(), CliError> {
         BenchOp::Lbs(a) => super::pose::bench_lbs(a)?,
         BenchOp::Mass(a) => super::operator::bench_mass(a)?,
         BenchOp::Rasterize(a) => super::rasterize::bench_rasterize(a)?,
-        BenchOp::Unwrap(a) => super::unwrap::bench(a)?,
         BenchOp::Remesh(a) => super::remesh::bench_remesh(a)?,
         BenchOp::Rerig(a) => super::rerig::bench_rerig(a)?,
+        BenchOp::Unwrap(a) => super::unwrap::bench(a)?,
     };
     crate::output::print_json(&report)
 }

@@ -86,12 +86,12 @@ enum Command {
     Rasterize(rasterize::RasterizeArgs),
     /// Isotropic remeshing (Botsch & Kobbelt) with the provenance of every output vertex.
     Remesh(remesh::RemeshArgs),
+    /// Renders a mesh or posed model through a camera to a PNG: textured, or flat-shaded.
+    Render(render::RenderArgs),
     /// Repairs a mesh file (OBJ) into a valid mesh and reports every repair.
     Repair(repair::RepairArgs),
     /// Offsets in, rig out: clip, deform, correct the topology, carry the rig, refit the joints.
     Rerig(rerig::RerigArgs),
-    /// Renders a mesh or posed model through a camera to a PNG: textured, or flat-shaded.
-    Render(render::RenderArgs),
     /// Carries a rig onto a mesh of any topology (robust skin-weight transfer of every channel).
     Transfer(transfer::TransferArgs),
     /// Bakes a photo into the UV atlas of a mesh or posed model seen by the photo's camera.
@@ -110,11 +110,11 @@ fn run(cli: Cli) -> Result<(), CliError> {
         Command::Inspect(args) => inspect::run(args),
         Command::Operator(args) => operator::run(args),
         Command::Pose(args) => pose::run(args),
-        Command::Remesh(args) => remesh::run(args),
-        Command::Repair(args) => repair::run(args),
         Command::Rasterize(args) => rasterize::run(args),
-        Command::Rerig(args) => rerig::run(args),
+        Command::Remesh(args) => remesh::run(args),
         Command::Render(args) => render::run(args),
+        Command::Repair(args) => repair::run(args),
+        Command::Rerig(args) => rerig::run(args),
         Command::Transfer(args) => transfer::run(args),
         Command::Unwrap(args) => unwrap::run(args),
     }
