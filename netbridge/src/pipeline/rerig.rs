@@ -96,6 +96,25 @@ pub fn read_offsets(path: &Path) -> Result<Vec<Vec<[f64; 3]>>, Error> {
             .collect())
     };
     let z = read_tensors(path)?;
+    // The numbered keys must run 1, 2, ... without a gap, and not sit beside `offsets`.
+    let mut numbers: Vec<usize> = z
+        .iter()
+        .filter_map(|(k, _)| k.strip_prefix("offsets_")?.parse().ok())
+        .collect();
+    numbers.sort_unstable();
+    if z.get("offsets").is_some() && !numbers.is_empty() {
+        return Err(bad(format!(
+            "holds both \"offsets\" and \"offsets_{}\": give one field or numbered fields",
+            numbers[0]
+        )));
+    }
+    if let Some(gap) = (1..=numbers.len()).zip(&numbers).find(|(i, n)| i != *n) {
+        return Err(bad(format!(
+            "the numbered fields must run offsets_1, offsets_2, ... without a gap; \
+             offsets_{} is missing",
+            gap.0
+        )));
+    }
     if let Some(a) = z.get("offsets") {
         return rows3("offsets", a);
     }
@@ -560,6 +579,31 @@ mod tests {
     fn temp(name: &str) -> PathBuf {
         let dir = super::super::test_support::test_dir("rerig");
         dir.join(name)
+    }
+
+    #[test]
+    fn offset_fields_are_one_or_numbered_without_a_gap() {
+        let field = || Array::from_vec(&[2, 3], vec![0.0f64; 6]).unwrap();
+        let write = |name: &str, keys: &[&str]| {
+            let mut z = Tensors::new(name);
+            for k in keys {
+                z.insert(k, field());
+            }
+            let p = temp(name);
+            write_npz(&p, &z, Compression::Stored).unwrap();
+            p
+        };
+        let both = write("both.npz", &["offsets", "offsets_1"]);
+        let e = read_offsets(&both).unwrap_err().to_string();
+        assert!(e.contains("both \"offsets\" and \"offsets_1\""), "{e}");
+        let gap = write("gap.npz", &["offsets_1", "offsets_3"]);
+        let e = read_offsets(&gap).unwrap_err().to_string();
+        assert!(e.contains("offsets_2 is missing"), "{e}");
+        let late = write("late.npz", &["offsets_2"]);
+        let e = read_offsets(&late).unwrap_err().to_string();
+        assert!(e.contains("offsets_1 is missing"), "{e}");
+        let good = write("good.npz", &["offsets_1", "offsets_2", "offsets_3"]);
+        assert_eq!(read_offsets(&good).unwrap().len(), 3);
     }
 
     #[test]
