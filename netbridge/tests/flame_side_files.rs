@@ -253,3 +253,33 @@ fn side_files_reach_the_model_on_every_command() {
         }
     }
 }
+
+#[test]
+fn a_limits_file_naming_a_region_the_model_lacks_is_refused() {
+    let dir = temp_dir("regions");
+    let d = dir.0.join("d.npy");
+    let n = rig::procedural::builtin_head().n_vertices();
+    write_npy(&d, &Array::from_vec(&[n, 3], vec![0.0f64; 3 * n]).unwrap()).unwrap();
+    let out = dir.0.join("r.npz").display().to_string();
+    for region in ["nose_tip", ""] {
+        let limits = dir.0.join("l.json");
+        std::fs::write(
+            &limits,
+            format!(r#"{{"groups": [{{"name": "x", "regions": ["{region}"], "limit": 0.01}}]}}"#),
+        )
+        .unwrap();
+        let (code, _, err) = run(&[
+            "rerig",
+            "builtin",
+            "--limits",
+            limits.to_str().unwrap(),
+            "--offsets",
+            d.to_str().unwrap(),
+            "--out",
+            &out,
+        ]);
+        assert_eq!(code, 1, "{err}");
+        assert!(err.contains(&format!("names region {region:?}")), "{err}");
+        assert!(err.contains("scalp"), "{err}");
+    }
+}

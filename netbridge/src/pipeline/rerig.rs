@@ -455,7 +455,8 @@ pub fn clip_warnings(steps: &[StepReport]) -> Vec<String> {
 }
 
 /// Refuses, before any work, limits that name regions for a model without any (a FLAME file
-/// loaded without its masks), with what to give instead.
+/// loaded without its masks), with what to give instead, and limits other than the paper's
+/// whose parts name a region the model lacks (or an empty name).
 pub fn check_limits_for(
     model_name: &str,
     model: &HeadModel,
@@ -468,7 +469,25 @@ pub fn check_limits_for(
              name \"vertices\", or --uniform-limit METRES"
         ))),
         Err(e) => Err(Error::Input(format!("--limits: {e}"))),
-        Ok(()) => Ok(()),
+        Ok(()) => {
+            // The paper's groups name regions a model may lack (FLAME's masks have no eyelids
+            // region); a group anyone wrote must name regions the model has.
+            if limits.groups == OffsetLimits::meshlam().groups {
+                return Ok(());
+            }
+            for g in &limits.groups {
+                if let Some(r) = g.regions.iter().find(|r| model.region(r).is_none()) {
+                    let have: Vec<&str> = model.regions().keys().map(String::as_str).collect();
+                    return Err(Error::Input(format!(
+                        "--limits: part {:?} names region {r:?}, which {model_name} does not \
+                         have (it has: {})",
+                        g.name,
+                        have.join(", ")
+                    )));
+                }
+            }
+            Ok(())
+        }
     }
 }
 
