@@ -10,6 +10,7 @@
 //! let back = netbridge::image_io::read_image(&path).unwrap();
 //! assert_eq!((back.width, back.height, back.channels), (2, 1, 3));
 //! assert!((back.pixel(0, 1)[1] - 0.5).abs() < 1.0 / 255.0);
+//! std::fs::remove_file(&path).unwrap();
 //! ```
 
 use image::{ExtendedColorType, ImageFormat, ImageReader, Limits};
