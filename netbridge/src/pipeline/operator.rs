@@ -8,8 +8,9 @@
 use super::Error;
 use meshcore::ops::{self, CsMat, MassKind};
 
-/// Which operator to write.
+/// Which operator to write (`meshlam operator --kind` takes the same names).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum Kind {
     /// Graph Laplacian `A - diag(degree)`.
     Uniform,

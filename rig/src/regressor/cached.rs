@@ -671,7 +671,8 @@ pub fn fit_regressor_cached(
         return fit_with(base, &c, params);
     }
     let mut survivor: Vec<Option<usize>> = vec![None; original.n_vertices()];
-    for (i, row) in provenance.to_csr().outer_iterator().enumerate() {
+    let rows = provenance.to_csr();
+    for (i, row) in rows.outer_iterator().enumerate() {
         if row.nnz() == 1 && row.data()[0] == 1.0 {
             survivor[row.indices()[0]].get_or_insert(i);
         }
@@ -712,8 +713,7 @@ pub fn fit_regressor_cached(
         cache.joints[k] = Some(f);
     }
     let cache = &*cache;
-    let rows = provenance.to_csr();
-    let columns = provenance.to_csc();
+    let columns = rows.to_csc();
     Ok(fit_rows(base, template.len(), |k, row| {
         if let Some(f) = &cache.joints[k]
             && let Some(done) = fit_cached(f, &c, k, &base0[k], &survivor, &columns, &rows, params)

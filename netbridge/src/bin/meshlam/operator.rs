@@ -9,37 +9,6 @@ use meshcore::ops::{self, LaplacianLoss, MassKind};
 use netbridge::pipeline::{self, load_triangles, OperatorKind};
 use std::path::PathBuf;
 
-/// Which operator to write.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum Kind {
-    /// Graph Laplacian `A - diag(degree)`.
-    Uniform,
-    /// Mean-of-neighbours Laplacian `D^-1 A - I`.
-    Mean,
-    /// Cotangent Laplacian (libigl `cotmatrix`).
-    Cotan,
-    /// Cotangent Laplacian of the intrinsic Delaunay triangulation.
-    CotanIntrinsic,
-    /// Barycentric lumped mass.
-    MassBarycentric,
-    /// Voronoi (hybrid) lumped mass.
-    MassVoronoi,
-}
-
-impl Kind {
-    /// The pipeline's kind.
-    fn kind(self) -> OperatorKind {
-        match self {
-            Kind::Uniform => OperatorKind::Uniform,
-            Kind::Mean => OperatorKind::Mean,
-            Kind::Cotan => OperatorKind::Cotan,
-            Kind::CotanIntrinsic => OperatorKind::CotanIntrinsic,
-            Kind::MassBarycentric => OperatorKind::MassBarycentric,
-            Kind::MassVoronoi => OperatorKind::MassVoronoi,
-        }
-    }
-}
-
 /// Arguments of `meshlam operator`.
 #[derive(Debug, clap::Args)]
 pub struct OperatorArgs {
@@ -47,7 +16,7 @@ pub struct OperatorArgs {
     mesh: PathBuf,
     /// The operator.
     #[arg(long, value_enum)]
-    kind: Kind,
+    kind: OperatorKind,
     /// Output `.npz` (scipy `save_npz` CSR layout).
     #[arg(long)]
     out: PathBuf,
@@ -56,7 +25,7 @@ pub struct OperatorArgs {
 /// Runs `meshlam operator`.
 pub fn run(args: OperatorArgs) -> Result<(), CliError> {
     let (v, f) = load_triangles(&args.mesh)?;
-    let (m, summary) = pipeline::operator_matrix(&v, &f, args.kind.kind())?;
+    let (m, summary) = pipeline::operator_matrix(&v, &f, args.kind)?;
     netbridge::tensor::write_csr_npz(&args.out, &m).map_err(pipeline::Error::from)?;
     print_json(&summary)
 }
